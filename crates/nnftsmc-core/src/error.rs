@@ -1,0 +1,146 @@
+//! The crate's one error type: every constructor that validates returns it, naming the offending parameter.
+
+use crate::Real;
+use core::fmt;
+
+/// A parameter that failed validation. `name` is the parameter's name as the docs (and the Python API) spell it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Error {
+    /// The value is NaN or infinite.
+    NotFinite {
+        /// Parameter name.
+        name: &'static str,
+    },
+    /// The value must be strictly positive.
+    NotPositive {
+        /// Parameter name.
+        name: &'static str,
+        /// The offending value.
+        value: Real,
+    },
+    /// The value must be non-negative.
+    Negative {
+        /// Parameter name.
+        name: &'static str,
+        /// The offending value.
+        value: Real,
+    },
+    /// The value lies outside an open or closed interval stated in `rule`.
+    OutOfRange {
+        /// Parameter name.
+        name: &'static str,
+        /// The offending value.
+        value: Real,
+        /// The rule it breaks, e.g. `"1 < gamma2 < 2"`.
+        rule: &'static str,
+    },
+    /// Two parameters are inconsistent with each other (e.g. `rotor_speed_min >= rotor_speed_max`).
+    Inconsistent {
+        /// Parameter name.
+        name: &'static str,
+        /// The rule it breaks.
+        rule: &'static str,
+    },
+    /// A fixed-capacity container would overflow (e.g. more trajectory segments than the core holds).
+    Capacity {
+        /// Parameter name.
+        name: &'static str,
+        /// The capacity.
+        max: usize,
+    },
+}
+
+impl Error {
+    /// The name of the parameter the error is about.
+    pub fn parameter(&self) -> &'static str {
+        match *self {
+            Error::NotFinite { name }
+            | Error::NotPositive { name, .. }
+            | Error::Negative { name, .. }
+            | Error::OutOfRange { name, .. }
+            | Error::Inconsistent { name, .. }
+            | Error::Capacity { name, .. } => name,
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Error::NotFinite { name } => write!(f, "{name} must be finite"),
+            Error::NotPositive { name, value } => write!(f, "{name} must be positive, got {value}"),
+            Error::Negative { name, value } => {
+                write!(f, "{name} must be non-negative, got {value}")
+            }
+            Error::OutOfRange { name, value, rule } => write!(f, "{name} = {value} breaks {rule}"),
+            Error::Inconsistent { name, rule } => write!(f, "{name}: {rule}"),
+            Error::Capacity { name, max } => write!(f, "{name}: at most {max} entries"),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// `Result` with [`Error`].
+pub type Result<T> = core::result::Result<T, Error>;
+
+/// Checks `v` is finite.
+pub fn finite(name: &'static str, v: Real) -> Result<Real> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::NotFinite { name })
+    }
+}
+
+/// Checks `v` is finite and `> 0`.
+pub fn positive(name: &'static str, v: Real) -> Result<Real> {
+    finite(name, v)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::NotPositive { name, value: v })
+    }
+}
+
+/// Checks `v` is finite and `>= 0`.
+pub fn non_negative(name: &'static str, v: Real) -> Result<Real> {
+    finite(name, v)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::Negative { name, value: v })
+    }
+}
+
+/// Checks every element of `v` is finite.
+pub fn finite3(name: &'static str, v: &crate::Vec3) -> Result<()> {
+    v.iter().try_for_each(|&x| finite(name, x).map(|_| ()))
+}
+
+/// Checks every element of `v` is finite and `> 0`.
+pub fn positive3(name: &'static str, v: &crate::Vec3) -> Result<()> {
+    v.iter().try_for_each(|&x| positive(name, x).map(|_| ()))
+}
+
+/// Checks every element of `v` is finite and `>= 0`.
+pub fn non_negative3(name: &'static str, v: &crate::Vec3) -> Result<()> {
+    v.iter()
+        .try_for_each(|&x| non_negative(name, x).map(|_| ()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_name_their_parameter() {
+        let e = positive("mass", -1.0).unwrap_err();
+        assert_eq!(e.parameter(), "mass");
+        assert_eq!(
+            finite("dt", Real::NAN).unwrap_err(),
+            Error::NotFinite { name: "dt" }
+        );
+        assert!(non_negative("x", 0.0).is_ok());
+    }
+}

@@ -1,0 +1,346 @@
+//! The closed loop: plant, controller and scenario stepped together at a fixed period, with the flight
+//! envelope watched so that a diverging run stops with a status that says what and when.
+//!
+//! Each sample `k` holds the state at `t_k = k dt`, the reference, and the command applied over
+//! `[t_k, t_k + dt)`. The loop allocates nothing: samples go to a caller's closure.
+
+use crate::controller::{ControlOutput, Controller};
+use crate::error::{self, Error, Result};
+use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::observer::{TanhGains, TrackingDifferentiator};
+use crate::plant::Plant;
+use crate::scenario::Scenario;
+use crate::state::{Disturbance, Reference, State};
+use crate::{math, Real, Vec3};
+
+/// Limits beyond which a run counts as diverged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Envelope {
+    /// Largest tilt `acos(cos φ cos θ)` [rad].
+    pub max_tilt: Real,
+    /// Largest speed [m/s].
+    pub max_speed: Real,
+    /// Largest distance from the reference [m].
+    pub max_tracking_error: Real,
+    /// Longest uninterrupted actuator saturation [s].
+    pub max_saturation_time: Real,
+}
+
+impl Default for Envelope {
+    /// Tilt 80°, speed 50 m/s, tracking error 50 m, saturation 2 s.
+    fn default() -> Self {
+        Self {
+            max_tilt: 80.0 * math::PI / 180.0,
+            max_speed: 50.0,
+            max_tracking_error: 50.0,
+            max_saturation_time: 2.0,
+        }
+    }
+}
+
+impl Envelope {
+    fn validate(&self) -> Result<()> {
+        error::positive("max_tilt", self.max_tilt)?;
+        error::positive("max_speed", self.max_speed)?;
+        error::positive("max_tracking_error", self.max_tracking_error)?;
+        error::positive("max_saturation_time", self.max_saturation_time)?;
+        Ok(())
+    }
+}
+
+/// How to run a scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Control and integration period [s].
+    pub dt: Real,
+    /// Overrides the scenario's duration when set [s].
+    pub duration: Option<Real>,
+    /// Divergence limits.
+    pub envelope: Envelope,
+    /// Gains of the set-point smoother (used when the scenario is a set-point sequence).
+    pub setpoint_filter: TanhGains,
+    /// Settling band for the settling-time metric [m].
+    pub settling_band: Real,
+}
+
+impl Default for SimConfig {
+    /// 1 kHz, the scenario's duration, default envelope, a gentle set-point smoother (`R = 3`: rise time
+    /// ≈ 1.5 s), 2 cm settling band.
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            duration: None,
+            envelope: Envelope::default(),
+            setpoint_filter: TanhGains {
+                r: 3.0,
+                a1: 1.0,
+                a2: 1.0,
+                b1: 2.0,
+                b2: 2.0,
+            },
+            settling_band: 0.02,
+        }
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Divergence {
+    /// The state (or the command) stopped being finite.
+    NonFinite,
+    /// Tilt beyond [`Envelope::max_tilt`].
+    Tilt,
+    /// Speed beyond [`Envelope::max_speed`].
+    Speed,
+    /// Distance from the reference beyond [`Envelope::max_tracking_error`].
+    TrackingError,
+    /// Saturated for longer than [`Envelope::max_saturation_time`].
+    Saturation,
+}
+
+impl Divergence {
+    /// A short name (`"non-finite"`, `"tilt"`, `"speed"`, `"tracking-error"`, `"saturation"`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Divergence::NonFinite => "non-finite",
+            Divergence::Tilt => "tilt",
+            Divergence::Speed => "speed",
+            Divergence::TrackingError => "tracking-error",
+            Divergence::Saturation => "saturation",
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Status {
+    /// Ran the whole duration.
+    Completed,
+    /// Left the envelope at time `t` [s].
+    Diverged {
+        /// When.
+        t: Real,
+        /// What.
+        reason: Divergence,
+    },
+}
+
+/// One step of the closed loop, handed to the caller's closure.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time [s].
+    pub t: Real,
+    /// Measured state at `t`.
+    pub state: State,
+    /// The scenario's reference at `t` (raw set-points for set-point scenarios).
+    pub reference: Reference,
+    /// What the controller was given (the smoothed set-points, or `reference` itself).
+    pub controller_reference: Reference,
+    /// The controller's output, applied over `[t, t + dt)`.
+    pub output: ControlOutput,
+    /// The disturbance applied over the step.
+    pub disturbance: Disturbance,
+    /// Whether the actuators saturated during the step.
+    pub saturated: bool,
+}
+
+/// What a run returns besides its samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Summary {
+    /// How it ended.
+    pub status: Status,
+    /// Samples produced.
+    pub steps: usize,
+    /// Metrics over the samples produced.
+    pub metrics: Metrics,
+}
+
+/// Number of samples a run of `duration` at `dt` produces.
+pub fn step_count(duration: Real, dt: Real) -> usize {
+    // math note: the small slack keeps 80 / 1e-3 at 80 000 despite round-off.
+    let n = duration / dt - 1e-6;
+    let mut k = n as usize;
+    if (k as Real) < n {
+        k += 1;
+    }
+    k.max(1)
+}
+
+/// Runs `scenario` with `controller` on `plant`, calling `on_sample` once per step.
+///
+/// The plant is reset to the scenario's initial state and the controller reset; the plant must already
+/// carry the scenario's true parameters (see [`Scenario::plant_params`]).
+///
+/// # Errors
+/// [`Error`] for a non-positive or non-finite `dt` or duration, a bad envelope, or an invalid scenario. Once
+/// running, the loop cannot fail: divergence is a [`Status`].
+pub fn run<P, C, F>(
+    plant: &mut P,
+    controller: &mut C,
+    scenario: &Scenario,
+    config: &SimConfig,
+    mut on_sample: F,
+) -> Result<Summary>
+where
+    P: Plant + ?Sized,
+    C: Controller + ?Sized,
+    F: FnMut(&Sample),
+{
+    scenario.validate()?;
+    let dt = error::positive("dt", config.dt)?;
+    let duration = error::positive("duration", config.duration.unwrap_or(scenario.duration))?;
+    config.envelope.validate()?;
+    error::positive("settling_band", config.settling_band)?;
+    let mut smoother = SetpointSmoother::new(config.setpoint_filter)?;
+    if dt > duration {
+        return Err(Error::Inconsistent {
+            name: "dt",
+            rule: "dt must not exceed the duration",
+        });
+    }
+
+    plant.reset(&scenario.initial);
+    controller.reset();
+    let n = step_count(duration, dt);
+    let mut metrics = MetricsAccumulator::new(
+        (duration - scenario.steady_state_window).max(0.0),
+        config.settling_band,
+    );
+    let envelope = config.envelope;
+    let mut saturated_since: Option<Real> = None;
+    let mut status = Status::Completed;
+    let mut steps = 0;
+
+    for k in 0..n {
+        let t = k as Real * dt;
+        let state = plant.state();
+        let reference = scenario.trajectory.reference(t);
+        let controller_reference = if scenario.setpoint {
+            smoother.step(&reference, dt)
+        } else {
+            reference
+        };
+        let output = controller.update(t, &state, &controller_reference);
+        if !output.command.is_finite() {
+            status = Status::Diverged {
+                t,
+                reason: Divergence::NonFinite,
+            };
+            break;
+        }
+        let disturbance = scenario.disturbance.at(t);
+        let info = plant.step(&output.command, &disturbance, dt);
+        controller.set_saturated(info.saturated);
+
+        let error = state.position - reference.position;
+        let attitude_error = state.attitude - output.diagnostics.attitude_command;
+        let u = [
+            output.command.thrust,
+            output.command.torque.x,
+            output.command.torque.y,
+            output.command.torque.z,
+        ];
+        metrics.push(t, dt, &error, &attitude_error, &u, info.saturated);
+        let sample = Sample {
+            t,
+            state,
+            reference,
+            controller_reference,
+            output,
+            disturbance,
+            saturated: info.saturated,
+        };
+        on_sample(&sample);
+        steps += 1;
+
+        saturated_since = if info.saturated {
+            saturated_since.or(Some(t))
+        } else {
+            None
+        };
+        let next = plant.state();
+        let t_next = t + dt;
+        if let Some(reason) = check_envelope(
+            &envelope,
+            &next,
+            &scenario.trajectory.reference(t_next),
+            saturated_since,
+            t_next,
+        ) {
+            status = Status::Diverged { t: t_next, reason };
+            break;
+        }
+    }
+    Ok(Summary {
+        status,
+        steps,
+        metrics: metrics.finish(),
+    })
+}
+
+/// Set-points smoothed by the tanh tracking differentiator, position and yaw, giving the derivatives a
+/// tracking law needs.
+struct SetpointSmoother {
+    position: TrackingDifferentiator,
+    yaw: TrackingDifferentiator,
+}
+
+impl SetpointSmoother {
+    fn new(gains: TanhGains) -> Result<Self> {
+        Ok(Self {
+            position: TrackingDifferentiator::new(gains)?,
+            yaw: TrackingDifferentiator::new(gains)?,
+        })
+    }
+
+    fn step(&mut self, raw: &Reference, dt: Real) -> Reference {
+        let (position, velocity, acceleration) = self.position.step(&raw.position, dt);
+        let (yaw, yaw_rate, yaw_acceleration) = self.yaw.step(&Vec3::new(raw.yaw, 0.0, 0.0), dt);
+        Reference {
+            position,
+            velocity,
+            acceleration,
+            yaw: yaw.x,
+            yaw_rate: yaw_rate.x,
+            yaw_acceleration: yaw_acceleration.x,
+        }
+    }
+}
+
+fn check_envelope(
+    envelope: &Envelope,
+    state: &State,
+    reference: &Reference,
+    saturated_since: Option<Real>,
+    t: Real,
+) -> Option<Divergence> {
+    if !state.is_finite() {
+        return Some(Divergence::NonFinite);
+    }
+    let cos_tilt = math::cos(state.attitude.x) * math::cos(state.attitude.y);
+    if cos_tilt < math::cos(envelope.max_tilt) {
+        return Some(Divergence::Tilt);
+    }
+    if math::norm3(&state.velocity) > envelope.max_speed {
+        return Some(Divergence::Speed);
+    }
+    if math::norm3(&(state.position - reference.position)) > envelope.max_tracking_error {
+        return Some(Divergence::TrackingError);
+    }
+    match saturated_since {
+        Some(t0) if t - t0 > envelope.max_saturation_time => Some(Divergence::Saturation),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_count_is_robust_to_round_off() {
+        assert_eq!(step_count(80.0, 1e-3), 80_000);
+        assert_eq!(step_count(1.0, 0.3), 4);
+        assert_eq!(step_count(0.9, 0.3), 3);
+    }
+}

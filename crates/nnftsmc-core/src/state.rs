@@ -1,0 +1,139 @@
+//! The quantities that cross between plant, controller and simulation: measured state, command, reference,
+//! disturbance. Public arrays are in the orders given here: position `(x, y, z)` [m] in the world frame
+//! (z up), attitude `(φ, θ, ψ)` [rad] (ZYX Euler angles: roll, pitch, yaw).
+
+use crate::{Real, Vec3};
+
+/// What a controller measures.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct State {
+    /// Position `(x, y, z)` [m], world frame, z up.
+    pub position: Vec3,
+    /// Velocity `(ẋ, ẏ, ż)` [m/s], world frame.
+    pub velocity: Vec3,
+    /// Attitude `(φ, θ, ψ)` [rad], ZYX Euler angles.
+    pub attitude: Vec3,
+    /// Euler-angle rates `(φ̇, θ̇, ψ̇)` [rad/s] (not body rates: the seed's model is written in `η̇`).
+    pub attitude_rate: Vec3,
+}
+
+impl State {
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        [
+            self.position,
+            self.velocity,
+            self.attitude,
+            self.attitude_rate,
+        ]
+        .iter()
+        .all(|v| v.iter().all(|x| x.is_finite()))
+    }
+
+    /// Checks every component is finite.
+    ///
+    /// # Errors
+    /// [`crate::Error::NotFinite`] naming `position`, `velocity`, `attitude` or `attitude_rate`.
+    pub fn validate(&self) -> crate::Result<()> {
+        crate::error::finite3("position", &self.position)?;
+        crate::error::finite3("velocity", &self.velocity)?;
+        crate::error::finite3("attitude", &self.attitude)?;
+        crate::error::finite3("attitude_rate", &self.attitude_rate)
+    }
+}
+
+/// The command every controller sends: total thrust and body torques (the seed's `u, τφ, τθ, τψ`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Command {
+    /// Total thrust `U` [N] along the body z axis.
+    pub thrust: Real,
+    /// Torques `(τφ, τθ, τψ)` [N m].
+    pub torque: Vec3,
+}
+
+impl Command {
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.thrust.is_finite() && self.torque.iter().all(|x| x.is_finite())
+    }
+}
+
+/// The desired trajectory at one instant, with the derivatives a tracking law needs.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Reference {
+    /// Desired position `(x_d, y_d, z_d)` [m].
+    pub position: Vec3,
+    /// Its first derivative [m/s].
+    pub velocity: Vec3,
+    /// Its second derivative [m/s²].
+    pub acceleration: Vec3,
+    /// Desired yaw `ψ_d` [rad].
+    pub yaw: Real,
+    /// `ψ̇_d` [rad/s].
+    pub yaw_rate: Real,
+    /// `ψ̈_d` [rad/s²].
+    pub yaw_acceleration: Real,
+}
+
+impl Reference {
+    /// A set-point: position and yaw with zero derivatives.
+    pub fn hold(position: Vec3, yaw: Real) -> Self {
+        Self {
+            position,
+            yaw,
+            ..Self::default()
+        }
+    }
+
+    /// Checks every component is finite.
+    ///
+    /// # Errors
+    /// [`crate::Error::NotFinite`] naming the field.
+    pub fn validate(&self) -> crate::Result<()> {
+        crate::error::finite3("reference.position", &self.position)?;
+        crate::error::finite3("reference.velocity", &self.velocity)?;
+        crate::error::finite3("reference.acceleration", &self.acceleration)?;
+        crate::error::finite("reference.yaw", self.yaw)?;
+        crate::error::finite("reference.yaw_rate", self.yaw_rate)?;
+        crate::error::finite("reference.yaw_acceleration", self.yaw_acceleration)?;
+        Ok(())
+    }
+}
+
+/// How a [`Disturbance`] enters the plant (SPEC §3: sim 1 uses forces and torques, sims 2 and 3 accelerations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DisturbanceKind {
+    /// `linear` in N (world frame), `angular` in N m (about the body axes): the plant divides by its true
+    /// mass and inertia.
+    #[default]
+    Force,
+    /// `linear` in m/s², `angular` in rad/s², added to the accelerations directly.
+    Acceleration,
+}
+
+/// An external disturbance at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Disturbance {
+    /// Force or acceleration units, see [`DisturbanceKind`].
+    pub kind: DisturbanceKind,
+    /// On `(x, y, z)`.
+    pub linear: Vec3,
+    /// On `(φ, θ, ψ)`.
+    pub angular: Vec3,
+}
+
+impl Disturbance {
+    /// No disturbance.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// Checks every component is finite.
+    ///
+    /// # Errors
+    /// [`crate::Error::NotFinite`] naming `disturbance`.
+    pub fn validate(&self) -> crate::Result<()> {
+        crate::error::finite3("disturbance", &self.linear)?;
+        crate::error::finite3("disturbance", &self.angular)
+    }
+}
