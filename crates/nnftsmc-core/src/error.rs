@@ -41,6 +41,11 @@ pub enum Error {
         /// The rule it breaks.
         rule: &'static str,
     },
+    /// A name that is not known (a gain key, a controller or plant name): `name` says which kind of name.
+    Unknown {
+        /// The kind of name (`"gain"`, `"controller"`, `"plant"`).
+        name: &'static str,
+    },
     /// A fixed-capacity container would overflow (e.g. more trajectory segments than the core holds).
     Capacity {
         /// Parameter name.
@@ -59,7 +64,8 @@ impl Error {
             | Error::Negative { name, .. }
             | Error::OutOfRange { name, .. }
             | Error::Inconsistent { name, .. }
-            | Error::Capacity { name, .. } => name,
+            | Error::Capacity { name, .. }
+            | Error::Unknown { name } => name,
         }
     }
 }
@@ -74,7 +80,10 @@ impl fmt::Display for Error {
             }
             Error::OutOfRange { name, value, rule } => write!(f, "{name} = {value} breaks {rule}"),
             Error::Inconsistent { name, rule } => write!(f, "{name}: {rule}"),
-            Error::Capacity { name, max } => write!(f, "{name}: at most {max} entries"),
+            Error::Capacity { name, max } => {
+                write!(f, "{name}: wrong number of values (at most {max})")
+            }
+            Error::Unknown { name } => write!(f, "unknown {name}"),
         }
     }
 }

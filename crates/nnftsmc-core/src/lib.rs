@@ -31,6 +31,7 @@ pub type Vec3 = nalgebra::Vector3<Real>;
 pub mod cascade;
 pub mod controller;
 pub mod error;
+pub mod gains;
 pub mod math;
 pub mod metrics;
 pub mod mixer;
@@ -49,6 +50,7 @@ pub mod trajectory;
 
 pub use controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 pub use error::{Error, Result};
+pub use gains::Tunable;
 pub use params::{Preset, QuadrotorParams};
 pub use plant::{Plant, StepInfo};
 pub use state::{Command, Disturbance, DisturbanceKind, Reference, State};
