@@ -1,1 +1,635 @@
-//! Placeholder: filled in by its issue.
+//! The position → attitude cascade (seed eq. 7–10, with eq. 10's `φ_d` corrected as in SPEC §2.5), generic
+//! over the law that runs in each loop, so that NN-NFTSMC, its known-bound ablation and every baseline share
+//! one geometry.
+//!
+//! Each loop is written in the seed's form (eq. 8) `ẍ = F + G u + D + d`, per channel:
+//!
+//! - **position** `ξ = (x, y, z)`: `G = I`, `F = −Kft ∘ ξ̇ / m0` (drag with nominal values), and the input is
+//!   the virtual control `v = R(η) e3 U/m − g e3` (eq. 7);
+//! - **attitude** `η = (φ, θ, ψ)`: `G = J0⁻¹`, `F = J0⁻¹ (−η̇ × J0 η̇ − τ_c − τ_a)` with nominal `J0` and
+//!   `τ_a = Kfa ∘ η̇ ∘ |η̇| + K_lin ∘ η̇` (friction against motion, as the plant). The gyroscopic torque `τ_c`
+//!   is dropped (recorded): it needs the rotor speeds, which the controller does not measure; it is
+//!   `O(Jr Ω_r η̇)`, small near hover, and part of what the observer estimates.
+//!
+//! A [`LoopLaw`] returns the input acceleration `G u` it asks for. From the position loop's `v` the cascade
+//! computes (eq. 9–10, corrected)
+//!
+//! ```text
+//! U   = m0 √(vx² + vy² + (vz + g)²)
+//! θ_d = atan( (vx cψ_d + vy sψ_d) / (vz + g) )
+//! φ_d = asin( (vx sψ_d − vy cψ_d) / √(vx² + vy² + (vz + g)²) )
+//! ```
+//!
+//! after keeping `vz + g ≥ min_lift · g` and limiting the tilt of the thrust vector to `max_tilt` (the
+//! horizontal part of `v` is scaled down). `φ_d, θ_d` pass through the tanh tracking differentiator
+//! ([`TrackingDifferentiator`], its own gains), whose outputs `(z1, z2, ż2)` are the attitude loop's
+//! reference, rate and acceleration; `ψ_d, ψ̇_d, ψ̈_d` come from the reference. The yaw error is wrapped to
+//! `(−π, π]`. The attitude loop's `G u` gives the torque `τ = J0 ∘ (G u)`.
+//!
+//! Observers inside the laws are told the input actually realised over the step just ended
+//! ([`LoopInput::applied_input`]): for the position loop that is eq. 7 evaluated at the *measured* attitude
+//! with the thrust sent, `R(η) e3 U/m0 − g e3` (so that the attitude loop's lag and the limits above are not
+//! mistaken for a disturbance); for the attitude loop, the last `G u`.
+//!
+//! Time: `dt` is the difference of successive [`Controller::update`] times; the first call after
+//! construction or reset integrates nothing.
+
+use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
+use crate::error::{self, Error, Result};
+use crate::gains::{self, Tunable};
+use crate::observer::{TanhGains, TrackingDifferentiator};
+use crate::params::QuadrotorParams;
+use crate::state::{Command, Reference, State};
+use crate::{math, Real, Vec3};
+
+/// What a loop law sees at one instant, per channel (in the loop's axis order).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LoopInput {
+    /// Tracking error `e = x − x_d`.
+    pub error: Vec3,
+    /// Error rate `ė = ẋ − ẋ_d`.
+    pub error_rate: Vec3,
+    /// Measured rate `ẋ`.
+    pub rate: Vec3,
+    /// Reference acceleration `ẍ_d`.
+    pub reference_acceleration: Vec3,
+    /// The nominal model's drift `F` (eq. 9).
+    pub model_acceleration: Vec3,
+    /// The input acceleration `G u` realised over the step just ended (zero on the first call).
+    pub applied_input: Vec3,
+}
+
+/// A three-channel law for one loop of the cascade (position or attitude), in the form `ẍ = F + G u + …`.
+///
+/// `step` returns the loop's [`LoopDiagnostics`], whose `output` is the input acceleration `G u` the law asks
+/// for (so the commanded total acceleration is `F + G u`); the cascade turns it into thrust and attitude or
+/// into torque. Laws that have no such term leave a diagnostic field zero.
+pub trait LoopLaw {
+    /// One step; `dt` [s] is the time since the previous step (0 on the first call).
+    fn step(&mut self, input: &LoopInput, dt: Real) -> LoopDiagnostics;
+    /// Forgets every internal state.
+    fn reset(&mut self);
+    /// Told whether the actuators saturated on the last plant step.
+    fn set_saturated(&mut self, _saturated: bool) {}
+}
+
+/// The cascade's own gains: the geometry's limits and the attitude-command differentiator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CascadeGains {
+    /// Largest tilt of the commanded thrust vector [rad], in `(0, π/2)`.
+    pub max_tilt: Real,
+    /// Floor on `vz + g` as a fraction of `g`, in `(0, 1]` (keeps the thrust up and eq. 10 defined).
+    pub min_lift: Real,
+    /// Tanh tracking differentiator giving `φ̇_d, φ̈_d, θ̇_d, θ̈_d` from the commanded angles.
+    pub attitude_filter: TanhGains,
+}
+
+impl Default for CascadeGains {
+    /// Tilt 35°, lift floor 0.2 g, differentiator `R = 60, a1 = a2 = 1, b1 = 2, b2 = 2` (bandwidth ≈ 85
+    /// rad/s, damping ≈ 0.7).
+    fn default() -> Self {
+        Self {
+            max_tilt: 35.0 * math::PI / 180.0,
+            min_lift: 0.2,
+            attitude_filter: TanhGains {
+                r: 60.0,
+                ..TanhGains::default()
+            },
+        }
+    }
+}
+
+impl CascadeGains {
+    /// Checks the limits and the filter.
+    ///
+    /// # Errors
+    /// [`Error`] naming `max_tilt` (outside `(0, π/2)`), `min_lift` (outside `(0, 1]`), or a filter gain
+    /// (`r`, `a1`, `a2`, `b1`, `b2`).
+    pub fn validate(&self) -> Result<()> {
+        error::finite("max_tilt", self.max_tilt)?;
+        if !(self.max_tilt > 0.0 && self.max_tilt < math::PI / 2.0) {
+            return Err(Error::OutOfRange {
+                name: "max_tilt",
+                value: self.max_tilt,
+                rule: "0 < max_tilt < pi/2",
+            });
+        }
+        error::finite("min_lift", self.min_lift)?;
+        if !(self.min_lift > 0.0 && self.min_lift <= 1.0) {
+            return Err(Error::OutOfRange {
+                name: "min_lift",
+                value: self.min_lift,
+                rule: "0 < min_lift <= 1",
+            });
+        }
+        self.attitude_filter.validate()
+    }
+}
+
+impl Tunable for CascadeGains {
+    fn keys(&self) -> &'static [&'static str] {
+        &CASCADE_KEYS
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        match key {
+            "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
+            "min_lift" => gains::set_scalar(&mut self.min_lift, "min_lift", value),
+            _ => match key.strip_prefix("attitude_filter.") {
+                Some(k) => self.attitude_filter.set(k, value),
+                None => Err(gains::unknown()),
+            },
+        }
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        match key {
+            "max_tilt" => gains::get_scalar(self.max_tilt, out),
+            "min_lift" => gains::get_scalar(self.min_lift, out),
+            _ => self
+                .attitude_filter
+                .get(key.strip_prefix("attitude_filter.")?, out),
+        }
+    }
+}
+
+/// The keys of [`CascadeGains`].
+pub const CASCADE_KEYS: [&str; 7] = [
+    "max_tilt",
+    "min_lift",
+    "attitude_filter.r",
+    "attitude_filter.a1",
+    "attitude_filter.a2",
+    "attitude_filter.b1",
+    "attitude_filter.b2",
+];
+
+/// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
+/// and `$all` (`position.` and `attitude.` before each per-loop key, then [`CASCADE_KEYS`]).
+macro_rules! gain_keys {
+    ($loop:ident, $all:ident, [$($k:literal),* $(,)?]) => {
+        /// The per-loop gain keys.
+        pub const $loop: &[&str] = &[$($k),*];
+        /// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
+        pub const $all: &[&str] = &[
+            $(concat!("position.", $k),)*
+            $(concat!("attitude.", $k),)*
+            $crate::cascade::CASCADE_KEYS[0],
+            $crate::cascade::CASCADE_KEYS[1],
+            $crate::cascade::CASCADE_KEYS[2],
+            $crate::cascade::CASCADE_KEYS[3],
+            $crate::cascade::CASCADE_KEYS[4],
+            $crate::cascade::CASCADE_KEYS[5],
+            $crate::cascade::CASCADE_KEYS[6],
+        ];
+    };
+}
+pub(crate) use gain_keys;
+
+/// Sets `key` in a cascade's gains: `position.…` and `attitude.…` go to the loops, the rest to `cascade`.
+///
+/// # Errors
+/// As [`Tunable::set`].
+pub(crate) fn set_cascade_key(
+    key: &str,
+    value: &[Real],
+    position: &mut impl Tunable,
+    attitude: &mut impl Tunable,
+    cascade: &mut CascadeGains,
+) -> Result<()> {
+    if let Some(k) = key.strip_prefix("position.") {
+        position.set(k, value)
+    } else if let Some(k) = key.strip_prefix("attitude.") {
+        attitude.set(k, value)
+    } else {
+        cascade.set(key, value)
+    }
+}
+
+/// Reads `key` of a cascade's gains (see [`set_cascade_key`]).
+pub(crate) fn get_cascade_key(
+    key: &str,
+    out: &mut [Real; 3],
+    position: &impl Tunable,
+    attitude: &impl Tunable,
+    cascade: &CascadeGains,
+) -> Option<usize> {
+    if let Some(k) = key.strip_prefix("position.") {
+        position.get(k, out)
+    } else if let Some(k) = key.strip_prefix("attitude.") {
+        attitude.get(k, out)
+    } else {
+        cascade.get(key, out)
+    }
+}
+
+/// The tanh law's gains by key (`r`, `a1`, `a2`, `b1`, `b2`), for observers and differentiators alike.
+impl Tunable for TanhGains {
+    fn keys(&self) -> &'static [&'static str] {
+        &["r", "a1", "a2", "b1", "b2"]
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        match key {
+            "r" => gains::set_scalar(&mut self.r, "r", value),
+            "a1" => gains::set_scalar(&mut self.a1, "a1", value),
+            "a2" => gains::set_scalar(&mut self.a2, "a2", value),
+            "b1" => gains::set_scalar(&mut self.b1, "b1", value),
+            "b2" => gains::set_scalar(&mut self.b2, "b2", value),
+            _ => Err(gains::unknown()),
+        }
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        let v = match key {
+            "r" => self.r,
+            "a1" => self.a1,
+            "a2" => self.a2,
+            "b1" => self.b1,
+            "b2" => self.b2,
+            _ => return None,
+        };
+        gains::get_scalar(v, out)
+    }
+}
+
+/// The nominal model the cascade inverts (eq. 9 with `m0, J0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NominalModel {
+    mass: Real,
+    inertia: Vec3,
+    /// `Kft / m0` [1/s].
+    drag_per_mass: Vec3,
+    angular_drag_quadratic: Vec3,
+    angular_drag_linear: Vec3,
+    inv_inertia: Vec3,
+    gravity: Real,
+}
+
+impl NominalModel {
+    fn new(p: &QuadrotorParams) -> Result<Self> {
+        p.validate()?;
+        Ok(Self {
+            mass: p.mass,
+            inertia: p.inertia,
+            drag_per_mass: p.translational_drag / p.mass,
+            angular_drag_quadratic: p.angular_drag_quadratic,
+            angular_drag_linear: p.angular_drag_linear,
+            inv_inertia: p.inertia.map(|v| 1.0 / v),
+            gravity: p.gravity,
+        })
+    }
+
+    /// Position loop's `F = −Kft ∘ ξ̇ / m0`.
+    #[inline]
+    fn position_drift(&self, velocity: &Vec3) -> Vec3 {
+        -self.drag_per_mass.component_mul(velocity)
+    }
+
+    /// Attitude loop's `F = J0⁻¹ (−η̇ × J0 η̇ − τ_a)`.
+    #[inline]
+    fn attitude_drift(&self, rate: &Vec3) -> Vec3 {
+        let gyro = -rate.cross(&self.inertia.component_mul(rate));
+        let friction = self
+            .angular_drag_quadratic
+            .component_mul(&rate.component_mul(&rate.abs()))
+            + self.angular_drag_linear.component_mul(rate);
+        (gyro - friction).component_mul(&self.inv_inertia)
+    }
+}
+
+/// A position → attitude cascade with law `P` in the position loop and `A` in the attitude loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cascade<P, A> {
+    name: &'static str,
+    position: P,
+    attitude: A,
+    gains: CascadeGains,
+    model: NominalModel,
+    tan_max_tilt: Real,
+    filter: TrackingDifferentiator,
+    last_time: Option<Real>,
+    last_thrust: Real,
+    applied_attitude: Vec3,
+}
+
+impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
+    /// A cascade called `name` flying the `nominal` model with the given loop laws.
+    ///
+    /// # Errors
+    /// [`Error`] from [`QuadrotorParams::validate`] or [`CascadeGains::validate`].
+    pub fn from_laws(
+        name: &'static str,
+        nominal: &QuadrotorParams,
+        gains: &CascadeGains,
+        position: P,
+        attitude: A,
+    ) -> Result<Self> {
+        gains.validate()?;
+        let model = NominalModel::new(nominal)?;
+        Ok(Self {
+            name,
+            position,
+            attitude,
+            gains: *gains,
+            model,
+            tan_max_tilt: math::tan(gains.max_tilt),
+            filter: TrackingDifferentiator::new(gains.attitude_filter)?,
+            last_time: None,
+            last_thrust: 0.0,
+            applied_attitude: Vec3::zeros(),
+        })
+    }
+
+    /// The position loop's law.
+    pub fn position_law(&self) -> &P {
+        &self.position
+    }
+
+    /// The attitude loop's law.
+    pub fn attitude_law(&self) -> &A {
+        &self.attitude
+    }
+
+    /// The cascade's own gains.
+    pub fn cascade_gains(&self) -> &CascadeGains {
+        &self.gains
+    }
+
+    /// Limits `v` (floor on `vz + g`, tilt) and returns it with the thrust and `(φ_d, θ_d)` of eq. 9–10.
+    #[inline]
+    fn thrust_and_attitude(
+        &self,
+        v: &Vec3,
+        sin_yaw: Real,
+        cos_yaw: Real,
+    ) -> (Vec3, Real, Real, Real) {
+        let g = self.model.gravity;
+        let lift = (v.z + g).max(self.gains.min_lift * g);
+        let (mut vx, mut vy) = (v.x, v.y);
+        let horizontal = math::sqrt(vx * vx + vy * vy);
+        let max_horizontal = lift * self.tan_max_tilt;
+        if horizontal > max_horizontal {
+            let scale = max_horizontal / horizontal;
+            vx *= scale;
+            vy *= scale;
+        }
+        let norm = math::sqrt(vx * vx + vy * vy + lift * lift);
+        let theta = math::atan((vx * cos_yaw + vy * sin_yaw) / lift);
+        let phi = math::asin((vx * sin_yaw - vy * cos_yaw) / norm);
+        (
+            Vec3::new(vx, vy, lift - g),
+            self.model.mass * norm,
+            phi,
+            theta,
+        )
+    }
+
+    /// Eq. 7 at the measured attitude with thrust `thrust` and nominal mass: `R(η) e3 U/m0 − g e3`.
+    #[inline]
+    fn realised_virtual_control(&self, attitude: &Vec3, thrust: Real) -> Vec3 {
+        let (sf, cf) = (math::sin(attitude.x), math::cos(attitude.x));
+        let (st, ct) = (math::sin(attitude.y), math::cos(attitude.y));
+        let (sp, cp) = (math::sin(attitude.z), math::cos(attitude.z));
+        let a = thrust / self.model.mass;
+        Vec3::new(
+            (cf * st * cp + sf * sp) * a,
+            (cf * st * sp - sf * cp) * a,
+            cf * ct * a - self.model.gravity,
+        )
+    }
+}
+
+impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn update(&mut self, t: Real, state: &State, reference: &Reference) -> ControlOutput {
+        let dt = match self.last_time {
+            Some(t0) if t > t0 => t - t0,
+            _ => 0.0,
+        };
+        self.last_time = Some(t);
+
+        // Position loop (G = I): its input is the virtual control v of eq. 7.
+        let applied_position = if dt > 0.0 {
+            self.realised_virtual_control(&state.attitude, self.last_thrust)
+        } else {
+            Vec3::zeros()
+        };
+        let position_input = LoopInput {
+            error: state.position - reference.position,
+            error_rate: state.velocity - reference.velocity,
+            rate: state.velocity,
+            reference_acceleration: reference.acceleration,
+            model_acceleration: self.model.position_drift(&state.velocity),
+            applied_input: applied_position,
+        };
+        let position = self.position.step(&position_input, dt);
+        let (sin_yaw, cos_yaw) = (math::sin(reference.yaw), math::cos(reference.yaw));
+        let (v, thrust, phi_d, theta_d) =
+            self.thrust_and_attitude(&position.output, sin_yaw, cos_yaw);
+        self.last_thrust = thrust;
+
+        // Attitude loop (G = J0⁻¹) on the filtered commanded angles and the reference yaw.
+        let (angle, rate, acceleration) = self.filter.step(&Vec3::new(phi_d, theta_d, 0.0), dt);
+        let desired = Vec3::new(angle.x, angle.y, reference.yaw);
+        let desired_rate = Vec3::new(rate.x, rate.y, reference.yaw_rate);
+        let desired_acceleration =
+            Vec3::new(acceleration.x, acceleration.y, reference.yaw_acceleration);
+        let mut error = state.attitude - desired;
+        if math::abs(error.z) > math::PI {
+            error.z = math::wrap_angle(error.z);
+        }
+        let attitude_input = LoopInput {
+            error,
+            error_rate: state.attitude_rate - desired_rate,
+            rate: state.attitude_rate,
+            reference_acceleration: desired_acceleration,
+            model_acceleration: self.model.attitude_drift(&state.attitude_rate),
+            applied_input: self.applied_attitude,
+        };
+        let attitude = self.attitude.step(&attitude_input, dt);
+        self.applied_attitude = attitude.output;
+
+        ControlOutput {
+            command: Command {
+                thrust,
+                torque: self.model.inertia.component_mul(&attitude.output),
+            },
+            diagnostics: Diagnostics {
+                position,
+                attitude,
+                attitude_command: Vec3::new(phi_d, theta_d, reference.yaw),
+                virtual_control: v,
+            },
+        }
+    }
+
+    fn reset(&mut self) {
+        self.position.reset();
+        self.attitude.reset();
+        self.filter.reset();
+        self.last_time = None;
+        self.last_thrust = 0.0;
+        self.applied_attitude = Vec3::zeros();
+    }
+
+    fn set_saturated(&mut self, saturated: bool) {
+        self.position.set_saturated(saturated);
+        self.attitude.set_saturated(saturated);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A law that asks for a fixed input acceleration and records what it was given.
+    struct Fixed {
+        output: Vec3,
+        last: LoopInput,
+        steps: usize,
+    }
+
+    impl Fixed {
+        fn new(output: Vec3) -> Self {
+            Self {
+                output,
+                last: LoopInput::default(),
+                steps: 0,
+            }
+        }
+    }
+
+    impl LoopLaw for Fixed {
+        fn step(&mut self, input: &LoopInput, _dt: Real) -> LoopDiagnostics {
+            self.last = *input;
+            self.steps += 1;
+            LoopDiagnostics {
+                output: self.output,
+                ..LoopDiagnostics::default()
+            }
+        }
+        fn reset(&mut self) {
+            self.steps = 0;
+        }
+    }
+
+    fn tol() -> Real {
+        if cfg!(feature = "f32") {
+            1e-4
+        } else {
+            1e-10
+        }
+    }
+
+    fn cascade(v: Vec3, tau_acc: Vec3) -> Cascade<Fixed, Fixed> {
+        Cascade::from_laws(
+            "test",
+            &QuadrotorParams::default(),
+            &CascadeGains::default(),
+            Fixed::new(v),
+            Fixed::new(tau_acc),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn thrust_and_angles_realise_the_virtual_control() {
+        let v = Vec3::new(0.8, -1.1, 0.4);
+        let mut c = cascade(v, Vec3::new(1.0, 2.0, 3.0));
+        let p = QuadrotorParams::default();
+        let reference = Reference::hold(Vec3::zeros(), 0.7);
+        let out = c.update(0.0, &State::default(), &reference);
+        let att = out.diagnostics.attitude_command;
+        // eq. 7 at the commanded attitude gives v back: eq. 10 (corrected) inverts it exactly
+        let realised = c.realised_virtual_control(&att, out.command.thrust);
+        assert!((realised - v).amax() < tol(), "{realised:?} vs {v:?}");
+        assert!((out.diagnostics.virtual_control - v).amax() < tol());
+        assert!((att.z - 0.7).abs() < tol());
+        // attitude loop: τ = J0 ∘ (G u)
+        let tau = p.inertia.component_mul(&Vec3::new(1.0, 2.0, 3.0));
+        assert!((out.command.torque - tau).amax() < tol());
+    }
+
+    #[test]
+    fn tilt_and_lift_are_limited() {
+        let g = QuadrotorParams::default().gravity;
+        let mut c = cascade(Vec3::new(30.0, 0.0, -2.0 * g), Vec3::zeros());
+        let out = c.update(0.0, &State::default(), &Reference::default());
+        let v = out.diagnostics.virtual_control;
+        let lift = v.z + g;
+        assert!((lift - 0.2 * g).abs() < tol());
+        let tilt = math::atan(math::sqrt(v.x * v.x + v.y * v.y) / lift);
+        assert!((tilt - c.cascade_gains().max_tilt).abs() < tol());
+        assert!((out.diagnostics.attitude_command.y - c.cascade_gains().max_tilt).abs() < tol());
+    }
+
+    #[test]
+    fn loops_see_errors_models_and_elapsed_time() {
+        let mut c = cascade(Vec3::zeros(), Vec3::zeros());
+        let state = State {
+            position: Vec3::new(1.0, 2.0, 3.0),
+            velocity: Vec3::new(0.5, 0.0, -0.5),
+            attitude: Vec3::new(0.0, 0.0, 3.0),
+            attitude_rate: Vec3::new(1.0, -2.0, 0.5),
+        };
+        let reference = Reference {
+            position: Vec3::new(1.0, 1.0, 1.0),
+            yaw: -3.0,
+            ..Reference::default()
+        };
+        c.update(0.0, &state, &reference);
+        let pos = c.position_law().last;
+        assert_eq!(pos.error, Vec3::new(0.0, 1.0, 2.0));
+        assert_eq!(pos.applied_input, Vec3::zeros());
+        let p = QuadrotorParams::default();
+        assert!((pos.model_acceleration.x + p.translational_drag.x * 0.5 / p.mass).abs() < tol());
+        // yaw error 3 − (−3) = 6 rad wraps to 6 − 2π
+        let att = c.attitude_law().last;
+        assert!((att.error.z - (6.0 - 2.0 * math::PI)).abs() < tol());
+        // attitude drift: (Iy − Iz) θ̇ψ̇ / Ix − Kfa φ̇|φ̇| / Ix on roll
+        let roll =
+            ((p.inertia.y - p.inertia.z) * (-2.0) * 0.5 - p.angular_drag_quadratic.x) / p.inertia.x;
+        assert!((att.model_acceleration.x - roll).abs() < tol() * 1e3);
+        // the second call sees the thrust sent by the first, realised at the measured attitude
+        c.update(0.01, &state, &reference);
+        assert!(c.position_law().last.applied_input.z.abs() < tol() * 1e3);
+        assert_eq!(c.position_law().steps, 2);
+        c.reset();
+        assert_eq!(c.position_law().steps, 0);
+    }
+
+    #[test]
+    fn bad_cascade_gains_are_named() {
+        let mk = |g: CascadeGains| {
+            Cascade::from_laws(
+                "test",
+                &QuadrotorParams::default(),
+                &g,
+                Fixed::new(Vec3::zeros()),
+                Fixed::new(Vec3::zeros()),
+            )
+            .map(|_| ())
+            .unwrap_err()
+            .parameter()
+        };
+        let d = CascadeGains::default();
+        assert_eq!(mk(CascadeGains { max_tilt: 2.0, ..d }), "max_tilt");
+        assert_eq!(mk(CascadeGains { min_lift: 0.0, ..d }), "min_lift");
+        let mut f = d;
+        f.attitude_filter.b1 = -1.0;
+        assert_eq!(mk(f), "b1");
+        let mut g = d;
+        g.set("attitude_filter.r", &[80.0]).unwrap();
+        let mut out = [0.0; 3];
+        assert_eq!(g.get("attitude_filter.r", &mut out), Some(1));
+        assert_eq!(out[0], 80.0);
+        assert_eq!(g.set("attitude_filter.q", &[1.0]), Err(gains::unknown()));
+        for k in g.keys() {
+            assert!(g.get(k, &mut out).is_some(), "{k}");
+        }
+    }
+}

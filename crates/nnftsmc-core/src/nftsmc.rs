@@ -1,1 +1,263 @@
-//! Placeholder: filled in by its issue.
+//! Known-bound NFTSMC (seed eq. 21, SPEC §2.2): the paper's ablation, with a fixed switching gain `K2` that
+//! must exceed the bound of the lumped uncertainty.
+//!
+//! Per loop, in the form `ẍ = F + G u + D + d` (eq. 8), on the surface of [`crate::surface`] (eq. 15):
+//!
+//! ```text
+//! u = −G⁻¹ [ F − ẍ_d + (βγ2)⁻¹ (1 + αγ1|e|^(γ1−1)) sig^(2−γ2)(ė) + K1 s + K2 sign(s) ]
+//! ⇒ ṡ = βγ2 |ė|^(γ2−1) ( D + d − K1 s − K2 sign(s) ),   K2 ≥ bound(D + d) + δ
+//! ```
+//!
+//! The sign of `ẍ_d` is eq. 21's (eq. 18's is a typo). [`NftsmcLaw`] is the [`LoopLaw`]; [`Nftsmc`] is the
+//! cascade with it in both loops (controller name `"nftsmc"`).
+
+use crate::cascade::{
+    gain_keys, get_cascade_key, set_cascade_key, Cascade, CascadeGains, LoopInput, LoopLaw,
+};
+use crate::controller::LoopDiagnostics;
+use crate::error::{self, Result};
+use crate::gains::{self, Tunable};
+use crate::observer::TanhGains;
+use crate::params::QuadrotorParams;
+use crate::surface::{self, Surface, SurfaceGains};
+use crate::{Real, Vec3};
+
+/// Gains of one known-bound NFTSMC loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NftsmcLoopGains {
+    /// The surface (eq. 15).
+    pub surface: SurfaceGains,
+    /// `K1 > 0` per channel [1/s²]: acceleration per unit of `s` (which has the loop's unit).
+    pub k1: Vec3,
+    /// `K2 ≥ 0` per channel [loop unit / s²]: the assumed bound of the lumped uncertainty `D + d`.
+    pub k2: Vec3,
+    /// Boundary layer `ε` per channel (`tanh(s/ε)` in place of `sign(s)`; 0 = `sign`, the paper's).
+    pub boundary_layer: Vec3,
+}
+
+impl NftsmcLoopGains {
+    /// Checks every gain once.
+    ///
+    /// # Errors
+    /// [`crate::Error`] naming `gamma2`, `gamma1`, `alpha`, `beta` (see [`SurfaceGains::validate`]), `k1`
+    /// (not positive), `k2` or `boundary_layer` (negative), or any of them not finite.
+    pub fn validate(&self) -> Result<()> {
+        self.surface.validate()?;
+        error::positive3("k1", &self.k1)?;
+        error::non_negative3("k2", &self.k2)?;
+        error::non_negative3("boundary_layer", &self.boundary_layer)
+    }
+}
+
+gain_keys!(
+    NFTSMC_LOOP_KEYS,
+    NFTSMC_KEYS,
+    [
+        "alpha",
+        "beta",
+        "gamma1",
+        "gamma2",
+        "k1",
+        "k2",
+        "boundary_layer"
+    ]
+);
+
+impl Tunable for NftsmcLoopGains {
+    fn keys(&self) -> &'static [&'static str] {
+        NFTSMC_LOOP_KEYS
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        match key {
+            "k1" => gains::set_vec3(&mut self.k1, "k1", value),
+            "k2" => gains::set_vec3(&mut self.k2, "k2", value),
+            "boundary_layer" => gains::set_vec3(&mut self.boundary_layer, "boundary_layer", value),
+            _ => self.surface.set(key, value),
+        }
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        match key {
+            "k1" => gains::get_vec3(&self.k1, out),
+            "k2" => gains::get_vec3(&self.k2, out),
+            "boundary_layer" => gains::get_vec3(&self.boundary_layer, out),
+            _ => self.surface.get(key, out),
+        }
+    }
+}
+
+/// The known-bound NFTSMC law of one loop (eq. 21). Stateless apart from its gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NftsmcLaw {
+    surface: Surface,
+    k1: Vec3,
+    k2: Vec3,
+    boundary_layer: Vec3,
+}
+
+impl NftsmcLaw {
+    /// A law with validated gains.
+    ///
+    /// # Errors
+    /// See [`NftsmcLoopGains::validate`].
+    pub fn new(gains: &NftsmcLoopGains) -> Result<Self> {
+        gains.validate()?;
+        Ok(Self {
+            surface: Surface::new(gains.surface)?,
+            k1: gains.k1,
+            k2: gains.k2,
+            boundary_layer: gains.boundary_layer,
+        })
+    }
+
+    /// The surface.
+    pub fn surface(&self) -> &Surface {
+        &self.surface
+    }
+}
+
+impl LoopLaw for NftsmcLaw {
+    fn step(&mut self, input: &LoopInput, _dt: Real) -> LoopDiagnostics {
+        let terms = self.surface.evaluate(&input.error, &input.error_rate);
+        let equivalent =
+            -(input.model_acceleration - input.reference_acceleration + terms.equivalent);
+        let switching = -(self.k1.component_mul(&terms.s)
+            + self
+                .k2
+                .component_mul(&surface::switching(&terms.s, &self.boundary_layer)));
+        LoopDiagnostics {
+            error: input.error,
+            s: terms.s,
+            equivalent,
+            switching,
+            nn_estimate: Vec3::zeros(),
+            observer_estimate: Vec3::zeros(),
+            eta_hat: self.k2,
+            output: equivalent + switching,
+        }
+    }
+
+    fn reset(&mut self) {}
+}
+
+/// Gains of the known-bound NFTSMC cascade.
+///
+/// The seed's Table 1 (its gains) is lost in the source; the defaults are our tuning on the seed's sims 1–3
+/// on the "paper" plant (see `docs/REPRODUCTION.md`), with `K2` set above the disturbance bound of those
+/// scenarios (0.5 on every acceleration, plus the ±15 % model error).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NftsmcGains {
+    /// Position loop, channels `(x, y, z)`, units m.
+    pub position: NftsmcLoopGains,
+    /// Attitude loop, channels `(φ, θ, ψ)`, units rad.
+    pub attitude: NftsmcLoopGains,
+    /// Largest commanded tilt [rad] (see [`CascadeGains::max_tilt`]).
+    pub max_tilt: Real,
+    /// Floor on `vz + g` as a fraction of `g` (see [`CascadeGains::min_lift`]).
+    pub min_lift: Real,
+    /// Tracking differentiator on the commanded angles.
+    pub attitude_filter: TanhGains,
+}
+
+impl Default for NftsmcGains {
+    fn default() -> Self {
+        let cascade = CascadeGains::default();
+        Self {
+            position: NftsmcLoopGains {
+                surface: SurfaceGains {
+                    alpha: Vec3::repeat(1.0),
+                    beta: Vec3::repeat(0.5),
+                    ..SurfaceGains::default()
+                },
+                k1: Vec3::repeat(4.0),
+                k2: Vec3::repeat(1.0),
+                boundary_layer: Vec3::zeros(),
+            },
+            attitude: NftsmcLoopGains {
+                surface: SurfaceGains {
+                    alpha: Vec3::repeat(1.0),
+                    beta: Vec3::repeat(0.05),
+                    ..SurfaceGains::default()
+                },
+                k1: Vec3::repeat(20.0),
+                k2: Vec3::repeat(2.0),
+                boundary_layer: Vec3::zeros(),
+            },
+            max_tilt: cascade.max_tilt,
+            min_lift: cascade.min_lift,
+            attitude_filter: cascade.attitude_filter,
+        }
+    }
+}
+
+impl NftsmcGains {
+    /// The cascade's part.
+    pub fn cascade(&self) -> CascadeGains {
+        CascadeGains {
+            max_tilt: self.max_tilt,
+            min_lift: self.min_lift,
+            attitude_filter: self.attitude_filter,
+        }
+    }
+
+    /// Sets the cascade's part.
+    pub fn set_cascade(&mut self, cascade: &CascadeGains) {
+        self.max_tilt = cascade.max_tilt;
+        self.min_lift = cascade.min_lift;
+        self.attitude_filter = cascade.attitude_filter;
+    }
+
+    /// Checks every gain once.
+    ///
+    /// # Errors
+    /// See [`NftsmcLoopGains::validate`] and [`CascadeGains::validate`].
+    pub fn validate(&self) -> Result<()> {
+        self.position.validate()?;
+        self.attitude.validate()?;
+        self.cascade().validate()
+    }
+}
+
+impl Tunable for NftsmcGains {
+    fn keys(&self) -> &'static [&'static str] {
+        NFTSMC_KEYS
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        let mut cascade = self.cascade();
+        set_cascade_key(
+            key,
+            value,
+            &mut self.position,
+            &mut self.attitude,
+            &mut cascade,
+        )?;
+        self.set_cascade(&cascade);
+        Ok(())
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade())
+    }
+}
+
+/// The known-bound NFTSMC cascade (controller name `"nftsmc"`).
+pub type Nftsmc = Cascade<NftsmcLaw, NftsmcLaw>;
+
+impl Cascade<NftsmcLaw, NftsmcLaw> {
+    /// The known-bound NFTSMC cascade for the `nominal` model.
+    ///
+    /// # Errors
+    /// [`crate::Error`] naming the first invalid gain (see [`NftsmcGains::validate`]) or nominal parameter.
+    pub fn new(nominal: &QuadrotorParams, gains: &NftsmcGains) -> Result<Self> {
+        gains.validate()?;
+        Cascade::from_laws(
+            "nftsmc",
+            nominal,
+            &gains.cascade(),
+            NftsmcLaw::new(&gains.position)?,
+            NftsmcLaw::new(&gains.attitude)?,
+        )
+    }
+}

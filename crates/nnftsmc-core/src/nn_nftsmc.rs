@@ -1,1 +1,413 @@
-//! Placeholder: filled in by its issue.
+//! NN-NFTSMC (seed eq. 35, SPEC §2.3): the NFTSMC law of eq. 21 with the lumped uncertainty estimated by an
+//! RBF network (eq. 29–33) and the TANH-NTD observer (eq. 28), and the switching gain `K2` replaced by the
+//! adaptive `η̂` (eq. 36), as the seed's Remark 3 and eq. 44 require:
+//!
+//! ```text
+//! u = −G⁻¹ [ F + D̂ + d̂ − ẍ_d + (βγ2)⁻¹ (1 + αγ1|e|^(γ1−1)) sig^(2−γ2)(ė) + K1 s + η̂ sign(s) ]
+//! ⇒ ṡ = βγ2 |ė|^(γ2−1) ( D − D̂ + d − d̂ − K1 s − η̂ sign(s) )                       (eq. 44)
+//! ```
+//!
+//! Per step the law: evaluates the surface; advances the observer with the measured rate and the model
+//! acceleration realised over the step just ended, `F + G u + D̂` (so `d̂` estimates what the model and the
+//! network miss); evaluates the network's basis at `[e, ė]` and integrates the weight and gain laws
+//! (`dŴ_i/dt = Γ h γ2 β_i |ė_i|^(γ2−1) s_i`, `dη̂/dt = λ Σ_i β_i |s_i| |ė_i|^(γ2−1)`) over the step; then forms
+//! the law above. Options (off by default, the paper's law): boundary layer `tanh(s/ε)` in place of
+//! `sign(s)`, σ-modification and projection of the adaptive laws (see [`crate::rbf`]), adaptation frozen while
+//! the actuators saturate.
+//!
+//! [`NnNftsmcLaw`] is the [`LoopLaw`]; [`NnNftsmc`] is the cascade with it in both loops (controller name
+//! `"nn-nftsmc"`).
+
+use crate::cascade::{
+    gain_keys, get_cascade_key, set_cascade_key, Cascade, CascadeGains, LoopInput, LoopLaw,
+};
+use crate::controller::LoopDiagnostics;
+use crate::error::{self, Result};
+use crate::gains::{self, Tunable};
+use crate::observer::{DisturbanceObserver, TanhGains};
+use crate::params::QuadrotorParams;
+use crate::rbf::{AdaptiveGain, EtaGains, RbfGains, RbfNetwork, DEFAULT_NEURONS};
+use crate::surface::{self, Surface, SurfaceGains};
+use crate::{Real, Vec3};
+use nalgebra::SMatrix;
+
+/// Gains of one NN-NFTSMC loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NnLoopGains {
+    /// The surface (eq. 15).
+    pub surface: SurfaceGains,
+    /// `K1 > 0` per channel [1/s²].
+    pub k1: Vec3,
+    /// Boundary layer `ε` per channel (`tanh(s/ε)` in place of `sign(s)`; 0 = `sign`, the paper's).
+    pub boundary_layer: Vec3,
+    /// TANH-NTD disturbance observer (eq. 28).
+    pub observer: TanhGains,
+    /// RBF network and its weight law (eq. 29, 36).
+    pub rbf: RbfGains,
+    /// Adaptive switching gain (eq. 36).
+    pub eta: EtaGains,
+    /// Freeze `Ŵ` and `η̂` while the actuators saturate (anti-windup; off = the paper's law).
+    pub freeze_when_saturated: bool,
+}
+
+impl NnLoopGains {
+    /// Checks every gain once.
+    ///
+    /// # Errors
+    /// [`crate::Error`] naming `gamma2`, `gamma1`, `alpha`, `beta` (see [`SurfaceGains::validate`]), `k1` (not
+    /// positive), `boundary_layer` (negative), an observer gain (`r`, `a1`, `a2`, `b1`, `b2`), a network gain
+    /// (see [`RbfGains::validate`]) or a switching-gain gain (see [`EtaGains::validate`]); NaN and infinities
+    /// are errors everywhere.
+    pub fn validate(&self) -> Result<()> {
+        self.surface.validate()?;
+        error::positive3("k1", &self.k1)?;
+        error::non_negative3("boundary_layer", &self.boundary_layer)?;
+        self.observer.validate()?;
+        self.rbf.validate()?;
+        self.eta.validate()
+    }
+}
+
+gain_keys!(
+    NN_LOOP_KEYS,
+    NN_NFTSMC_KEYS,
+    [
+        "alpha",
+        "beta",
+        "gamma1",
+        "gamma2",
+        "k1",
+        "boundary_layer",
+        "observer.r",
+        "observer.a1",
+        "observer.a2",
+        "observer.b1",
+        "observer.b2",
+        "rbf.learning_rate",
+        "rbf.width",
+        "rbf.error_span",
+        "rbf.rate_span",
+        "rbf.leakage",
+        "rbf.weight_bound",
+        "eta.rate",
+        "eta.initial",
+        "eta.leakage",
+        "eta.bound",
+        "eta.per_channel",
+        "freeze_when_saturated",
+    ]
+);
+
+impl Tunable for NnLoopGains {
+    fn keys(&self) -> &'static [&'static str] {
+        NN_LOOP_KEYS
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        match key {
+            "k1" => gains::set_vec3(&mut self.k1, "k1", value),
+            "boundary_layer" => gains::set_vec3(&mut self.boundary_layer, "boundary_layer", value),
+            "freeze_when_saturated" => gains::set_flag(
+                &mut self.freeze_when_saturated,
+                "freeze_when_saturated",
+                value,
+            ),
+            _ => {
+                if let Some(k) = key.strip_prefix("observer.") {
+                    self.observer.set(k, value)
+                } else if let Some(k) = key.strip_prefix("rbf.") {
+                    self.rbf.set(k, value)
+                } else if let Some(k) = key.strip_prefix("eta.") {
+                    self.eta.set(k, value)
+                } else {
+                    self.surface.set(key, value)
+                }
+            }
+        }
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        match key {
+            "k1" => gains::get_vec3(&self.k1, out),
+            "boundary_layer" => gains::get_vec3(&self.boundary_layer, out),
+            "freeze_when_saturated" => {
+                gains::get_scalar(Real::from(u8::from(self.freeze_when_saturated)), out)
+            }
+            _ => {
+                if let Some(k) = key.strip_prefix("observer.") {
+                    self.observer.get(k, out)
+                } else if let Some(k) = key.strip_prefix("rbf.") {
+                    self.rbf.get(k, out)
+                } else if let Some(k) = key.strip_prefix("eta.") {
+                    self.eta.get(k, out)
+                } else {
+                    self.surface.get(key, out)
+                }
+            }
+        }
+    }
+}
+
+/// The NN-NFTSMC law of one loop (eq. 35) with `N` neurons per channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NnNftsmcLaw<const N: usize = DEFAULT_NEURONS> {
+    surface: Surface,
+    k1: Vec3,
+    boundary_layer: Vec3,
+    freeze_when_saturated: bool,
+    observer: DisturbanceObserver,
+    network: RbfNetwork<N>,
+    eta: AdaptiveGain,
+    saturated: bool,
+    /// `F + D̂` of the last step: with the realised `G u` it is the observer's model acceleration.
+    last_model: Vec3,
+}
+
+impl<const N: usize> NnNftsmcLaw<N> {
+    /// A law with validated gains, zero weights, `η̂ = η̂0` and `d̂ = 0`.
+    ///
+    /// # Errors
+    /// See [`NnLoopGains::validate`].
+    pub fn new(gains: &NnLoopGains) -> Result<Self> {
+        gains.validate()?;
+        Ok(Self {
+            surface: Surface::new(gains.surface)?,
+            k1: gains.k1,
+            boundary_layer: gains.boundary_layer,
+            freeze_when_saturated: gains.freeze_when_saturated,
+            observer: DisturbanceObserver::new(gains.observer)?,
+            network: RbfNetwork::new(gains.rbf)?,
+            eta: AdaptiveGain::new(gains.eta)?,
+            saturated: false,
+            last_model: Vec3::zeros(),
+        })
+    }
+
+    /// The surface.
+    pub fn surface(&self) -> &Surface {
+        &self.surface
+    }
+
+    /// The network (weights `Ŵ`, last basis `h`).
+    pub fn network(&self) -> &RbfNetwork<N> {
+        &self.network
+    }
+
+    /// The weights `Ŵ` (`N × 3`, column `i` for channel `i`).
+    pub fn weights(&self) -> &SMatrix<Real, N, 3> {
+        self.network.weights()
+    }
+
+    /// The adaptive switching gain `η̂` per channel.
+    pub fn eta_hat(&self) -> Vec3 {
+        self.eta.value()
+    }
+
+    /// The observer's estimate `d̂`.
+    pub fn observer_estimate(&self) -> Vec3 {
+        self.observer.estimate()
+    }
+}
+
+impl<const N: usize> LoopLaw for NnNftsmcLaw<N> {
+    fn step(&mut self, input: &LoopInput, dt: Real) -> LoopDiagnostics {
+        let terms = self.surface.evaluate(&input.error, &input.error_rate);
+        let d_hat = self
+            .observer
+            .step(&input.rate, &(self.last_model + input.applied_input), dt);
+        self.network.set_input(&input.error, &input.error_rate);
+        if dt > 0.0 && !(self.freeze_when_saturated && self.saturated) {
+            // eq. 36: the weight law is driven by γ2 β|ė|^(γ2−1) s, the gain law by β|s||ė|^(γ2−1).
+            self.network
+                .adapt(&terms.rate_gain.component_mul(&terms.s), dt);
+            let beta = &self.surface.gains().beta;
+            self.eta.adapt(
+                &beta.component_mul(&terms.s.abs().component_mul(&terms.rate_power)),
+                dt,
+            );
+        }
+        let d_nn = self.network.estimate();
+        let eta = self.eta.value();
+        let equivalent = -(input.model_acceleration + d_nn + d_hat - input.reference_acceleration
+            + terms.equivalent);
+        let switching = -(self.k1.component_mul(&terms.s)
+            + eta.component_mul(&surface::switching(&terms.s, &self.boundary_layer)));
+        self.last_model = input.model_acceleration + d_nn;
+        LoopDiagnostics {
+            error: input.error,
+            s: terms.s,
+            equivalent,
+            switching,
+            nn_estimate: d_nn,
+            observer_estimate: d_hat,
+            eta_hat: eta,
+            output: equivalent + switching,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.observer.reset();
+        self.network.reset();
+        self.eta.reset();
+        self.saturated = false;
+        self.last_model = Vec3::zeros();
+    }
+
+    fn set_saturated(&mut self, saturated: bool) {
+        self.saturated = saturated;
+    }
+}
+
+/// Gains of the NN-NFTSMC cascade.
+///
+/// The seed's Table 1 (its gains) is lost in the source; the defaults are our tuning on the seed's sims 1–3
+/// on the "paper" plant (figures in `docs/REPRODUCTION.md`). Every adaptive law starts from zero (`Ŵ = 0`,
+/// `η̂ = 0`, `d̂ = 0`) and the robustness options are off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NnNftsmcGains {
+    /// Position loop, channels `(x, y, z)`, units m.
+    pub position: NnLoopGains,
+    /// Attitude loop, channels `(φ, θ, ψ)`, units rad.
+    pub attitude: NnLoopGains,
+    /// Largest commanded tilt [rad] (see [`CascadeGains::max_tilt`]).
+    pub max_tilt: Real,
+    /// Floor on `vz + g` as a fraction of `g` (see [`CascadeGains::min_lift`]).
+    pub min_lift: Real,
+    /// Tracking differentiator on the commanded angles.
+    pub attitude_filter: TanhGains,
+}
+
+impl Default for NnNftsmcGains {
+    fn default() -> Self {
+        let cascade = CascadeGains::default();
+        Self {
+            position: NnLoopGains {
+                surface: SurfaceGains {
+                    alpha: Vec3::repeat(1.0),
+                    beta: Vec3::repeat(0.5),
+                    ..SurfaceGains::default()
+                },
+                k1: Vec3::repeat(4.0),
+                boundary_layer: Vec3::zeros(),
+                observer: TanhGains {
+                    r: 20.0,
+                    ..TanhGains::default()
+                },
+                rbf: RbfGains {
+                    learning_rate: 1.0,
+                    width: 1.0,
+                    error_span: 0.5,
+                    rate_span: 1.0,
+                    ..RbfGains::default()
+                },
+                eta: EtaGains {
+                    rate: 1.0,
+                    ..EtaGains::default()
+                },
+                freeze_when_saturated: false,
+            },
+            attitude: NnLoopGains {
+                surface: SurfaceGains {
+                    alpha: Vec3::repeat(1.0),
+                    beta: Vec3::repeat(0.05),
+                    ..SurfaceGains::default()
+                },
+                k1: Vec3::repeat(20.0),
+                boundary_layer: Vec3::zeros(),
+                observer: TanhGains {
+                    r: 50.0,
+                    ..TanhGains::default()
+                },
+                rbf: RbfGains {
+                    learning_rate: 1.0,
+                    width: 1.0,
+                    error_span: 0.2,
+                    rate_span: 2.0,
+                    ..RbfGains::default()
+                },
+                eta: EtaGains {
+                    rate: 1.0,
+                    ..EtaGains::default()
+                },
+                freeze_when_saturated: false,
+            },
+            max_tilt: cascade.max_tilt,
+            min_lift: cascade.min_lift,
+            attitude_filter: cascade.attitude_filter,
+        }
+    }
+}
+
+impl NnNftsmcGains {
+    /// The cascade's part.
+    pub fn cascade(&self) -> CascadeGains {
+        CascadeGains {
+            max_tilt: self.max_tilt,
+            min_lift: self.min_lift,
+            attitude_filter: self.attitude_filter,
+        }
+    }
+
+    /// Sets the cascade's part.
+    pub fn set_cascade(&mut self, cascade: &CascadeGains) {
+        self.max_tilt = cascade.max_tilt;
+        self.min_lift = cascade.min_lift;
+        self.attitude_filter = cascade.attitude_filter;
+    }
+
+    /// Checks every gain once.
+    ///
+    /// # Errors
+    /// See [`NnLoopGains::validate`] and [`CascadeGains::validate`].
+    pub fn validate(&self) -> Result<()> {
+        self.position.validate()?;
+        self.attitude.validate()?;
+        self.cascade().validate()
+    }
+}
+
+impl Tunable for NnNftsmcGains {
+    fn keys(&self) -> &'static [&'static str] {
+        NN_NFTSMC_KEYS
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        let mut cascade = self.cascade();
+        set_cascade_key(
+            key,
+            value,
+            &mut self.position,
+            &mut self.attitude,
+            &mut cascade,
+        )?;
+        self.set_cascade(&cascade);
+        Ok(())
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade())
+    }
+}
+
+/// The NN-NFTSMC cascade with `N` neurons per channel.
+pub type NnNftsmcWith<const N: usize> = Cascade<NnNftsmcLaw<N>, NnNftsmcLaw<N>>;
+
+/// The NN-NFTSMC cascade (controller name `"nn-nftsmc"`), [`DEFAULT_NEURONS`] neurons per channel.
+pub type NnNftsmc = NnNftsmcWith<DEFAULT_NEURONS>;
+
+impl<const N: usize> Cascade<NnNftsmcLaw<N>, NnNftsmcLaw<N>> {
+    /// The NN-NFTSMC cascade for the `nominal` model.
+    ///
+    /// # Errors
+    /// [`crate::Error`] naming the first invalid gain (see [`NnNftsmcGains::validate`]) or nominal parameter.
+    pub fn new(nominal: &QuadrotorParams, gains: &NnNftsmcGains) -> Result<Self> {
+        gains.validate()?;
+        Cascade::from_laws(
+            "nn-nftsmc",
+            nominal,
+            &gains.cascade(),
+            NnNftsmcLaw::new(&gains.position)?,
+            NnNftsmcLaw::new(&gains.attitude)?,
+        )
+    }
+}
