@@ -28,6 +28,7 @@ pub type Real = f32;
 /// A 3-vector of [`Real`] (never allocates).
 pub type Vec3 = nalgebra::Vector3<Real>;
 
+pub mod baselines;
 pub mod cascade;
 pub mod controller;
 pub mod error;
@@ -41,6 +42,7 @@ pub mod observer;
 pub mod params;
 pub mod plant;
 pub mod rbf;
+pub mod registry;
 pub mod rk4;
 pub mod scenario;
 pub mod sim;

@@ -1,0 +1,1 @@
+//! Placeholder: controllers by name (the lead writes it once the controllers land).
