@@ -1,0 +1,144 @@
+//! Finite-time convergence on a double integrator `ẍ = u + d(t)` (three channels, `G = I`, `F = 0`) with a
+//! bounded, time-varying disturbance and a moving reference:
+//!
+//! - the known-bound NFTSMC law (eq. 21, `K2` above the bound) reaches `s = 0`, then `e = 0`;
+//! - the NN-NFTSMC law (eq. 35) does the same without being told the bound (observer, network and `η̂`).
+//!
+//! In discrete time (1 kHz, `sign(s)`) "zero" means a small band: the test asserts that `|s|` and `|e|` enter
+//! their bands within a few seconds and never leave them again over the rest of a 20 s run, and that `s`
+//! gets there first (the error then slides to zero along `s = 0`).
+
+use nnftsmc_core::cascade::{LoopInput, LoopLaw};
+use nnftsmc_core::math;
+use nnftsmc_core::nftsmc::{NftsmcGains, NftsmcLaw};
+use nnftsmc_core::nn_nftsmc::{NnLoopGains, NnNftsmcGains, NnNftsmcLaw};
+use nnftsmc_core::{Real, Vec3};
+
+const DT: Real = 1e-3;
+const DURATION: Real = 20.0;
+
+/// Bounded by 0.6 on every channel.
+fn disturbance(t: Real) -> Vec3 {
+    Vec3::new(
+        0.5 * math::sin(0.7 * t),
+        0.4 * math::cos(1.1 * t) + 0.2,
+        -0.6 * math::sin(0.5 * t + 1.0),
+    )
+}
+
+/// `(x_d, ẋ_d, ẍ_d)`.
+fn reference(t: Real) -> (Vec3, Vec3, Vec3) {
+    (
+        Vec3::new(0.3 * math::sin(0.8 * t), 0.2 * math::cos(0.5 * t), 0.1 * t),
+        Vec3::new(0.24 * math::cos(0.8 * t), -0.1 * math::sin(0.5 * t), 0.1),
+        Vec3::new(-0.192 * math::sin(0.8 * t), -0.05 * math::cos(0.5 * t), 0.0),
+    )
+}
+
+struct Convergence {
+    /// Last time `‖s‖∞` was outside its band [s].
+    s_time: Real,
+    /// Last time `‖e‖∞` was outside its band [s].
+    e_time: Real,
+    /// Largest `‖e‖∞` over the final 5 s.
+    final_error: Real,
+}
+
+fn fly(law: &mut impl LoopLaw, s_band: Real, e_band: Real) -> Convergence {
+    let (mut x, mut v) = (Vec3::new(1.0, -0.5, 0.3), Vec3::zeros());
+    let mut applied = Vec3::zeros();
+    let (mut s_time, mut e_time, mut final_error): (Real, Real, Real) = (0.0, 0.0, 0.0);
+    let n = (DURATION / DT) as usize;
+    for k in 0..n {
+        let t = k as Real * DT;
+        let (xd, vd, ad) = reference(t);
+        let input = LoopInput {
+            error: x - xd,
+            error_rate: v - vd,
+            rate: v,
+            reference_acceleration: ad,
+            model_acceleration: Vec3::zeros(),
+            applied_input: applied,
+        };
+        let out = law.step(&input, if k == 0 { 0.0 } else { DT });
+        assert!(
+            out.output.iter().all(|u| u.is_finite()),
+            "non-finite at {t}"
+        );
+        if out.s.amax() > s_band {
+            s_time = t;
+        }
+        let e = input.error.amax();
+        if e > e_band {
+            e_time = t;
+        }
+        if t > DURATION - 5.0 {
+            final_error = final_error.max(e);
+        }
+        // exact for the acceleration held over the step, the disturbance taken at mid-step
+        let a = out.output + disturbance(t + 0.5 * DT);
+        x += v * DT + a * (0.5 * DT * DT);
+        v += a * DT;
+        applied = out.output;
+    }
+    Convergence {
+        s_time,
+        e_time,
+        final_error,
+    }
+}
+
+fn check(name: &str, c: &Convergence, e_band: Real) {
+    eprintln!(
+        "{name}: |s| in band from {:.3} s, |e| < {e_band:e} from {:.3} s, final max |e| {:e}",
+        c.s_time, c.e_time, c.final_error
+    );
+    assert!(c.s_time < 5.0, "{name}: s left its band at {}", c.s_time);
+    assert!(c.e_time < 8.0, "{name}: e left its band at {}", c.e_time);
+    assert!(c.s_time <= c.e_time, "{name}: e converged before s");
+    assert!(c.final_error < e_band);
+}
+
+/// `(s band, e band)`: the same for f32 and f64 (the floors are set by the 1 kHz switching, not round-off).
+fn bands() -> (Real, Real) {
+    (1e-3, 1e-4)
+}
+
+#[test]
+fn known_bound_nftsmc_reaches_the_surface_then_the_origin() {
+    let mut gains = NftsmcGains::default().position;
+    gains.k2 = Vec3::repeat(0.8); // the disturbance bound 0.6 plus a margin δ = 0.2
+    let mut law = NftsmcLaw::new(&gains).unwrap();
+    let (s_band, e_band) = bands();
+    check("nftsmc", &fly(&mut law, s_band, e_band), e_band);
+}
+
+#[test]
+fn nn_nftsmc_converges_without_the_bound() {
+    let gains: NnLoopGains = NnNftsmcGains::default().position;
+    let mut law = NnNftsmcLaw::<5>::new(&gains).unwrap();
+    let (s_band, e_band) = bands();
+    let c = fly(&mut law, s_band, e_band);
+    check("nn-nftsmc", &c, e_band);
+    // observer and network together carry the disturbance: d̂ + D̂ ≈ d at the end of the run
+    let lumped = law.observer_estimate() + law.network().estimate();
+    let d = disturbance(DURATION - DT);
+    eprintln!(
+        "final d̂ + D̂ = {lumped:?}, d = {d:?}, η̂ = {:?}",
+        law.eta_hat()
+    );
+    assert!((lumped - d).amax() < 0.05 * 0.6);
+}
+
+#[test]
+fn known_bound_nftsmc_without_a_large_enough_bound_does_not_converge_as_well() {
+    // the contrapositive, so the test above can fail: K2 far below the disturbance bound leaves a
+    // visible error (the linear K1 s term alone only attenuates the disturbance)
+    let mut gains = NftsmcGains::default().position;
+    gains.k2 = Vec3::zeros();
+    let mut law = NftsmcLaw::new(&gains).unwrap();
+    let (s_band, e_band) = bands();
+    let c = fly(&mut law, s_band, e_band);
+    eprintln!("nftsmc, K2 = 0: final max |e| {:e}", c.final_error);
+    assert!(c.final_error > 10.0 * e_band);
+}
