@@ -167,21 +167,21 @@ impl Default for NftsmcGains {
             position: NftsmcLoopGains {
                 surface: SurfaceGains {
                     alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(0.5),
+                    beta: Vec3::repeat(2.0),
                     ..SurfaceGains::default()
                 },
                 k1: Vec3::repeat(4.0),
-                k2: Vec3::repeat(1.0),
+                k2: Vec3::repeat(2.0),
                 boundary_layer: Vec3::zeros(),
             },
             attitude: NftsmcLoopGains {
                 surface: SurfaceGains {
                     alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(0.05),
+                    beta: Vec3::repeat(0.1),
                     ..SurfaceGains::default()
                 },
-                k1: Vec3::repeat(20.0),
-                k2: Vec3::repeat(2.0),
+                k1: Vec3::repeat(100.0),
+                k2: Vec3::repeat(30.0),
                 boundary_layer: Vec3::zeros(),
             },
             max_tilt: cascade.max_tilt,

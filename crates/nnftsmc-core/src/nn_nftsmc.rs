@@ -278,57 +278,53 @@ pub struct NnNftsmcGains {
 }
 
 impl Default for NnNftsmcGains {
+    /// Tuned on sims 1–3 (see the type's docs). Position: `α = 1, β = 2, K1 = 4`, observer `R = 40`
+    /// (bandwidth ≈ 57 rad/s), `λ = 0.03`. Attitude: `α = 1, β = 0.1, K1 = 100`, observer `R = 50` (≈ 71
+    /// rad/s), `λ = 1`. Both: `γ1 = 2, γ2 = 5/3`, `a1 = a2 = 1, b1 = b2 = 2`, 5 neurons per channel with
+    /// `Γ = 1`, width 1, spans `(0.5 m, 1 m/s)` and `(0.2 rad, 2 rad/s)`; `sign(s)`. Cascade: see
+    /// [`CascadeGains::default`].
     fn default() -> Self {
         let cascade = CascadeGains::default();
+        let observer = |r| TanhGains {
+            r,
+            ..TanhGains::default()
+        };
+        let rbf = |error_span, rate_span| RbfGains {
+            learning_rate: 1.0,
+            width: 1.0,
+            error_span,
+            rate_span,
+            ..RbfGains::default()
+        };
+        let eta = |rate| EtaGains {
+            rate,
+            ..EtaGains::default()
+        };
         Self {
             position: NnLoopGains {
                 surface: SurfaceGains {
                     alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(0.5),
+                    beta: Vec3::repeat(2.0),
                     ..SurfaceGains::default()
                 },
                 k1: Vec3::repeat(4.0),
                 boundary_layer: Vec3::zeros(),
-                observer: TanhGains {
-                    r: 20.0,
-                    ..TanhGains::default()
-                },
-                rbf: RbfGains {
-                    learning_rate: 1.0,
-                    width: 1.0,
-                    error_span: 0.5,
-                    rate_span: 1.0,
-                    ..RbfGains::default()
-                },
-                eta: EtaGains {
-                    rate: 1.0,
-                    ..EtaGains::default()
-                },
+                observer: observer(40.0),
+                rbf: rbf(0.5, 1.0),
+                eta: eta(0.03),
                 freeze_when_saturated: false,
             },
             attitude: NnLoopGains {
                 surface: SurfaceGains {
                     alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(0.05),
+                    beta: Vec3::repeat(0.1),
                     ..SurfaceGains::default()
                 },
-                k1: Vec3::repeat(20.0),
+                k1: Vec3::repeat(100.0),
                 boundary_layer: Vec3::zeros(),
-                observer: TanhGains {
-                    r: 50.0,
-                    ..TanhGains::default()
-                },
-                rbf: RbfGains {
-                    learning_rate: 1.0,
-                    width: 1.0,
-                    error_span: 0.2,
-                    rate_span: 2.0,
-                    ..RbfGains::default()
-                },
-                eta: EtaGains {
-                    rate: 1.0,
-                    ..EtaGains::default()
-                },
+                observer: observer(50.0),
+                rbf: rbf(0.2, 2.0),
+                eta: eta(1.0),
                 freeze_when_saturated: false,
             },
             max_tilt: cascade.max_tilt,
