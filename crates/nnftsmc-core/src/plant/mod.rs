@@ -5,16 +5,19 @@
 //!   (SPEC §1.2), "rigid-body".
 //!
 //! Both hold the command over the step (zero-order hold) and integrate with classical RK4 ([`crate::rk4`]).
+//! [`PlantModel`] names them (`"paper"`, `"rigid-body"`) and [`AnyPlant`] holds either behind [`Plant`] with
+//! static dispatch, for callers (the binding, the CLI) that choose at run time.
 
 pub mod euler;
 pub mod rigid_body;
 
+use crate::error::{Error, Result};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Disturbance, State};
 use crate::Real;
 
-// pub use euler::EulerPlant; (issue 2)
-// pub use rigid_body::RigidBodyPlant; (issue 2)
+pub use euler::EulerPlant;
+pub use rigid_body::RigidBodyPlant;
 
 /// What one plant step reports besides the new state.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -37,4 +40,120 @@ pub trait Plant {
     ///
     /// `dt` must be positive and finite (checked in debug builds; the simulation loop validates it once).
     fn step(&mut self, command: &Command, disturbance: &Disturbance, dt: Real) -> StepInfo;
+}
+
+/// Which plant model to fly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlantModel {
+    /// [`EulerPlant`], the seed's Euler-angle model (SPEC §1.1), `"paper"`.
+    #[default]
+    Paper,
+    /// [`RigidBodyPlant`], the 6-DOF quaternion model with rotor lag and saturation (SPEC §1.2),
+    /// `"rigid-body"`.
+    RigidBody,
+}
+
+impl PlantModel {
+    /// Every model, in documentation order.
+    pub const ALL: [PlantModel; 2] = [PlantModel::Paper, PlantModel::RigidBody];
+
+    /// The model called `name` (`"paper"` or `"rigid-body"`, exactly).
+    ///
+    /// # Errors
+    /// [`Error::Unknown`] with `name: "plant"` for any other name.
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or(Error::Unknown { name: "plant" })
+    }
+
+    /// The model's name, as [`PlantModel::from_name`] accepts it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            PlantModel::Paper => "paper",
+            PlantModel::RigidBody => "rigid-body",
+        }
+    }
+}
+
+/// Either plant, chosen at run time, behind [`Plant`] by static dispatch (no allocation).
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnyPlant {
+    /// The seed's Euler-angle model.
+    Paper(EulerPlant),
+    /// The 6-DOF rigid body.
+    RigidBody(RigidBodyPlant),
+}
+
+impl AnyPlant {
+    /// A `model` plant with the true parameters `params`, each model's defaults otherwise (gyroscopic term on,
+    /// motor lag on).
+    ///
+    /// # Errors
+    /// [`Error`] from [`QuadrotorParams::validate`], naming the offending field.
+    pub fn new(model: PlantModel, params: QuadrotorParams) -> Result<Self> {
+        Ok(match model {
+            PlantModel::Paper => AnyPlant::Paper(EulerPlant::new(params)?),
+            PlantModel::RigidBody => AnyPlant::RigidBody(RigidBodyPlant::new(params)?),
+        })
+    }
+
+    /// Which model this is.
+    pub fn model(&self) -> PlantModel {
+        match self {
+            AnyPlant::Paper(_) => PlantModel::Paper,
+            AnyPlant::RigidBody(_) => PlantModel::RigidBody,
+        }
+    }
+}
+
+impl From<EulerPlant> for AnyPlant {
+    fn from(p: EulerPlant) -> Self {
+        AnyPlant::Paper(p)
+    }
+}
+
+impl From<RigidBodyPlant> for AnyPlant {
+    fn from(p: RigidBodyPlant) -> Self {
+        AnyPlant::RigidBody(p)
+    }
+}
+
+impl Plant for AnyPlant {
+    fn params(&self) -> &QuadrotorParams {
+        match self {
+            AnyPlant::Paper(p) => p.params(),
+            AnyPlant::RigidBody(p) => p.params(),
+        }
+    }
+
+    fn time(&self) -> Real {
+        match self {
+            AnyPlant::Paper(p) => p.time(),
+            AnyPlant::RigidBody(p) => p.time(),
+        }
+    }
+
+    fn state(&self) -> State {
+        match self {
+            AnyPlant::Paper(p) => p.state(),
+            AnyPlant::RigidBody(p) => p.state(),
+        }
+    }
+
+    fn reset(&mut self, initial: &State) {
+        match self {
+            AnyPlant::Paper(p) => p.reset(initial),
+            AnyPlant::RigidBody(p) => p.reset(initial),
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, command: &Command, disturbance: &Disturbance, dt: Real) -> StepInfo {
+        match self {
+            AnyPlant::Paper(p) => p.step(command, disturbance, dt),
+            AnyPlant::RigidBody(p) => p.step(command, disturbance, dt),
+        }
+    }
 }
