@@ -83,13 +83,16 @@ impl Mixer {
     /// [rad/s] (SPEC §1.3, forward map).
     #[inline]
     pub fn forward(&self, speeds: &[Real; 4]) -> Command {
-        let [s1, s2, s3, s4] = speeds.map(|w| w * w);
+        let [w1, w2, w3, w4] = *speeds;
+        // Math note: near hover the torques are small differences of large squares; `a² − b² = (a − b)(a + b)`
+        // keeps their relative precision at a few ε instead of ε ω²/|a² − b²| (it matters in f32).
+        let diff_sq = |a: Real, b: Real| (a - b) * (a + b);
         Command {
-            thrust: self.thrust_coefficient * (s1 + s2 + s3 + s4),
+            thrust: self.thrust_coefficient * (w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4),
             torque: Vec3::new(
-                self.arm_thrust * (s4 - s2),
-                self.arm_thrust * (s3 - s1),
-                self.drag_coefficient * (s2 + s4 - s1 - s3),
+                self.arm_thrust * diff_sq(w4, w2),
+                self.arm_thrust * diff_sq(w3, w1),
+                self.drag_coefficient * (diff_sq(w2, w1) + diff_sq(w4, w3)),
             ),
         }
     }
@@ -277,12 +280,11 @@ mod tests {
             let w = fraction.map(|f| f * p.rotor_speed_max);
             let a = m.inverse(&m.forward(&w));
             prop_assert!(!a.saturated);
-            for i in 0..4 {
-                // Squares lose relative precision when a small speed sits beside large ones: compare squares
-                // on the scale of the largest.
-                let scale = p.rotor_speed_max * p.rotor_speed_max;
-                prop_assert!((a.speeds[i] * a.speeds[i] - w[i] * w[i]).abs() <= 16.0 * REL * scale,
-                    "rotor {}: {} vs {}", i, a.speeds[i], w[i]);
+            // Squares lose relative precision when a small speed sits beside large ones: compare squares on
+            // the scale of the largest.
+            let scale = p.rotor_speed_max * p.rotor_speed_max;
+            for (got, want) in a.speeds.iter().zip(w) {
+                prop_assert!((got * got - want * want).abs() <= 16.0 * REL * scale, "{} vs {}", got, want);
             }
         }
 
