@@ -41,7 +41,7 @@ pub fn name(plant: &AnyPlant) -> &'static str {
 
 /// Resets `plant` to `initial` and steps it `steps` times with a constant command and disturbance.
 pub fn run_constant(
-    plant: &mut impl Plant,
+    plant: &mut (impl Plant + ?Sized),
     initial: &State,
     command: &Command,
     disturbance: &Disturbance,
