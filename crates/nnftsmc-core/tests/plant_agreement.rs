@@ -1,6 +1,8 @@
 //! For small roll and pitch and rotors without lag, the paper plant and the rigid body fly the same: the Euler
 //! model treats `η̇` as the body rate, which is exact at `φ = θ = 0` and wrong only to first order in the tilt
 //! times the rates.
+// `as f64` widens in the f32 build and is a no-op in the f64 build: the references are always f64.
+#![allow(clippy::unnecessary_cast)]
 
 mod plant_support;
 

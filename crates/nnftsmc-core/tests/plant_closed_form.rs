@@ -1,5 +1,7 @@
 //! Both plants against closed-form solutions: hover, free fall with drag, constant tilted thrust, constant
 //! disturbance, spin-up against quadratic friction, and the rigid body's first-order motor lag.
+// `as f64` widens in the f32 build and is a no-op in the f64 build: the references are always f64.
+#![allow(clippy::unnecessary_cast)]
 #![allow(clippy::field_reassign_with_default)]
 
 mod plant_support;

@@ -11,6 +11,8 @@
 //!   holds at ten times smaller steps). In f32 its lagged rotor speeds (≈ 200 rad/s) stall short of their command
 //!   by up to ulp·τ_m/(2h) ≈ 1e-5 rad/s, a step-size-dependent offset that floors the difference at ≈ 1e-5; the
 //!   f32 run therefore checks the rigid body without lag only (the lagged one runs in f64).
+// `as f64` widens in the f32 build and is a no-op in the f64 build: the references are always f64.
+#![allow(clippy::unnecessary_cast)]
 #![allow(clippy::field_reassign_with_default)]
 
 mod plant_support;

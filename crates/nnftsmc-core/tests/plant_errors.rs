@@ -1,5 +1,7 @@
 //! Construction errors name the offending field (never a panic), plant names round-trip, and `AnyPlant`
 //! delegates to the plant it holds.
+// `as f64` widens in the f32 build and is a no-op in the f64 build: the references are always f64.
+#![allow(clippy::unnecessary_cast)]
 #![allow(clippy::field_reassign_with_default)]
 
 use nnftsmc_core::mixer::Mixer;

@@ -1,6 +1,8 @@
 //! Rigid-body plant invariants: torque-free motion conserves angular momentum and kinetic energy with a unit
 //! quaternion; the gyroscopic term conserves the total (body + rotor) momentum; the Euler read-out inverts the
 //! reset; rotor saturation is reported.
+// `as f64` widens in the f32 build and is a no-op in the f64 build: the references are always f64.
+#![allow(clippy::unnecessary_cast)]
 #![allow(clippy::field_reassign_with_default)]
 
 mod plant_support;
@@ -11,7 +13,9 @@ use nnftsmc_core::plant::rigid_body::{
     quaternion_from_euler,
 };
 use nnftsmc_core::plant::{EulerPlant, RigidBodyPlant};
-use nnftsmc_core::{Command, Disturbance, DisturbanceKind, Plant, QuadrotorParams, State, Vec3};
+use nnftsmc_core::{
+    math, Command, Disturbance, DisturbanceKind, Plant, QuadrotorParams, State, Vec3,
+};
 use plant_support::*;
 
 /// Asymmetric inertia (so the free motion tumbles), no friction.
@@ -187,12 +191,12 @@ fn euler_read_out_inverts_the_reset() {
 #[test]
 fn body_rate_is_not_the_euler_rate_off_level() {
     // ω = W(η) η̇ differs from η̇ once tilted: a pure yaw rate at 30° roll has a body y component.
-    let attitude = Vec3::new(0.5236, 0.0, 0.0);
+    let attitude = Vec3::new(math::PI / 6.0, 0.0, 0.0);
     let w = body_rate_from_euler_rate(&attitude, &Vec3::new(0.0, 0.0, 1.0));
-    assert!(
-        (w.y as f64 - 0.5).abs() < 1e-4 && (w.z as f64 - 0.866).abs() < 1e-3,
-        "{w:?}"
-    );
+    let tol = 4.0 * EPS;
+    assert!((w.x as f64).abs() <= tol, "{w:?}");
+    assert!((w.y as f64 - 0.5).abs() <= tol, "{w:?}");
+    assert!((w.z as f64 - 0.75f64.sqrt()).abs() <= tol, "{w:?}");
 }
 
 #[test]
