@@ -103,9 +103,10 @@ fn small_angle_trajectories_agree_to_first_order_in_the_tilt() {
 
 #[test]
 fn gyroscopic_terms_agree_in_sign_and_size() {
-    // A roll rate with unequal rotors (a yaw torque command, cancelled on the body by an equal and opposite
-    // disturbance so that yaw stays at rest): Ω_r ≈ −158 rad/s drives pitch through Jr Ω_r φ̇ / Iy in both
-    // models. The rigid body's sign is fixed by momentum conservation (tests/plant_rigid_body.rs).
+    // A roll (then a pitch) rate with unequal rotors (a yaw torque command, cancelled on the body by an equal and
+    // opposite disturbance so that yaw stays at rest): Ω_r ≈ −158 rad/s drives pitch through +Jr Ω_r φ̇ / Iy
+    // and roll through −Jr Ω_r θ̇ / Ix in both models. The rigid body's sign is fixed by momentum
+    // conservation (tests/plant_rigid_body.rs).
     let params = QuadrotorParams::default();
     let yaw = 0.02;
     let c = Command {
@@ -117,32 +118,44 @@ fn gyroscopic_terms_agree_in_sign_and_size() {
         linear: Vec3::zeros(),
         angular: Vec3::new(0.0, 0.0, -yaw),
     };
-    let initial = State {
-        attitude_rate: Vec3::new(1.0, 0.0, 0.0),
-        ..State::default()
-    };
     let (dt, steps) = (1e-3, 100);
-    let pitch_rate = |plant: &mut dyn Plant| {
-        run_constant(plant, &initial, &c, &cancel, dt, steps)
-            .attitude_rate
-            .y as f64
-    };
-    let paper = pitch_rate(&mut EulerPlant::new(params).unwrap());
-    let paper_off = pitch_rate(&mut EulerPlant::new(params).unwrap().with_gyroscopic(false));
-    let rigid = pitch_rate(&mut RigidBodyPlant::new(params).unwrap().with_motor_lag(false));
-    let rigid_off = pitch_rate(
-        &mut RigidBodyPlant::new(params)
-            .unwrap()
-            .with_motor_lag(false)
-            .with_gyroscopic(false),
-    );
-    eprintln!("pitch rate after 0.1 s: paper {paper:e} (off {paper_off:e}), rigid {rigid:e} (off {rigid_off:e})");
-    // Jr Ω_r φ̇ / Iy · t ≈ 2.84e-5 · (−158) · 1 / 3.83e-3 · 0.1 ≈ −0.117 rad/s.
-    let effect = rigid - rigid_off;
-    assert!((effect + 0.117).abs() < 0.01, "gyroscopic effect {effect}");
-    assert!(
-        (paper - rigid).abs() <= 0.05 * effect.abs(),
-        "paper {paper} vs rigid {rigid}"
-    );
-    assert!((paper_off - rigid_off).abs() <= 0.05 * effect.abs());
+    // (initial rate axis, affected axis, expected effect Jr Ω_r (±rate) / I · t after 0.1 s)
+    let jr_omega = params.rotor_inertia as f64 * -158.0;
+    let cases = [
+        (0, 1, jr_omega / params.inertia.y as f64 * 0.1),
+        (1, 0, -jr_omega / params.inertia.x as f64 * 0.1),
+    ];
+    for (from, to, expected) in cases {
+        let mut rate = Vec3::zeros();
+        rate[from] = 1.0;
+        let initial = State {
+            attitude_rate: rate,
+            ..State::default()
+        };
+        let affected = |plant: &mut dyn Plant| {
+            run_constant(plant, &initial, &c, &cancel, dt, steps).attitude_rate[to] as f64
+        };
+        let paper = affected(&mut EulerPlant::new(params).unwrap());
+        let paper_off = affected(&mut EulerPlant::new(params).unwrap().with_gyroscopic(false));
+        let rigid = affected(&mut RigidBodyPlant::new(params).unwrap().with_motor_lag(false));
+        let rigid_off = affected(
+            &mut RigidBodyPlant::new(params)
+                .unwrap()
+                .with_motor_lag(false)
+                .with_gyroscopic(false),
+        );
+        eprintln!(
+            "axis {from} → {to}, after 0.1 s: paper {paper:e} (off {paper_off:e}), rigid {rigid:e} (off {rigid_off:e}), expected {expected:e}"
+        );
+        let effect = rigid - rigid_off;
+        assert!(
+            (effect - expected).abs() < 0.1 * expected.abs(),
+            "gyroscopic effect {effect} vs {expected}"
+        );
+        assert!(
+            (paper - rigid).abs() <= 0.05 * effect.abs(),
+            "paper {paper} vs rigid {rigid}"
+        );
+        assert!((paper_off - rigid_off).abs() <= 0.05 * effect.abs());
+    }
 }

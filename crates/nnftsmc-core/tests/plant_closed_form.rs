@@ -267,7 +267,15 @@ fn pure_torque_spins_up_against_quadratic_friction() {
     // a large gyroscopic term that must still leave roll and pitch at rest.
     let (dt, steps) = (1e-3, 1000);
     let t = dt as f64 * steps as f64;
-    for (axis, torque, gyro) in [(0, 1e-2, false), (2, 4e-2, true)] {
+    // Both signs: the friction must brake either way (`Kfa η̇|η̇|`, not `Kfa η̇²`).
+    let cases = [
+        (0, 1e-2, false),
+        (0, -1e-2, false),
+        (1, -1e-2, false),
+        (2, 4e-2, true),
+        (2, -4e-2, true),
+    ];
+    for (axis, torque, gyro) in cases {
         let mut tau = Vec3::zeros();
         tau[axis] = torque;
         let command = Command {
@@ -283,7 +291,10 @@ fn pure_torque_spins_up_against_quadratic_friction() {
         );
         // Friction must matter in this regime: frictionless spin-up would reach τ t / I.
         let frictionless = torque as f64 * t / params.inertia[axis] as f64;
-        assert!(rate < 0.92 * frictionless, "{rate} vs {frictionless}");
+        assert!(
+            rate.abs() < 0.92 * frictionless.abs(),
+            "{rate} vs {frictionless}"
+        );
         let plants: [AnyPlant; 2] = [
             EulerPlant::new(params)
                 .unwrap()

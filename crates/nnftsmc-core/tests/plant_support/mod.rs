@@ -82,8 +82,8 @@ pub fn linear_drag_motion(x0: f64, v0: f64, a: f64, k: f64, t: f64) -> (f64, f64
     (x0 + v0 * one_minus / k + a * rest, v)
 }
 
-/// Angle and rate about one principal axis under `I ẅ = τ − K ẇ|ẇ|` from rest (`τ, K > 0`):
-/// `ẇ = v∞ tanh(t/T)`, `w = w0 + v∞ T ln cosh(t/T)` with `v∞ = √(τ/K)`, `T = I/√(τK)`.
+/// Angle and rate about one principal axis under `I ẅ = τ − K ẇ|ẇ|` from rest (`K > 0`, `τ ≠ 0` of either
+/// sign): `ẇ = v∞ tanh(t/T)`, `w = w0 + v∞ T ln cosh(t/T)` with `v∞ = sign(τ) √(|τ|/K)`, `T = I/√(|τ|K)`.
 pub fn quadratic_friction_spin_up(
     w0: f64,
     inertia: f64,
@@ -91,8 +91,8 @@ pub fn quadratic_friction_spin_up(
     k: f64,
     t: f64,
 ) -> (f64, f64) {
-    let v_inf = (torque / k).sqrt();
-    let tc = inertia / (torque * k).sqrt();
+    let v_inf = torque.signum() * (torque.abs() / k).sqrt();
+    let tc = inertia / (torque.abs() * k).sqrt();
     (
         w0 + v_inf * tc * (t / tc).cosh().ln(),
         v_inf * (t / tc).tanh(),
