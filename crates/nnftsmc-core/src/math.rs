@@ -28,6 +28,11 @@ pub fn sin(x: Real) -> Real {
 pub fn cos(x: Real) -> Real {
     M::cos(x)
 }
+/// `(sin x, cos x)` in one call (cheaper than the two apart).
+#[inline]
+pub fn sin_cos(x: Real) -> (Real, Real) {
+    M::sincos(x)
+}
 /// Tangent.
 #[inline]
 pub fn tan(x: Real) -> Real {
@@ -143,6 +148,14 @@ mod tests {
         assert!((sig(4.0, 0.5) - 2.0).abs() < 1e-6);
         assert!((sig(-4.0, 0.5) + 2.0).abs() < 1e-6);
         assert_eq!(sign(-0.0), 0.0);
+    }
+
+    #[test]
+    fn sin_cos_matches_the_pair() {
+        for &x in &[-3.0, -0.2, 0.0, 0.7, 2.5] {
+            let (s, c) = sin_cos(x);
+            assert!((s - sin(x)).abs() < 1e-6 && (c - cos(x)).abs() < 1e-6);
+        }
     }
 
     #[test]
