@@ -388,9 +388,9 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
     /// Eq. 7 at the measured attitude with thrust `thrust` and nominal mass: `R(η) e3 U/m0 − g e3`.
     #[inline]
     fn realised_virtual_control(&self, attitude: &Vec3, thrust: Real) -> Vec3 {
-        let (sf, cf) = (math::sin(attitude.x), math::cos(attitude.x));
-        let (st, ct) = (math::sin(attitude.y), math::cos(attitude.y));
-        let (sp, cp) = (math::sin(attitude.z), math::cos(attitude.z));
+        let (sf, cf) = math::sin_cos(attitude.x);
+        let (st, ct) = math::sin_cos(attitude.y);
+        let (sp, cp) = math::sin_cos(attitude.z);
         let a = thrust / self.model.mass;
         Vec3::new(
             (cf * st * cp + sf * sp) * a,
@@ -427,7 +427,7 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
             applied_input: applied_position,
         };
         let position = self.position.step(&position_input, dt);
-        let (sin_yaw, cos_yaw) = (math::sin(reference.yaw), math::cos(reference.yaw));
+        let (sin_yaw, cos_yaw) = math::sin_cos(reference.yaw);
         let (v, thrust, phi_d, theta_d) =
             self.thrust_and_attitude(&position.output, sin_yaw, cos_yaw);
         self.last_thrust = thrust;

@@ -170,14 +170,14 @@ impl Default for NftsmcGains {
                     beta: Vec3::repeat(2.0),
                     ..SurfaceGains::default()
                 },
-                k1: Vec3::repeat(4.0),
+                k1: Vec3::repeat(8.0),
                 k2: Vec3::repeat(2.0),
                 boundary_layer: Vec3::zeros(),
             },
             attitude: NftsmcLoopGains {
                 surface: SurfaceGains {
                     alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(0.1),
+                    beta: Vec3::repeat(0.5),
                     ..SurfaceGains::default()
                 },
                 k1: Vec3::repeat(100.0),

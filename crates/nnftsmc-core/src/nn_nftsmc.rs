@@ -261,8 +261,10 @@ impl<const N: usize> LoopLaw for NnNftsmcLaw<N> {
 /// Gains of the NN-NFTSMC cascade.
 ///
 /// The seed's Table 1 (its gains) is lost in the source; the defaults are our tuning on the seed's sims 1–3
-/// on the "paper" plant (figures in `docs/REPRODUCTION.md`). Every adaptive law starts from zero (`Ŵ = 0`,
-/// `η̂ = 0`, `d̂ = 0`) and the robustness options are off.
+/// on the "paper" plant (figures in `docs/REPRODUCTION.md`). The weights and the observer start from zero,
+/// `η̂` from a small `η̂0` (the seed gives no initial value: with `η̂0 = 0` and nothing to adapt to, the
+/// reaching phase crawls where `ė ≈ 0`, because every term of `ṡ` carries the factor `|ė|^(γ2−1)`); the
+/// robustness options are off.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NnNftsmcGains {
     /// Position loop, channels `(x, y, z)`, units m.
@@ -278,11 +280,11 @@ pub struct NnNftsmcGains {
 }
 
 impl Default for NnNftsmcGains {
-    /// Tuned on sims 1–3 (see the type's docs). Position: `α = 1, β = 2, K1 = 4`, observer `R = 40`
-    /// (bandwidth ≈ 57 rad/s), `λ = 0.03`. Attitude: `α = 1, β = 0.1, K1 = 100`, observer `R = 50` (≈ 71
-    /// rad/s), `λ = 1`. Both: `γ1 = 2, γ2 = 5/3`, `a1 = a2 = 1, b1 = b2 = 2`, 5 neurons per channel with
-    /// `Γ = 1`, width 1, spans `(0.5 m, 1 m/s)` and `(0.2 rad, 2 rad/s)`; `sign(s)`. Cascade: see
-    /// [`CascadeGains::default`].
+    /// Tuned on sims 1–3 (see the type's docs). Position: `α = 1, β = 2, K1 = 8`, observer `R = 40`
+    /// (bandwidth ≈ 57 rad/s), `λ = 0.03, η̂0 = 0.02 m/s²`. Attitude: `α = 1, β = 0.5, K1 = 100`, observer
+    /// `R = 50` (≈ 71 rad/s), `λ = 1, η̂0 = 0.5 rad/s²`. Both: `γ1 = 2, γ2 = 5/3`, `a1 = a2 = 1, b1 = b2 = 2`,
+    /// 5 neurons per channel with `Γ = 1`, width 1, spans `(0.5 m, 1 m/s)` and `(0.2 rad, 2 rad/s)`; `sign(s)`.
+    /// Cascade: see [`CascadeGains::default`].
     fn default() -> Self {
         let cascade = CascadeGains::default();
         let observer = |r| TanhGains {
@@ -296,8 +298,9 @@ impl Default for NnNftsmcGains {
             rate_span,
             ..RbfGains::default()
         };
-        let eta = |rate| EtaGains {
+        let eta = |rate, initial| EtaGains {
             rate,
+            initial,
             ..EtaGains::default()
         };
         Self {
@@ -307,24 +310,24 @@ impl Default for NnNftsmcGains {
                     beta: Vec3::repeat(2.0),
                     ..SurfaceGains::default()
                 },
-                k1: Vec3::repeat(4.0),
+                k1: Vec3::repeat(8.0),
                 boundary_layer: Vec3::zeros(),
                 observer: observer(40.0),
                 rbf: rbf(0.5, 1.0),
-                eta: eta(0.03),
+                eta: eta(0.03, 0.02),
                 freeze_when_saturated: false,
             },
             attitude: NnLoopGains {
                 surface: SurfaceGains {
                     alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(0.1),
+                    beta: Vec3::repeat(0.5),
                     ..SurfaceGains::default()
                 },
                 k1: Vec3::repeat(100.0),
                 boundary_layer: Vec3::zeros(),
                 observer: observer(50.0),
                 rbf: rbf(0.2, 2.0),
-                eta: eta(1.0),
+                eta: eta(1.0, 0.5),
                 freeze_when_saturated: false,
             },
             max_tilt: cascade.max_tilt,

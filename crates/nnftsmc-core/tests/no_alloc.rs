@@ -1,0 +1,112 @@
+//! The closed loop allocates nothing: a counting global allocator watches 10 000 steps of each controller
+//! (NN-NFTSMC, known-bound NFTSMC) flying sim 3 on the Euler-angle plant (and the rigid-body plant), plus a
+//! whole `sim::run`.
+//!
+//! The count is per thread (a const-initialised thread local, which itself never allocates), so the test
+//! harness's own threads cannot disturb it.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nnftsmc_core::nftsmc::{Nftsmc, NftsmcGains};
+use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
+use nnftsmc_core::plant::{EulerPlant, RigidBodyPlant};
+use nnftsmc_core::sim::{self, SimConfig};
+use nnftsmc_core::{scenario, Controller, Plant, QuadrotorParams, Real};
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+struct Counting;
+
+// SAFETY: forwards every call to the system allocator unchanged; only counts on the calling thread.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+/// Runs `steps` closed-loop steps by hand and returns how many allocations they made.
+fn count_steps(controller: &mut impl Controller, plant: &mut impl Plant, steps: usize) -> usize {
+    let scenario = scenario::paper(3).unwrap();
+    let dt: Real = 1e-3;
+    plant.reset(&scenario.initial);
+    controller.reset();
+    let before = allocations();
+    let mut finite = true;
+    for k in 0..steps {
+        let t = k as Real * dt;
+        let state = plant.state();
+        let reference = scenario.trajectory.reference(t);
+        let out = controller.update(t, &state, &reference);
+        let info = plant.step(&out.command, &scenario.disturbance.at(t), dt);
+        controller.set_saturated(info.saturated);
+        finite &= out.command.is_finite();
+    }
+    let made = allocations() - before;
+    assert!(finite && plant.state().is_finite(), "the loop diverged");
+    made
+}
+
+#[test]
+fn ten_thousand_closed_loop_steps_allocate_nothing() {
+    let nominal = QuadrotorParams::default();
+    let truth = scenario::paper(3).unwrap().plant_params(&nominal).unwrap();
+    // sanity: the counter sees allocations on this thread
+    let before = allocations();
+    let v: Vec<u8> = Vec::with_capacity(16);
+    assert!(allocations() > before);
+    drop(v);
+
+    let mut nn = NnNftsmc::new(&nominal, &NnNftsmcGains::default()).unwrap();
+    let mut kb = Nftsmc::new(&nominal, &NftsmcGains::default()).unwrap();
+    let mut euler = EulerPlant::new(truth).unwrap();
+    assert_eq!(
+        count_steps(&mut nn, &mut euler, 10_000),
+        0,
+        "nn-nftsmc + euler"
+    );
+    assert_eq!(
+        count_steps(&mut kb, &mut euler, 10_000),
+        0,
+        "nftsmc + euler"
+    );
+    let mut rigid = RigidBodyPlant::new(truth).unwrap();
+    assert_eq!(
+        count_steps(&mut nn, &mut rigid, 10_000),
+        0,
+        "nn-nftsmc + rigid body"
+    );
+
+    // the simulation loop with its metrics, around the same controller and plant
+    let config = SimConfig {
+        duration: Some(10.0),
+        ..SimConfig::default()
+    };
+    let scenario = scenario::paper(3).unwrap();
+    let mut samples = 0;
+    let before = allocations();
+    let summary = sim::run(&mut euler, &mut nn, &scenario, &config, |_| samples += 1).unwrap();
+    assert_eq!(allocations() - before, 0, "sim::run");
+    assert_eq!((summary.steps, samples), (10_000, 10_000));
+}
