@@ -53,6 +53,11 @@ pub fn exp(x: Real) -> Real {
 pub fn powf(x: Real, y: Real) -> Real {
     M::pow(x, y)
 }
+/// Natural logarithm (`exp(a ln x)` is about twice as fast as `powf` for `x > 0`).
+#[inline]
+pub fn ln(x: Real) -> Real {
+    M::log(x)
+}
 /// Four-quadrant arc tangent of `y / x`.
 #[inline]
 pub fn atan2(y: Real, x: Real) -> Real {

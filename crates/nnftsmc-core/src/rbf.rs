@@ -129,6 +129,10 @@ pub struct RbfNetwork<const N: usize = DEFAULT_NEURONS> {
     inv_error_span: Real,
     inv_rate_span: Real,
     inv_width_sq: Real,
+    /// `Δ = ξ_{j+1} − ξ_j` (0 for one neuron).
+    step: Real,
+    /// `p = exp(−4Δ²/σ²)`, the factor between successive ratios `h_{j+1}/h_j`.
+    ratio_step: Real,
     weights: SMatrix<Real, N, 3>,
     basis: SMatrix<Real, N, 3>,
 }
@@ -142,18 +146,19 @@ impl<const N: usize> RbfNetwork<N> {
         const { assert!(N > 0, "an RBF network needs at least one neuron") };
         gains.validate()?;
         let mut xi = [0.0; N];
-        if N > 1 {
-            let step = 2.0 / (N - 1) as Real;
-            for (j, x) in xi.iter_mut().enumerate() {
-                *x = -1.0 + step * j as Real;
-            }
+        let step = if N > 1 { 2.0 / (N - 1) as Real } else { 0.0 };
+        for (j, x) in xi.iter_mut().enumerate() {
+            *x = if N > 1 { -1.0 + step * j as Real } else { 0.0 };
         }
+        let inv_width_sq = 1.0 / (gains.width * gains.width);
         Ok(Self {
             gains,
             xi,
             inv_error_span: 1.0 / gains.error_span,
             inv_rate_span: 1.0 / gains.rate_span,
-            inv_width_sq: 1.0 / (gains.width * gains.width),
+            inv_width_sq,
+            step,
+            ratio_step: math::exp(-4.0 * step * step * inv_width_sq),
             weights: SMatrix::zeros(),
             basis: SMatrix::zeros(),
         })
@@ -189,13 +194,58 @@ impl<const N: usize> RbfNetwork<N> {
     }
 
     /// Evaluates the basis `h_j(r_i) = exp(−‖r_i − c_j‖²/σ²)` (eq. 29) at `r_i = [e_i, ė_i]` and keeps it.
+    ///
+    /// Math note — two `exp` per channel instead of `N`: with `c_j = (ξ_j, ξ_j)`, `ξ_{j+1} = ξ_j + Δ`, the
+    /// exponent `E_j = ‖r − c_j‖²/σ²` is a parabola in `j`, so `h_{j+1}/h_j = exp(−(E_{j+1} − E_j))` and the
+    /// differences `E_{j+1} − E_j` grow by `4Δ²/σ²` per neuron: the ratios form a geometric sequence of factor
+    /// `p = exp(−4Δ²/σ²)`. Starting at the centre nearest the input (the largest `h`) and walking outwards,
+    /// every ratio is at most 1, so nothing overflows however far the input is (far `h` underflow to 0).
     pub fn set_input(&mut self, error: &Vec3, error_rate: &Vec3) {
+        let iw = self.inv_width_sq;
         for i in 0..3 {
             let u = error[i] * self.inv_error_span;
             let w = error_rate[i] * self.inv_rate_span;
-            for (j, &xi) in self.xi.iter().enumerate() {
-                let (du, dw) = (u - xi, w - xi);
-                self.basis[(j, i)] = math::exp(-(du * du + dw * dw) * self.inv_width_sq);
+            if N == 1 {
+                self.basis[(0, i)] = math::exp(-(u * u + w * w) * iw);
+                continue;
+            }
+            // nearest centre to the input's projection on the diagonal, m = (u + w)/2
+            let m = 0.5 * (u + w);
+            let jf = ((m + 1.0) / self.step).clamp(0.0, (N - 1) as Real);
+            let near = (jf + 0.5) as usize;
+            let near = near.min(N - 1);
+            let xi = self.xi[near];
+            let (du, dw) = (u - xi, w - xi);
+            let h_near = math::exp(-(du * du + dw * dw) * iw);
+            self.basis[(near, i)] = h_near;
+            // E_{j+1} − E_j = (2Δ² − 2Δ(u + w − 2ξ_j)) / σ², at j = near
+            let d = self.step;
+            let diff_up = (2.0 * d * d - 2.0 * d * (u + w - 2.0 * xi)) * iw;
+            let mut up = 0.0;
+            if near + 1 < N {
+                up = math::exp(-diff_up);
+                let (mut h, mut ratio) = (h_near, up);
+                for j in near + 1..N {
+                    h *= ratio;
+                    self.basis[(j, i)] = h;
+                    ratio *= self.ratio_step;
+                }
+            }
+            if near > 0 {
+                // E_{j−1} − E_j = 4Δ²/σ² − (E_{j+1} − E_j): the first ratio down is p / (first ratio up).
+                // Inside the range `up ≥ p` (the input is within Δ/2 of the centre along the diagonal), so
+                // the division is safe; at the upper end there is no ratio up and `exp` is called instead.
+                let mut ratio = if up > 0.0 {
+                    self.ratio_step / up
+                } else {
+                    math::exp(diff_up - 4.0 * d * d * iw)
+                };
+                let mut h = h_near;
+                for j in (0..near).rev() {
+                    h *= ratio;
+                    self.basis[(j, i)] = h;
+                    ratio *= self.ratio_step;
+                }
             }
         }
     }
@@ -393,6 +443,45 @@ mod tests {
         let h = math::exp(-d2 / 0.64);
         assert!((net.basis()[(0, 1)] - h).abs() < tol());
         assert!(net.basis().iter().all(|&h| h > 0.0 && h <= 1.0));
+    }
+
+    #[test]
+    fn recurrence_matches_the_direct_gaussians_everywhere() {
+        fn check<const N: usize>(width: Real) {
+            let g = RbfGains {
+                width,
+                error_span: 0.5,
+                rate_span: 2.0,
+                ..RbfGains::default()
+            };
+            let mut net = RbfNetwork::<N>::new(g).unwrap();
+            let mut worst: Real = 0.0;
+            for a in -40..=40 {
+                for b in -40..=40 {
+                    let e = Vec3::new(a as Real * 0.05, -(a as Real) * 1e3, a as Real * 0.01);
+                    let ed = Vec3::new(b as Real * 0.2, b as Real * 0.05, -1e6);
+                    net.set_input(&e, &ed);
+                    for i in 0..3 {
+                        for j in 0..N {
+                            let (ce, cr) = net.center(j);
+                            let (du, dw) = ((e[i] - ce) / 0.5, (ed[i] - cr) / 2.0);
+                            let h = math::exp(-(du * du + dw * dw) / (width * width));
+                            let got = net.basis()[(j, i)];
+                            assert!(got.is_finite() && got >= 0.0);
+                            // relative error where h ≥ 1e-3, absolute (scaled by 1e3) below
+                            worst = worst.max((got - h).abs() / h.max(1e-3));
+                        }
+                    }
+                }
+            }
+            assert!(worst < tol() * 100.0, "N = {N}, width {width}: {worst}");
+        }
+        check::<1>(1.0);
+        check::<2>(0.7);
+        check::<5>(1.0);
+        check::<5>(0.2);
+        check::<5>(0.02);
+        check::<9>(0.5);
     }
 
     #[test]

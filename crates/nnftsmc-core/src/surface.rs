@@ -177,13 +177,16 @@ impl Surface {
     }
 }
 
-/// `m^a` for `m ≥ 0` and `a > 0`, skipping `powf` for the common `a = 1` (γ1 = 2).
+/// `m^a` for `m ≥ 0` and `a > 0`: `m` itself for the common `a = 1` (γ1 = 2), else `exp(a ln m)`, which
+/// costs half of `powf` and loses only `|a ln m|` ulps (this runs six times per control step).
 #[inline]
 fn pow_positive(m: Real, a: Real) -> Real {
     if a == 1.0 {
         m
+    } else if m > 0.0 {
+        math::exp(a * math::ln(m))
     } else {
-        math::powf(m, a)
+        0.0
     }
 }
 
