@@ -29,7 +29,13 @@
 //! Observers inside the laws are told the input actually realised over the step just ended
 //! ([`LoopInput::applied_input`]): for the position loop that is eq. 7 evaluated at the *measured* attitude
 //! with the thrust sent, `R(η) e3 U/m0 − g e3` (so that the attitude loop's lag and the limits above are not
-//! mistaken for a disturbance); for the attitude loop, the last `G u`.
+//! mistaken for a disturbance); for the attitude loop, the last `G u`. (Recorded choice: feeding the
+//! commanded `v` instead makes the position observer also compensate attitude tracking errors, which rescues
+//! a poorly tuned attitude loop, but with the default gains gave 5–13× larger steady-state errors in sims 1–3.)
+//!
+//! Diagnostics: `position.output` is the `v` the position law asked for, `virtual_control` the `v` after the
+//! limits; `attitude.output` is `J0⁻¹ τ`; `attitude_command` is eq. 10's `(φ_d, θ_d)` before the
+//! differentiator, with `ψ_d`.
 //!
 //! Time: `dt` is the difference of successive [`Controller::update`] times; the first call after
 //! construction or reset integrates nothing.
