@@ -143,9 +143,11 @@ impl LoopLaw for NftsmcLaw {
 
 /// Gains of the known-bound NFTSMC cascade.
 ///
-/// The seed's Table 1 (its gains) is lost in the source; the defaults are our tuning on the seed's sims 1–3
-/// on the "paper" plant (see `docs/REPRODUCTION.md`), with `K2` set above the disturbance bound of those
-/// scenarios (0.5 on every acceleration, plus the ±15 % model error).
+/// The seed's Table 1 (its gains) is lost in the source. The surfaces and `K1` are those of
+/// [`crate::nn_nftsmc::NnNftsmcGains::default`] (so the ablation differs only in the switching term); `K2` is
+/// not tuned but set from the bounds of sims 1–3, as the law requires: position `K2 = 2 m/s²` (0.5 m/s²
+/// disturbance plus the 15 % mass error on `g`, ≈ 1.3 m/s²), attitude `K2 = 30 rad/s²` (sim 1's 0.1 N m
+/// torque over `J0` ≈ 26 rad/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NftsmcGains {
     /// Position loop, channels `(x, y, z)`, units m.
