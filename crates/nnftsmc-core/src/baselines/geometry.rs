@@ -1,0 +1,167 @@
+//! Geometry shared by the flight-stack baselines ([`super::Pid`], [`super::Se3`]): ZYX Euler-angle kinematics
+//! (they work in body rates and rotation matrices while [`crate::state::State`] carries Euler angles
+//! `η = (φ, θ, ψ)` and Euler-angle rates `η̇`) and the flight-stack limits on a commanded thrust vector.
+//!
+//! - `R(η) = Rz(ψ) Ry(θ) Rx(φ)` maps body to world coordinates; its third column
+//!   `(cφ sθ cψ + sφ sψ, cφ sθ sψ − sφ cψ, cφ cθ)` is the thrust direction of the seed's eq. 4.
+//! - Body rates from Euler-angle rates: `ω = W(η) η̇` with
+//!   `W = [[1, 0, −sθ], [0, cφ, sφ cθ], [0, −sφ, cφ cθ]]` (regular for `|θ| < π/2`).
+//! - A desired body z axis `b3` and yaw `ψ_d` give the rotation `[b1 b2 b3]` with `b1 ∝ y_c × b3`,
+//!   `y_c = (−sψ_d, cψ_d, 0)`, whose ZYX yaw is exactly `ψ_d` (Mellinger & Kumar 2011; PX4's
+//!   `bodyzToAttitude`).
+
+use crate::{math, Real, Vec3};
+use nalgebra::Matrix3;
+
+/// A 3×3 matrix of [`Real`].
+pub type Mat3 = Matrix3<Real>;
+
+/// `R(η) = Rz(ψ) Ry(θ) Rx(φ)` (body → world).
+pub fn rotation(eta: &Vec3) -> Mat3 {
+    let (sf, cf) = (math::sin(eta.x), math::cos(eta.x));
+    let (st, ct) = (math::sin(eta.y), math::cos(eta.y));
+    let (sp, cp) = (math::sin(eta.z), math::cos(eta.z));
+    Mat3::new(
+        cp * ct,
+        cp * st * sf - sp * cf,
+        cp * st * cf + sp * sf,
+        sp * ct,
+        sp * st * sf + cp * cf,
+        sp * st * cf - cp * sf,
+        -st,
+        ct * sf,
+        ct * cf,
+    )
+}
+
+/// The ZYX Euler angles `(φ, θ, ψ)` of a rotation matrix (`θ` in `[−π/2, π/2]`).
+pub fn euler(r: &Mat3) -> Vec3 {
+    Vec3::new(
+        math::atan2(r[(2, 1)], r[(2, 2)]),
+        math::asin(-r[(2, 0)]),
+        math::atan2(r[(1, 0)], r[(0, 0)]),
+    )
+}
+
+/// Body rates `ω = W(η) η̇` [rad/s] from Euler-angle rates.
+pub fn body_rates(eta: &Vec3, eta_dot: &Vec3) -> Vec3 {
+    let (sf, cf) = (math::sin(eta.x), math::cos(eta.x));
+    let (st, ct) = (math::sin(eta.y), math::cos(eta.y));
+    Vec3::new(
+        eta_dot.x - st * eta_dot.z,
+        cf * eta_dot.y + sf * ct * eta_dot.z,
+        -sf * eta_dot.y + cf * ct * eta_dot.z,
+    )
+}
+
+/// The rotation `[b1 b2 b3]` with body z axis `b3` (unit) and ZYX yaw `yaw`: `b1 = (y_c × b3)/‖y_c × b3‖`,
+/// `b2 = b3 × b1`, `y_c = (−sψ, cψ, 0)`. Regular while `b3` is not horizontal (the tilt limit keeps it so).
+pub fn attitude_from_body_z(b3: &Vec3, yaw: Real) -> Mat3 {
+    let y_c = Vec3::new(-math::sin(yaw), math::cos(yaw), 0.0);
+    let x = y_c.cross(b3);
+    let b1 = x / math::norm3(&x);
+    let b2 = b3.cross(&b1);
+    Mat3::from_columns(&[b1, b2, *b3])
+}
+
+/// Limits on a commanded specific thrust `f = a + g e3` [m/s²] (thrust per unit nominal mass), as flight
+/// stacks apply them: vertical component first, then the tilt, then the total.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrustLimits {
+    /// Least vertical specific thrust [m/s²] (> 0: keeps the body z axis up).
+    pub min: Real,
+    /// Largest total specific thrust [m/s²].
+    pub max: Real,
+    /// Largest tilt of `f` from the vertical [rad] (< π/2).
+    pub max_tilt: Real,
+}
+
+impl ThrustLimits {
+    /// Clamps `f_z` to `[min, max]`, then shortens the horizontal part (direction kept) to within the tilt
+    /// limit `|f_xy| ≤ f_z tan(max_tilt)` and the total limit `|f| ≤ max` (priority to altitude, as PX4).
+    pub fn apply(&self, f: &Vec3) -> Vec3 {
+        let fz = f.z.clamp(self.min, self.max);
+        let xy = math::sqrt(f.x * f.x + f.y * f.y);
+        let xy_max = (fz * math::tan(self.max_tilt))
+            .min(math::sqrt((self.max * self.max - fz * fz).max(0.0)));
+        let scale = if xy > xy_max { xy_max / xy } else { 1.0 };
+        Vec3::new(f.x * scale, f.y * scale, fz)
+    }
+}
+
+/// The skew matrix `v̂` with `v̂ w = v × w` (the laws use `cross`; this checks [`vee_skew`]).
+#[cfg(test)]
+pub fn hat(v: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// The inverse of [`hat`] on the skew part of `m`: `vee(m) = ½ (m − mᵀ)^∨`.
+pub fn vee_skew(m: &Mat3) -> Vec3 {
+    0.5 * Vec3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_round_trips_and_is_orthonormal() {
+        let eta = Vec3::new(0.3, -0.4, 2.0);
+        let r = rotation(&eta);
+        assert!((r.transpose() * r - Mat3::identity()).amax() < 1e-5);
+        assert!((euler(&r) - eta).amax() < 1e-5);
+    }
+
+    #[test]
+    fn body_rates_match_the_rotation_derivative() {
+        // math note: R^T Ṙ = ω̂, checked by a central difference along η(t) = η0 + t η̇.
+        let eta = Vec3::new(0.2, 0.3, -0.5);
+        let eta_dot = Vec3::new(0.7, -0.4, 1.1);
+        let h: Real = if cfg!(feature = "f32") { 1e-3 } else { 1e-6 };
+        let r_dot = (rotation(&(eta + eta_dot * h)) - rotation(&(eta - eta_dot * h))) / (2.0 * h);
+        let omega = vee_skew(&(rotation(&eta).transpose() * r_dot));
+        let tol: Real = if cfg!(feature = "f32") { 1e-2 } else { 1e-6 };
+        assert!((omega - body_rates(&eta, &eta_dot)).amax() < tol);
+    }
+
+    #[test]
+    fn attitude_from_body_z_keeps_axis_and_yaw() {
+        let b3 = Vec3::new(0.2, -0.3, 0.9).normalize();
+        let r = attitude_from_body_z(&b3, 0.7);
+        assert!((r.transpose() * r - Mat3::identity()).amax() < 1e-5);
+        assert!((r.column(2) - b3).amax() < 1e-6);
+        assert!((r.determinant() - 1.0).abs() < 1e-5);
+        assert!((euler(&r).z - 0.7).abs() < 1e-5);
+    }
+
+    #[test]
+    fn thrust_limits_prioritise_altitude_then_tilt() {
+        let lim = ThrustLimits {
+            min: 1.0,
+            max: 20.0,
+            max_tilt: 0.5,
+        };
+        let inside = Vec3::new(1.0, -1.0, 10.0);
+        assert_eq!(lim.apply(&inside), inside);
+        let tilted = lim.apply(&Vec3::new(30.0, 40.0, 10.0));
+        assert!((tilted.z - 10.0).abs() < 1e-6);
+        let xy = (tilted.x * tilted.x + tilted.y * tilted.y).sqrt();
+        assert!((xy - 10.0 * math::tan(0.5)).abs() < 1e-4);
+        assert!((tilted.x / tilted.y - 0.75).abs() < 1e-5, "direction kept");
+        let down = lim.apply(&Vec3::new(0.0, 0.0, -5.0));
+        assert_eq!(down.z, 1.0);
+        let total = lim.apply(&Vec3::new(100.0, 0.0, 19.0));
+        assert!(total.norm() <= 20.0 + 1e-4);
+    }
+
+    #[test]
+    fn hat_is_the_cross_product() {
+        let (a, b) = (Vec3::new(1.0, -2.0, 0.5), Vec3::new(0.3, 0.1, -4.0));
+        assert!((hat(&a) * b - a.cross(&b)).amax() < 1e-6);
+        assert!((vee_skew(&hat(&a)) - a).amax() < 1e-6);
+    }
+}

@@ -1,0 +1,584 @@
+//! Cascaded PID as flight stacks fly it (PX4 `mc_pos_control` / `mc_att_control` / `mc_rate_control`,
+//! Crazyflie `controller_pid`): position P → velocity PID → attitude P → rate PID, with derivative on
+//! measurement, integrator anti-windup and output limits (SPEC §4).
+//!
+//! ```text
+//! v_sp = v_d + Kp_pos (p_d − p)                                  clamped per axis to velocity_limit   [m/s]
+//! a_sp = a_d + Kp_v (v_sp − v) + I_v − Kd_v v̇_f                   clamped per axis to output_limit     [m/s²]
+//! f    = limit(a_sp + g e3)    vertical first, then tilt, then total (PX4 priority)                    [m/s²]
+//! U    = m0 ‖f‖,   φ_d = asin((f_x sψ_d − f_y cψ_d)/‖f‖),   θ_d = atan2(f_x cψ_d + f_y sψ_d, f_z)      (eq. 10)
+//! η̇_sp = Kp_att (η_d − η) + (0, 0, ψ̇_d)                         clamped per axis to rate_limit        [rad/s]
+//! ω_sp = W(η) η̇_sp,   ω = W(η) η̇                                 (body rates, see `geometry`)
+//! α    = Kp_r (ω_sp − ω) + I_r − Kd_r ω̇_f                          clamped per axis to output_limit     [rad/s²]
+//! τ    = J0 α                                                                                          [N m]
+//! ```
+//!
+//! - **Derivative on measurement**: the D terms act on the filtered derivative of the measured velocity
+//!   (`v̇_f`) and body rate (`ω̇_f`), not of the error, so set-point steps cause no derivative kick. The
+//!   filter is first order with cut-off `derivative_cutoff` [Hz] (PX4's `MC_DTERM_CUTOFF`, `MPC` velocity
+//!   derivative filter).
+//! - **Anti-windup**: each integrator term `I = ki ∫e` is clamped to `±integral_limit` (in output units), is
+//!   not integrated on an axis whose output is limited while its error pushes further into the limit
+//!   (conditional integration; for the velocity loop the limit includes the tilt and thrust limits), and is
+//!   frozen while the plant reports actuator saturation ([`Controller::set_saturated`], as PX4 feeds back the
+//!   mixer's saturation flags).
+//! - **Units**: the rate loop commands an angular acceleration that is scaled by the nominal inertia `J0`,
+//!   so the gains are in physical units (`1/s`, `1/s²`) and carry across airframes — PX4 instead normalises
+//!   by actuator effectiveness. Likewise the velocity loop commands an acceleration scaled by `m0`.
+//! - The attitude P acts on ZYX Euler-angle errors (Crazyflie), the rate loop on body rates (PX4); on the
+//!   seed's Euler-angle plant the commanded torques act on `η̈` directly, which agrees with body moments in
+//!   its small-angle model.
+//! - The controller knows only the nominal `m0`, `J0`, `g`; drag is left to the integrators, as in a flight
+//!   stack.
+
+use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
+use crate::error::{self, Error, Result};
+use crate::gains::{self, Tunable};
+use crate::params::QuadrotorParams;
+use crate::state::{Command, Reference, State};
+use crate::{math, Real, Vec3};
+
+use super::geometry::{self, ThrustLimits};
+
+/// Gains of one three-channel PID loop (velocity or body rate), per channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidLoopGains {
+    /// Proportional gain [1/s].
+    pub kp: Vec3,
+    /// Integral gain [1/s²].
+    pub ki: Vec3,
+    /// Derivative gain on the measured signal's filtered derivative [–].
+    pub kd: Vec3,
+    /// Bound on the integral term `ki ∫e`, in output units (m/s² or rad/s²).
+    pub integral_limit: Vec3,
+    /// Bound on the loop's output (m/s² or rad/s²).
+    pub output_limit: Vec3,
+    /// Cut-off of the first-order filter on the measured derivative [Hz].
+    pub derivative_cutoff: Real,
+}
+
+/// Gains of [`Pid`]. Keys for [`Tunable`]: `position.kp`, `position.velocity_limit`, `velocity.{kp, ki, kd,
+/// integral_limit, output_limit, derivative_cutoff}`, `attitude.kp`, `attitude.rate_limit`, `rate.{kp, ki,
+/// kd, integral_limit, output_limit, derivative_cutoff}`, `max_tilt`, `thrust.min`, `thrust.max`,
+/// `feedforward`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidGains {
+    /// Position P gain, `(x, y, z)` [1/s].
+    pub position_kp: Vec3,
+    /// Velocity set-point limit per axis [m/s].
+    pub velocity_limit: Vec3,
+    /// Velocity PID, output an acceleration [m/s²].
+    pub velocity: PidLoopGains,
+    /// Attitude P gain, `(φ, θ, ψ)` [1/s].
+    pub attitude_kp: Vec3,
+    /// Euler-rate set-point limit per axis [rad/s].
+    pub rate_limit: Vec3,
+    /// Body-rate PID, output an angular acceleration [rad/s²].
+    pub rate: PidLoopGains,
+    /// Largest commanded tilt [rad], in `(0, π/2)`.
+    pub max_tilt: Real,
+    /// Least vertical thrust, a multiple of the nominal hover thrust `m0 g` (`> 0`).
+    pub thrust_min: Real,
+    /// Largest total thrust, a multiple of `m0 g` (`> thrust_min`).
+    pub thrust_max: Real,
+    /// Feed the reference velocity and acceleration forward (PX4 does for trajectories).
+    pub feedforward: bool,
+}
+
+impl Default for PidGains {
+    /// Tuned on the seed's Euler-angle plant with Set A (`QuadrotorParams::default()`) on `scenario::paper(1|2|3)`:
+    /// see `docs/REPRODUCTION.md` and the module docs for the procedure. Rate loop ≈ 30 rad/s crossover,
+    /// attitude P 8 1/s, velocity loop ≈ 3–5 rad/s, position P 1.5–2 1/s (each loop several times slower
+    /// than the one inside it); integrators sized for the seed's disturbances (0.1 N m on `Ix = 3.8e-3 kg m²`
+    /// is 26 rad/s²).
+    fn default() -> Self {
+        Self {
+            position_kp: Vec3::new(1.5, 1.5, 2.0),
+            velocity_limit: Vec3::new(3.0, 3.0, 2.0),
+            velocity: PidLoopGains {
+                kp: Vec3::new(3.0, 3.0, 5.0),
+                ki: Vec3::new(1.5, 1.5, 3.0),
+                kd: Vec3::new(0.1, 0.1, 0.0),
+                integral_limit: Vec3::new(3.0, 3.0, 5.0),
+                output_limit: Vec3::new(10.0, 10.0, 10.0),
+                derivative_cutoff: 20.0,
+            },
+            attitude_kp: Vec3::new(8.0, 8.0, 4.0),
+            rate_limit: Vec3::new(5.0, 5.0, 3.0),
+            rate: PidLoopGains {
+                kp: Vec3::new(30.0, 30.0, 15.0),
+                ki: Vec3::new(200.0, 200.0, 60.0),
+                kd: Vec3::new(0.0, 0.0, 0.0),
+                integral_limit: Vec3::new(50.0, 50.0, 30.0),
+                output_limit: Vec3::new(300.0, 300.0, 150.0),
+                derivative_cutoff: 30.0,
+            },
+            max_tilt: 0.6,
+            thrust_min: 0.1,
+            thrust_max: 3.0,
+            feedforward: true,
+        }
+    }
+}
+
+/// Parameter names of one loop, for errors.
+struct LoopNames {
+    kp: &'static str,
+    ki: &'static str,
+    kd: &'static str,
+    integral_limit: &'static str,
+    output_limit: &'static str,
+    derivative_cutoff: &'static str,
+}
+
+const VELOCITY: LoopNames = LoopNames {
+    kp: "velocity.kp",
+    ki: "velocity.ki",
+    kd: "velocity.kd",
+    integral_limit: "velocity.integral_limit",
+    output_limit: "velocity.output_limit",
+    derivative_cutoff: "velocity.derivative_cutoff",
+};
+
+const RATE: LoopNames = LoopNames {
+    kp: "rate.kp",
+    ki: "rate.ki",
+    kd: "rate.kd",
+    integral_limit: "rate.integral_limit",
+    output_limit: "rate.output_limit",
+    derivative_cutoff: "rate.derivative_cutoff",
+};
+
+impl PidLoopGains {
+    fn validate(&self, n: &LoopNames) -> Result<()> {
+        error::positive3(n.kp, &self.kp)?;
+        error::non_negative3(n.ki, &self.ki)?;
+        error::non_negative3(n.kd, &self.kd)?;
+        error::non_negative3(n.integral_limit, &self.integral_limit)?;
+        error::positive3(n.output_limit, &self.output_limit)?;
+        error::positive(n.derivative_cutoff, self.derivative_cutoff)?;
+        Ok(())
+    }
+
+    fn set(&mut self, n: &LoopNames, field: &str, value: &[Real]) -> Result<()> {
+        match field {
+            "kp" => gains::set_vec3(&mut self.kp, n.kp, value),
+            "ki" => gains::set_vec3(&mut self.ki, n.ki, value),
+            "kd" => gains::set_vec3(&mut self.kd, n.kd, value),
+            "integral_limit" => gains::set_vec3(&mut self.integral_limit, n.integral_limit, value),
+            "output_limit" => gains::set_vec3(&mut self.output_limit, n.output_limit, value),
+            "derivative_cutoff" => {
+                gains::set_scalar(&mut self.derivative_cutoff, n.derivative_cutoff, value)
+            }
+            _ => Err(gains::unknown()),
+        }
+    }
+
+    fn get(&self, field: &str, out: &mut [Real; 3]) -> Option<usize> {
+        match field {
+            "kp" => gains::get_vec3(&self.kp, out),
+            "ki" => gains::get_vec3(&self.ki, out),
+            "kd" => gains::get_vec3(&self.kd, out),
+            "integral_limit" => gains::get_vec3(&self.integral_limit, out),
+            "output_limit" => gains::get_vec3(&self.output_limit, out),
+            "derivative_cutoff" => gains::get_scalar(self.derivative_cutoff, out),
+            _ => None,
+        }
+    }
+}
+
+impl PidGains {
+    /// Checks every gain once.
+    ///
+    /// # Errors
+    /// [`Error`] naming the key (e.g. `"velocity.kp"`): proportional gains, limits and cut-offs must be
+    /// positive, integral and derivative gains and integral limits non-negative, `0 < max_tilt < π/2`,
+    /// `0 < thrust.min < 1 < thrust.max` (hover must be reachable).
+    pub fn validate(&self) -> Result<()> {
+        error::positive3("position.kp", &self.position_kp)?;
+        error::positive3("position.velocity_limit", &self.velocity_limit)?;
+        self.velocity.validate(&VELOCITY)?;
+        error::positive3("attitude.kp", &self.attitude_kp)?;
+        error::positive3("attitude.rate_limit", &self.rate_limit)?;
+        self.rate.validate(&RATE)?;
+        error::positive("max_tilt", self.max_tilt)?;
+        if self.max_tilt >= math::PI / 2.0 {
+            return Err(Error::OutOfRange {
+                name: "max_tilt",
+                value: self.max_tilt,
+                rule: "0 < max_tilt < pi/2",
+            });
+        }
+        error::positive("thrust.min", self.thrust_min)?;
+        if self.thrust_min >= 1.0 {
+            return Err(Error::OutOfRange {
+                name: "thrust.min",
+                value: self.thrust_min,
+                rule: "thrust.min < 1 (a multiple of the hover thrust)",
+            });
+        }
+        error::finite("thrust.max", self.thrust_max)?;
+        if self.thrust_max <= 1.0 {
+            return Err(Error::OutOfRange {
+                name: "thrust.max",
+                value: self.thrust_max,
+                rule: "thrust.max > 1 (a multiple of the hover thrust)",
+            });
+        }
+        Ok(())
+    }
+}
+
+const KEYS: &[&str] = &[
+    "position.kp",
+    "position.velocity_limit",
+    "velocity.kp",
+    "velocity.ki",
+    "velocity.kd",
+    "velocity.integral_limit",
+    "velocity.output_limit",
+    "velocity.derivative_cutoff",
+    "attitude.kp",
+    "attitude.rate_limit",
+    "rate.kp",
+    "rate.ki",
+    "rate.kd",
+    "rate.integral_limit",
+    "rate.output_limit",
+    "rate.derivative_cutoff",
+    "max_tilt",
+    "thrust.min",
+    "thrust.max",
+    "feedforward",
+];
+
+impl Tunable for PidGains {
+    fn keys(&self) -> &'static [&'static str] {
+        KEYS
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        if let Some(field) = key.strip_prefix("velocity.") {
+            return self.velocity.set(&VELOCITY, field, value);
+        }
+        if let Some(field) = key.strip_prefix("rate.") {
+            return self.rate.set(&RATE, field, value);
+        }
+        match key {
+            "position.kp" => gains::set_vec3(&mut self.position_kp, "position.kp", value),
+            "position.velocity_limit" => {
+                gains::set_vec3(&mut self.velocity_limit, "position.velocity_limit", value)
+            }
+            "attitude.kp" => gains::set_vec3(&mut self.attitude_kp, "attitude.kp", value),
+            "attitude.rate_limit" => {
+                gains::set_vec3(&mut self.rate_limit, "attitude.rate_limit", value)
+            }
+            "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
+            "thrust.min" => gains::set_scalar(&mut self.thrust_min, "thrust.min", value),
+            "thrust.max" => gains::set_scalar(&mut self.thrust_max, "thrust.max", value),
+            "feedforward" => gains::set_flag(&mut self.feedforward, "feedforward", value),
+            _ => Err(gains::unknown()),
+        }
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        if let Some(field) = key.strip_prefix("velocity.") {
+            return self.velocity.get(field, out);
+        }
+        if let Some(field) = key.strip_prefix("rate.") {
+            return self.rate.get(field, out);
+        }
+        match key {
+            "position.kp" => gains::get_vec3(&self.position_kp, out),
+            "position.velocity_limit" => gains::get_vec3(&self.velocity_limit, out),
+            "attitude.kp" => gains::get_vec3(&self.attitude_kp, out),
+            "attitude.rate_limit" => gains::get_vec3(&self.rate_limit, out),
+            "max_tilt" => gains::get_scalar(self.max_tilt, out),
+            "thrust.min" => gains::get_scalar(self.thrust_min, out),
+            "thrust.max" => gains::get_scalar(self.thrust_max, out),
+            "feedforward" => gains::get_scalar(if self.feedforward { 1.0 } else { 0.0 }, out),
+            _ => None,
+        }
+    }
+}
+
+/// The state of one three-channel PID loop: the integral term and the filtered measured derivative.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct PidLoop {
+    integral: Vec3,
+    derivative: Vec3,
+    last_measurement: Option<Vec3>,
+}
+
+impl PidLoop {
+    /// Returns the limited output and the unlimited one:
+    /// `kp e + I − kd ṁ_f + feedforward`, `ṁ_f` the filtered derivative of `measurement`.
+    fn output(
+        &mut self,
+        g: &PidLoopGains,
+        error: &Vec3,
+        measurement: &Vec3,
+        feedforward: &Vec3,
+        dt: Real,
+    ) -> (Vec3, Vec3) {
+        if let Some(last) = self.last_measurement.filter(|_| dt > 0.0) {
+            let raw = (measurement - last) / dt;
+            let tau = 1.0 / (2.0 * math::PI * g.derivative_cutoff);
+            self.derivative += (raw - self.derivative) * (dt / (tau + dt));
+        }
+        self.last_measurement = Some(*measurement);
+        let unlimited = g.kp.component_mul(error) + self.integral
+            - g.kd.component_mul(&self.derivative)
+            + feedforward;
+        let limited = unlimited.zip_map(&g.output_limit, |u, l| u.clamp(-l, l));
+        (limited, unlimited)
+    }
+
+    /// See [`integrate_clamped`].
+    fn integrate(
+        &mut self,
+        g: &PidLoopGains,
+        error: &Vec3,
+        unlimited: &Vec3,
+        applied: &Vec3,
+        dt: Real,
+        frozen: bool,
+    ) {
+        integrate_clamped(
+            &mut self.integral,
+            &g.ki,
+            &g.integral_limit,
+            error,
+            unlimited,
+            applied,
+            dt,
+            frozen,
+        );
+    }
+}
+
+/// The anti-windup integrator of the flight-stack baselines: adds `ki e dt` to the integral term on each
+/// channel unless `frozen` (actuators saturated) or the output was limited (`applied ≠ unlimited`) while
+/// the error pushes further into the limit (conditional integration); then clamps it to `±limit`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn integrate_clamped(
+    integral: &mut Vec3,
+    ki: &Vec3,
+    limit: &Vec3,
+    error: &Vec3,
+    unlimited: &Vec3,
+    applied: &Vec3,
+    dt: Real,
+    frozen: bool,
+) {
+    if frozen || dt <= 0.0 {
+        return;
+    }
+    for i in 0..3 {
+        if (unlimited[i] - applied[i]) * error[i] > 0.0 {
+            continue;
+        }
+        integral[i] = (integral[i] + ki[i] * error[i] * dt).clamp(-limit[i], limit[i]);
+    }
+}
+
+/// The cascaded PID baseline (`"pid"`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pid {
+    gains: PidGains,
+    mass: Real,
+    inertia: Vec3,
+    gravity: Real,
+    limits: ThrustLimits,
+    velocity: PidLoop,
+    rate: PidLoop,
+    last_t: Option<Real>,
+    saturated: bool,
+}
+
+impl Pid {
+    /// A cascaded PID for a quadrotor with the `nominal` parameters.
+    ///
+    /// # Errors
+    /// [`Error`] naming the first invalid nominal parameter ([`QuadrotorParams::validate`]) or gain
+    /// ([`PidGains::validate`]).
+    pub fn new(nominal: &QuadrotorParams, gains: &PidGains) -> Result<Self> {
+        nominal.validate()?;
+        gains.validate()?;
+        Ok(Self {
+            gains: *gains,
+            mass: nominal.mass,
+            inertia: nominal.inertia,
+            gravity: nominal.gravity,
+            limits: ThrustLimits {
+                min: gains.thrust_min * nominal.gravity,
+                max: gains.thrust_max * nominal.gravity,
+                max_tilt: gains.max_tilt,
+            },
+            velocity: PidLoop::default(),
+            rate: PidLoop::default(),
+            last_t: None,
+            saturated: false,
+        })
+    }
+
+    /// The gains in use.
+    pub fn gains(&self) -> &PidGains {
+        &self.gains
+    }
+}
+
+impl Controller for Pid {
+    fn name(&self) -> &'static str {
+        "pid"
+    }
+
+    fn update(&mut self, t: Real, state: &State, reference: &Reference) -> ControlOutput {
+        let dt = match self.last_t {
+            Some(t0) if t > t0 => t - t0,
+            _ => 0.0,
+        };
+        self.last_t = Some(t);
+        let g = &self.gains;
+        let ff = if g.feedforward { 1.0 } else { 0.0 };
+
+        // Position P → velocity set-point.
+        let position_error = reference.position - state.position;
+        let velocity_sp = (g.position_kp.component_mul(&position_error) + reference.velocity * ff)
+            .zip_map(&g.velocity_limit, |v, l| v.clamp(-l, l));
+
+        // Velocity PID → acceleration set-point → limited specific thrust.
+        let velocity_error = velocity_sp - state.velocity;
+        let (a_sp, a_unlimited) = self.velocity.output(
+            &g.velocity,
+            &velocity_error,
+            &state.velocity,
+            &(reference.acceleration * ff),
+            dt,
+        );
+        let e3 = Vec3::new(0.0, 0.0, self.gravity);
+        let f = self.limits.apply(&(a_sp + e3));
+        let a_applied = f - e3;
+        self.velocity.integrate(
+            &g.velocity,
+            &velocity_error,
+            &a_unlimited,
+            &a_applied,
+            dt,
+            self.saturated,
+        );
+
+        // Thrust and attitude set-point (eq. 10 geometry on the limited thrust vector).
+        let f_norm = math::norm3(&f);
+        let (sy, cy) = (math::sin(reference.yaw), math::cos(reference.yaw));
+        let attitude_sp = Vec3::new(
+            math::asin((f.x * sy - f.y * cy) / f_norm),
+            math::atan2(f.x * cy + f.y * sy, f.z),
+            reference.yaw,
+        );
+
+        // Attitude P → Euler-rate set-point → body-rate set-point.
+        let attitude_error = Vec3::new(
+            attitude_sp.x - state.attitude.x,
+            attitude_sp.y - state.attitude.y,
+            math::wrap_angle(attitude_sp.z - state.attitude.z),
+        );
+        let euler_rate_sp = (g.attitude_kp.component_mul(&attitude_error)
+            + Vec3::new(0.0, 0.0, reference.yaw_rate * ff))
+        .zip_map(&g.rate_limit, |v, l| v.clamp(-l, l));
+        let rate_sp = geometry::body_rates(&state.attitude, &euler_rate_sp);
+        let rate = geometry::body_rates(&state.attitude, &state.attitude_rate);
+
+        // Rate PID → angular acceleration → torque.
+        let rate_error = rate_sp - rate;
+        let (alpha, alpha_unlimited) =
+            self.rate
+                .output(&g.rate, &rate_error, &rate, &Vec3::zeros(), dt);
+        self.rate.integrate(
+            &g.rate,
+            &rate_error,
+            &alpha_unlimited,
+            &alpha,
+            dt,
+            self.saturated,
+        );
+        let torque = self.inertia.component_mul(&alpha);
+
+        ControlOutput {
+            command: Command {
+                thrust: self.mass * f_norm,
+                torque,
+            },
+            diagnostics: Diagnostics {
+                position: LoopDiagnostics {
+                    error: -position_error,
+                    output: a_applied,
+                    ..LoopDiagnostics::default()
+                },
+                attitude: LoopDiagnostics {
+                    error: -attitude_error,
+                    output: alpha,
+                    ..LoopDiagnostics::default()
+                },
+                attitude_command: attitude_sp,
+                virtual_control: a_applied,
+            },
+        }
+    }
+
+    fn reset(&mut self) {
+        self.velocity = PidLoop::default();
+        self.rate = PidLoop::default();
+        self.last_t = None;
+        self.saturated = false;
+    }
+
+    fn set_saturated(&mut self, saturated: bool) {
+        self.saturated = saturated;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hover_needs_hover_thrust_and_no_torque() {
+        let p = QuadrotorParams::default();
+        let mut c = Pid::new(&p, &PidGains::default()).unwrap();
+        let hold = Reference::hold(Vec3::new(1.0, 2.0, 3.0), 0.4);
+        let s = State {
+            position: hold.position,
+            attitude: Vec3::new(0.0, 0.0, 0.4),
+            ..State::default()
+        };
+        let out = c.update(0.0, &s, &hold);
+        assert!((out.command.thrust - p.hover_thrust()).abs() < 1e-4);
+        assert!(out.command.torque.amax() < 1e-9);
+    }
+
+    #[test]
+    fn integrator_stops_at_its_limit_and_when_saturated() {
+        let g = PidLoopGains {
+            kp: Vec3::repeat(1.0),
+            ki: Vec3::repeat(10.0),
+            kd: Vec3::zeros(),
+            integral_limit: Vec3::repeat(2.0),
+            output_limit: Vec3::repeat(100.0),
+            derivative_cutoff: 10.0,
+        };
+        let mut l = PidLoop::default();
+        let e = Vec3::new(1.0, -1.0, 0.0);
+        for _ in 0..1000 {
+            let (a, u) = l.output(&g, &e, &Vec3::zeros(), &Vec3::zeros(), 0.01);
+            l.integrate(&g, &e, &u, &a, 0.01, false);
+        }
+        assert_eq!(l.integral, Vec3::new(2.0, -2.0, 0.0));
+        let before = l.integral;
+        l.integrate(&g, &-e, &Vec3::zeros(), &Vec3::zeros(), 0.01, true);
+        assert_eq!(l.integral, before, "frozen while saturated");
+        // limited output with the error pushing further: no integration
+        l.integrate(&g, &-e, &-e, &Vec3::zeros(), 0.01, false);
+        assert_eq!(l.integral, before);
+    }
+}
