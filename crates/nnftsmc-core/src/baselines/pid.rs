@@ -86,18 +86,26 @@ pub struct PidGains {
 }
 
 impl Default for PidGains {
-    /// Tuned on the seed's Euler-angle plant with Set A (`QuadrotorParams::default()`) on `scenario::paper(1|2|3)`:
-    /// see `docs/REPRODUCTION.md` and the module docs for the procedure. Rate loop ≈ 30 rad/s crossover,
-    /// attitude P 8 1/s, velocity loop ≈ 3–5 rad/s, position P 1.5–2 1/s (each loop several times slower
-    /// than the one inside it); integrators sized for the seed's disturbances (0.1 N m on `Ix = 3.8e-3 kg m²`
-    /// is 26 rad/s²).
+    /// Tuned on the seed's Euler-angle plant with Set A (`QuadrotorParams::default()`) on
+    /// `scenario::paper(1|2|3)` via `sim::run` at 1 kHz.
+    ///
+    /// Linearised about hover each half is a third-order loop: translation
+    /// `s³ + kv s² + (kv kp + ki) s + kp ki` (`kp` position, `kv`, `ki` velocity PID), rotation
+    /// `s³ + kr s² + (kr ka + ki_r) s + ka ki_r` (`ka` attitude P, `kr`, `ki_r` rate PID). Each was scaled as
+    /// a whole (`kp, kv, kr, ka ∝ λ`, `ki ∝ λ²`, which scales its poles by `λ`) from a PX4-like start, and `λ`
+    /// raised while the errors still fell and the rigid-body plant (20 ms motor lag, rotor limits) still
+    /// flew sims 2 and 3. Translation: poles of `s³ + 6s² + 24s + 18` (x, y), `s³ + 10s² + 52s + 48` (z);
+    /// rotation `s³ + 30s² + 440s + 1600` (roll, pitch), `s³ + 15s² + 120s + 240` (yaw). A faster rotation
+    /// (`λ = 1.5`) changes the Euler-plant errors by under 5 % and makes the rigid-body plant diverge in
+    /// sim 2. Integral limits cover the seed's disturbances (0.1 N m on `Ix = 3.8e-3 kg m²` is 26 rad/s²).
+    /// `kd` on the velocity loop is small: it changes the errors by under 1 %.
     fn default() -> Self {
         Self {
-            position_kp: Vec3::new(1.5, 1.5, 2.0),
+            position_kp: Vec3::new(3.0, 3.0, 4.0),
             velocity_limit: Vec3::new(3.0, 3.0, 2.0),
             velocity: PidLoopGains {
-                kp: Vec3::new(3.0, 3.0, 5.0),
-                ki: Vec3::new(1.5, 1.5, 3.0),
+                kp: Vec3::new(6.0, 6.0, 10.0),
+                ki: Vec3::new(6.0, 6.0, 12.0),
                 kd: Vec3::new(0.1, 0.1, 0.0),
                 integral_limit: Vec3::new(3.0, 3.0, 5.0),
                 output_limit: Vec3::new(10.0, 10.0, 10.0),

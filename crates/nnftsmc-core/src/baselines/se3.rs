@@ -77,25 +77,30 @@ pub struct Se3Gains {
 }
 
 impl Default for Se3Gains {
-    /// Tuned on the seed's Euler-angle plant with Set A on `scenario::paper(1|2|3)` (see `docs/REPRODUCTION.md`):
-    /// attitude `kr = 400, kw = 40` (natural frequency 20 rad/s, damping 1), position `kx = 6, kv = 4`
-    /// (2.4 rad/s, damping 0.8), integral gains a quarter of the corresponding proportional ones in rad/s.
+    /// Tuned on the seed's Euler-angle plant with Set A on `scenario::paper(1|2|3)` via `sim::run`, to the
+    /// same linearised closed loop as [`super::PidGains::default`] so that the two flight-stack references
+    /// differ in structure, not in bandwidth: translation `s³ + kv s² + kx s + ki` with the poles of
+    /// `s³ + 6s² + 24s + 18` (x, y) and `s³ + 10s² + 52s + 48` (z), rotation `s³ + kw s² + kr s + ki_R`
+    /// with those of `s³ + 30s² + 440s + 1600` (roll, pitch) and `s³ + 15s² + 120s + 240` (yaw).
+    /// The `Ω_d` filter is slow (`R = 10`, ≈ 14 rad/s): on the Euler plant the angular feed-forward changes
+    /// the errors by under 1 %, and with `R ≥ 20` the finite-differenced `Ω_d` makes the rigid-body plant
+    /// (20 ms motor lag) diverge in sims 2 and 3.
     fn default() -> Self {
         Self {
-            kx: Vec3::new(6.0, 6.0, 8.0),
-            kv: Vec3::new(4.0, 4.0, 5.0),
-            position_ki: Vec3::new(2.0, 2.0, 4.0),
+            kx: Vec3::new(24.0, 24.0, 52.0),
+            kv: Vec3::new(6.0, 6.0, 10.0),
+            position_ki: Vec3::new(18.0, 18.0, 48.0),
             position_integral_limit: Vec3::new(3.0, 3.0, 5.0),
-            kr: Vec3::new(400.0, 400.0, 200.0),
-            kw: Vec3::new(40.0, 40.0, 28.0),
-            attitude_ki: Vec3::new(400.0, 400.0, 150.0),
+            kr: Vec3::new(440.0, 440.0, 120.0),
+            kw: Vec3::new(30.0, 30.0, 15.0),
+            attitude_ki: Vec3::new(1600.0, 1600.0, 240.0),
             attitude_integral_limit: Vec3::new(50.0, 50.0, 30.0),
             max_tilt: 0.6,
             thrust_min: 0.1,
             thrust_max: 3.0,
             angular_feedforward: true,
             angular_feedforward_filter: TanhGains {
-                r: 50.0,
+                r: 10.0,
                 ..TanhGains::default()
             },
         }
