@@ -4,8 +4,8 @@
 //!
 //! - `R(η) = Rz(ψ) Ry(θ) Rx(φ)` maps body to world coordinates; its third column
 //!   `(cφ sθ cψ + sφ sψ, cφ sθ sψ − sφ cψ, cφ cθ)` is the thrust direction of the seed's eq. 4.
-//! - Body rates from Euler-angle rates: `ω = W(η) η̇` with
-//!   `W = [[1, 0, −sθ], [0, cφ, sφ cθ], [0, −sφ, cφ cθ]]` (regular for `|θ| < π/2`).
+//! - Body rates from Euler-angle rates, `ω = W(η) η̇`, are the plant's
+//!   [`body_rate_from_euler_rate`](crate::plant::rigid_body::body_rate_from_euler_rate).
 //! - A desired body z axis `b3` and yaw `ψ_d` give the rotation `[b1 b2 b3]` with `b1 ∝ y_c × b3`,
 //!   `y_c = (−sψ_d, cψ_d, 0)`, whose ZYX yaw is exactly `ψ_d` (Mellinger & Kumar 2011; PX4's
 //!   `bodyzToAttitude`).
@@ -18,9 +18,9 @@ pub type Mat3 = Matrix3<Real>;
 
 /// `R(η) = Rz(ψ) Ry(θ) Rx(φ)` (body → world).
 pub fn rotation(eta: &Vec3) -> Mat3 {
-    let (sf, cf) = (math::sin(eta.x), math::cos(eta.x));
-    let (st, ct) = (math::sin(eta.y), math::cos(eta.y));
-    let (sp, cp) = (math::sin(eta.z), math::cos(eta.z));
+    let (sf, cf) = math::sin_cos(eta.x);
+    let (st, ct) = math::sin_cos(eta.y);
+    let (sp, cp) = math::sin_cos(eta.z);
     Mat3::new(
         cp * ct,
         cp * st * sf - sp * cf,
@@ -43,25 +43,26 @@ pub fn euler(r: &Mat3) -> Vec3 {
     )
 }
 
-/// Body rates `ω = W(η) η̇` [rad/s] from Euler-angle rates.
-pub fn body_rates(eta: &Vec3, eta_dot: &Vec3) -> Vec3 {
-    let (sf, cf) = (math::sin(eta.x), math::cos(eta.x));
-    let (st, ct) = (math::sin(eta.y), math::cos(eta.y));
-    Vec3::new(
-        eta_dot.x - st * eta_dot.z,
-        cf * eta_dot.y + sf * ct * eta_dot.z,
-        -sf * eta_dot.y + cf * ct * eta_dot.z,
-    )
-}
-
 /// The rotation `[b1 b2 b3]` with body z axis `b3` (unit) and ZYX yaw `yaw`: `b1 = (y_c × b3)/‖y_c × b3‖`,
 /// `b2 = b3 × b1`, `y_c = (−sψ, cψ, 0)`. Regular while `b3` is not horizontal (the tilt limit keeps it so).
 pub fn attitude_from_body_z(b3: &Vec3, yaw: Real) -> Mat3 {
-    let y_c = Vec3::new(-math::sin(yaw), math::cos(yaw), 0.0);
+    let (sy, cy) = math::sin_cos(yaw);
+    let y_c = Vec3::new(-sy, cy, 0.0);
     let x = y_c.cross(b3);
     let b1 = x / math::norm3(&x);
     let b2 = b3.cross(&b1);
     Mat3::from_columns(&[b1, b2, *b3])
+}
+
+/// The ZYX roll and pitch `(φ, θ)` that point the body z axis along the specific thrust `f` (`f_z > 0`) at
+/// yaw `ψ` — eq. 10 (corrected, SPEC §2.5) with `v + g e3 = f`:
+/// `φ = asin((f_x sψ − f_y cψ)/‖f‖)`, `θ = atan2(f_x cψ + f_y sψ, f_z)`.
+pub fn roll_pitch_from_thrust(f: &Vec3, yaw: Real) -> (Real, Real) {
+    let (sy, cy) = math::sin_cos(yaw);
+    (
+        math::asin((f.x * sy - f.y * cy) / math::norm3(f)),
+        math::atan2(f.x * cy + f.y * sy, f.z),
+    )
 }
 
 /// Limits on a commanded specific thrust `f = a + g e3` [m/s²] (thrust per unit nominal mass), as flight
@@ -117,7 +118,7 @@ mod tests {
     }
 
     #[test]
-    fn body_rates_match_the_rotation_derivative() {
+    fn plant_body_rates_match_the_rotation_derivative() {
         // math note: R^T Ṙ = ω̂, checked by a central difference along η(t) = η0 + t η̇.
         let eta = Vec3::new(0.2, 0.3, -0.5);
         let eta_dot = Vec3::new(0.7, -0.4, 1.1);
@@ -125,7 +126,8 @@ mod tests {
         let r_dot = (rotation(&(eta + eta_dot * h)) - rotation(&(eta - eta_dot * h))) / (2.0 * h);
         let omega = vee_skew(&(rotation(&eta).transpose() * r_dot));
         let tol: Real = if cfg!(feature = "f32") { 1e-2 } else { 1e-6 };
-        assert!((omega - body_rates(&eta, &eta_dot)).amax() < tol);
+        let w = crate::plant::rigid_body::body_rate_from_euler_rate(&eta, &eta_dot);
+        assert!((omega - w).amax() < tol);
     }
 
     #[test]
@@ -136,6 +138,15 @@ mod tests {
         assert!((r.column(2) - b3).amax() < 1e-6);
         assert!((r.determinant() - 1.0).abs() < 1e-5);
         assert!((euler(&r).z - 0.7).abs() < 1e-5);
+    }
+
+    #[test]
+    fn roll_pitch_realise_the_thrust_direction() {
+        let f = Vec3::new(1.5, -2.0, 9.0);
+        let yaw = 0.8;
+        let (phi, theta) = roll_pitch_from_thrust(&f, yaw);
+        let b3 = rotation(&Vec3::new(phi, theta, yaw)).column(2).into_owned();
+        assert!((b3 - f / f.norm()).amax() < 1e-5);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! f    = limit(a_sp + g e3)    vertical first, then tilt, then total (PX4 priority)                    [m/s²]
 //! U    = m0 ‖f‖,   φ_d = asin((f_x sψ_d − f_y cψ_d)/‖f‖),   θ_d = atan2(f_x cψ_d + f_y sψ_d, f_z)      (eq. 10)
 //! η̇_sp = Kp_att (η_d − η) + (0, 0, ψ̇_d)                         clamped per axis to rate_limit        [rad/s]
-//! ω_sp = W(η) η̇_sp,   ω = W(η) η̇                                 (body rates, see `geometry`)
+//! ω_sp = W(η) η̇_sp,   ω = W(η) η̇                                 (body rates, `plant::rigid_body`)
 //! α    = Kp_r (ω_sp − ω) + I_r − Kd_r ω̇_f                          clamped per axis to output_limit     [rad/s²]
 //! τ    = J0 α                                                                                          [N m]
 //! ```
@@ -37,6 +37,8 @@ use crate::gains::{self, Tunable};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
 use crate::{math, Real, Vec3};
+
+use crate::plant::rigid_body::body_rate_from_euler_rate;
 
 use super::geometry::{self, ThrustLimits};
 
@@ -93,12 +95,14 @@ impl Default for PidGains {
     /// `s³ + kv s² + (kv kp + ki) s + kp ki` (`kp` position, `kv`, `ki` velocity PID), rotation
     /// `s³ + kr s² + (kr ka + ki_r) s + ka ki_r` (`ka` attitude P, `kr`, `ki_r` rate PID). Each was scaled as
     /// a whole (`kp, kv, kr, ka ∝ λ`, `ki ∝ λ²`, which scales its poles by `λ`) from a PX4-like start, and `λ`
-    /// raised while the errors still fell and the rigid-body plant (20 ms motor lag, rotor limits) still
-    /// flew sims 2 and 3. Translation: poles of `s³ + 6s² + 24s + 18` (x, y), `s³ + 10s² + 52s + 48` (z);
-    /// rotation `s³ + 30s² + 440s + 1600` (roll, pitch), `s³ + 15s² + 120s + 240` (yaw). A faster rotation
-    /// (`λ = 1.5`) changes the Euler-plant errors by under 5 % and makes the rigid-body plant diverge in
-    /// sim 2. Integral limits cover the seed's disturbances (0.1 N m on `Ix = 3.8e-3 kg m²` is 26 rad/s²).
-    /// `kd` on the velocity loop is small: it changes the errors by under 1 %.
+    /// raised on a ×1.25 grid — the rule used for every baseline: the translational (outer or surface)
+    /// bandwidth is raised, the rotation held at ≈ 17–20 rad/s (2.5× below the 50 rad/s of a 20 ms motor),
+    /// until the mean torque chattering over sims 1–3 doubles or a scenario's steady-state error grows
+    /// (here at ×1.56 of these gains: chattering ×2.0; at ×1.95 the loop oscillates), and the default is one
+    /// step below the last improving point. Translation: poles of `s³ + 6s² + 24s + 18` (x, y),
+    /// `s³ + 10s² + 52s + 48` (z); rotation `s³ + 30s² + 440s + 1600` (roll, pitch), `s³ + 15s² + 120s +
+    /// 240` (yaw). Integral limits cover the seed's disturbances (0.1 N m on `Ix = 3.8e-3 kg m²` is
+    /// 26 rad/s²). `kd` on the velocity loop is small: it changes the errors by under 1 %.
     fn default() -> Self {
         Self {
             position_kp: Vec3::new(3.0, 3.0, 4.0),
@@ -477,13 +481,8 @@ impl Controller for Pid {
         );
 
         // Thrust and attitude set-point (eq. 10 geometry on the limited thrust vector).
-        let f_norm = math::norm3(&f);
-        let (sy, cy) = (math::sin(reference.yaw), math::cos(reference.yaw));
-        let attitude_sp = Vec3::new(
-            math::asin((f.x * sy - f.y * cy) / f_norm),
-            math::atan2(f.x * cy + f.y * sy, f.z),
-            reference.yaw,
-        );
+        let (phi_sp, theta_sp) = geometry::roll_pitch_from_thrust(&f, reference.yaw);
+        let attitude_sp = Vec3::new(phi_sp, theta_sp, reference.yaw);
 
         // Attitude P → Euler-rate set-point → body-rate set-point.
         let attitude_error = Vec3::new(
@@ -494,8 +493,8 @@ impl Controller for Pid {
         let euler_rate_sp = (g.attitude_kp.component_mul(&attitude_error)
             + Vec3::new(0.0, 0.0, reference.yaw_rate * ff))
         .zip_map(&g.rate_limit, |v, l| v.clamp(-l, l));
-        let rate_sp = geometry::body_rates(&state.attitude, &euler_rate_sp);
-        let rate = geometry::body_rates(&state.attitude, &state.attitude_rate);
+        let rate_sp = body_rate_from_euler_rate(&state.attitude, &euler_rate_sp);
+        let rate = body_rate_from_euler_rate(&state.attitude, &state.attitude_rate);
 
         // Rate PID → angular acceleration → torque.
         let rate_error = rate_sp - rate;
@@ -514,7 +513,7 @@ impl Controller for Pid {
 
         ControlOutput {
             command: Command {
-                thrust: self.mass * f_norm,
+                thrust: self.mass * math::norm3(&f),
                 torque,
             },
             diagnostics: Diagnostics {

@@ -15,7 +15,8 @@
 //! ```
 //!
 //! - **Body rates**: [`crate::state::State`] gives ZYX Euler angles `η` and Euler-angle rates `η̇`; the law
-//!   uses `R = R(η)` and `Ω = W(η) η̇` (see `geometry`).
+//!   uses `R = R(η)` and `Ω = W(η) η̇`
+//!   ([`body_rate_from_euler_rate`]).
 //! - **Output**: `τ = M`, the body moment. On the seed's Euler-angle plant (SPEC §1.1) the torques
 //!   `(τφ, τθ, τψ)` drive `η̈` directly, `η̈ = J⁻¹(τ + …)`: that model is the small-angle one in which
 //!   `Ω ≈ η̇` and body moments and Euler-axis torques coincide, so `M` is passed as `(τφ, τθ, τψ)`
@@ -26,7 +27,8 @@
 //! - **`Ω_d`, `Ω̇_d`**: Lee derives them analytically from the jerk and snap of the reference, which
 //!   [`Reference`] does not carry. Here `Ω̂_d ≈ R_d,prevᵀ (R_d − R_d,prev) / dt` (so
 //!   `Ω_d ≈ (R_d,prevᵀ R_d)^∨ / dt`), smoothed by the tanh tracking differentiator (SPEC §2.4), whose
-//!   derivative output is `Ω̇_d`. Off (`angular_feedforward = 0`) sets both to zero.
+//!   derivative output is `Ω̇_d`. Off (`angular_feedforward = 0`, the default: see [`Se3Gains::default`])
+//!   sets both to zero.
 //! - **Integral terms**: with `position.ki = attitude.ki = 0` the law is exactly Lee 2010. They are on by
 //!   default because the seed's scenarios have constant force and torque disturbances (0.1 N m on
 //!   `Ix = 3.8e-3 kg m²` is 26 rad/s²) that a PD law leaves as a steady error; each is clamped to
@@ -39,6 +41,8 @@ use crate::observer::{TanhGains, TrackingDifferentiator};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
 use crate::{math, Real, Vec3};
+
+use crate::plant::rigid_body::body_rate_from_euler_rate;
 
 use super::geometry::{self, Mat3, ThrustLimits};
 use super::pid::integrate_clamped;
@@ -82,9 +86,14 @@ impl Default for Se3Gains {
     /// differ in structure, not in bandwidth: translation `s³ + kv s² + kx s + ki` with the poles of
     /// `s³ + 6s² + 24s + 18` (x, y) and `s³ + 10s² + 52s + 48` (z), rotation `s³ + kw s² + kr s + ki_R`
     /// with those of `s³ + 30s² + 440s + 1600` (roll, pitch) and `s³ + 15s² + 120s + 240` (yaw).
-    /// The `Ω_d` filter is slow (`R = 10`, ≈ 14 rad/s): on the Euler plant the angular feed-forward changes
-    /// the errors by under 1 %, and with `R ≥ 20` the finite-differenced `Ω_d` makes the rigid-body plant
-    /// (20 ms motor lag) diverge in sims 2 and 3.
+    /// This is also where the tuning rule used for every baseline puts it: the translational bandwidth raised
+    /// on a ×1.25 grid (rotation fixed) until the mean torque chattering over sims 1–3 doubles or a scenario's
+    /// steady-state error grows (here at ×1.56: sim 1's steady error rises from 1e-7 to 2e-2 m), then one
+    /// step below the last improving point.
+    ///
+    /// The angular feed-forward is off: with `Ω_d` differentiated numerically from `R_d` ([`Reference`] has
+    /// no jerk or snap for Lee's analytic `Ω_d`), it made sim 1's take-off diverge at t = 0.1 s with the
+    /// position gains at 0.6× these, and where it is stable it changes the errors by under 1 %.
     fn default() -> Self {
         Self {
             kx: Vec3::new(24.0, 24.0, 52.0),
@@ -98,7 +107,7 @@ impl Default for Se3Gains {
             max_tilt: 0.6,
             thrust_min: 0.1,
             thrust_max: 3.0,
-            angular_feedforward: true,
+            angular_feedforward: false,
             angular_feedforward_filter: TanhGains {
                 r: 10.0,
                 ..TanhGains::default()
@@ -361,7 +370,7 @@ impl Controller for Se3 {
 
         // Attitude loop (eq. 10, 11, 16).
         let (omega_d, omega_d_dot) = self.desired_rates(&rd, dt);
-        let omega = geometry::body_rates(&state.attitude, &state.attitude_rate);
+        let omega = body_rate_from_euler_rate(&state.attitude, &state.attitude_rate);
         let rt_rd = r.transpose() * rd;
         let e_r = geometry::vee_skew(&(rd.transpose() * r));
         let omega_d_body = rt_rd * omega_d;
