@@ -2,7 +2,16 @@
 //! [`crate::controller::Controller`]:
 //!
 //! - [`Pid`] (`"pid"`) — cascaded PID as PX4 and the Crazyflie fly it;
-//! - [`Se3`] (`"se3"`) — geometric tracking control on SE(3) (Lee, Leok, McClamroch 2010).
+//! - [`Se3`] (`"se3"`) — geometric tracking control on SE(3) (Lee, Leok, McClamroch 2010);
+//! - [`Sosmc`] (`"sosmc"`) — second-order (super-twisting) sliding mode control (Zheng, Xiong, Luo 2014),
+//!   the seed's baseline in sims 2 and 3.
+//!
+//! Tuning rule shared by all (each `Default` records its numbers): on the seed's Euler-angle plant with
+//! Set A nominal parameters and the seed's three scenarios, the rotation is held at ≈ 17–20 rad/s (2.5×
+//! below a 20 ms motor) and the translational (outer or surface) bandwidth raised on a ×1.25 grid until the
+//! mean torque chattering over the three scenarios doubles or a scenario's steady-state error grows; the
+//! default is one grid step below the last improving point. Robust (switching) gains are sized to the
+//! scenarios' uncertainty bounds.
 //!
 //! Each has a gains struct with a documented, fairly tuned `Default`, a `validate()`, and [`crate::Tunable`]
 //! keys. Controllers know only the nominal parameters.
@@ -10,6 +19,8 @@
 mod geometry;
 pub mod pid;
 pub mod se3;
+pub mod sosmc;
 
 pub use pid::{Pid, PidGains, PidLoopGains};
 pub use se3::{Se3, Se3Gains};
+pub use sosmc::{Sosmc, SosmcGains, SuperTwistingGains};
