@@ -253,21 +253,21 @@ impl Tunable for TanhGains {
     }
 }
 
-/// The nominal model the cascade inverts (eq. 9 with `m0, J0`).
+/// The nominal model the cascade inverts (eq. 9 with `m0, J0`); the SOSMC baseline uses it too.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct NominalModel {
-    mass: Real,
-    inertia: Vec3,
+pub(crate) struct NominalModel {
+    pub(crate) mass: Real,
+    pub(crate) inertia: Vec3,
     /// `Kft / m0` [1/s].
     drag_per_mass: Vec3,
     angular_drag_quadratic: Vec3,
     angular_drag_linear: Vec3,
     inv_inertia: Vec3,
-    gravity: Real,
+    pub(crate) gravity: Real,
 }
 
 impl NominalModel {
-    fn new(p: &QuadrotorParams) -> Result<Self> {
+    pub(crate) fn new(p: &QuadrotorParams) -> Result<Self> {
         p.validate()?;
         Ok(Self {
             mass: p.mass,
@@ -282,13 +282,13 @@ impl NominalModel {
 
     /// Position loop's `F = −Kft ∘ ξ̇ / m0`.
     #[inline]
-    fn position_drift(&self, velocity: &Vec3) -> Vec3 {
+    pub(crate) fn position_drift(&self, velocity: &Vec3) -> Vec3 {
         -self.drag_per_mass.component_mul(velocity)
     }
 
     /// Attitude loop's `F = J0⁻¹ (−η̇ × J0 η̇ − τ_a)`.
     #[inline]
-    fn attitude_drift(&self, rate: &Vec3) -> Vec3 {
+    pub(crate) fn attitude_drift(&self, rate: &Vec3) -> Vec3 {
         let gyro = -rate.cross(&self.inertia.component_mul(rate));
         let friction = self
             .angular_drag_quadratic

@@ -23,6 +23,8 @@
 //! torque    τ = J0 (η̈* − F(η̇)),   F = J0⁻¹ (−η̇ × J0 η̇ − Kfa ∘ η̇|η̇| − K_lin ∘ η̇)   (SPEC §2.5)
 //! ```
 //!
+//! with the cascade's nominal model for `F` and the drag (one model for every law).
+//!
 //! Reconstruction choices (recorded):
 //!
 //! - **Heading frame.** The pairs are formed in the frame of the measured yaw ψ:
@@ -45,6 +47,7 @@
 //! Surfaces in the diagnostics: position `s = (s_θ, s_φ, s_z)` (the pairs in the order of `x`, `y`), attitude
 //! `s = (s_φ, s_θ, s_ψ)`; `switching` holds the super-twisting terms `−k1 sig^(1/2)(s) + w`.
 
+use crate::cascade::NominalModel;
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
 use crate::gains::{self, Tunable};
@@ -277,12 +280,7 @@ impl SuperTwisting {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sosmc {
     gains: SosmcGains,
-    mass: Real,
-    inertia: Vec3,
-    drag_per_mass: Vec3,
-    angular_drag_quadratic: Vec3,
-    angular_drag_linear: Vec3,
-    gravity: Real,
+    model: NominalModel,
     feedforward_limits: ThrustLimits,
     min_tilt_cosine: Real,
     filter: TrackingDifferentiator,
@@ -302,16 +300,11 @@ impl Sosmc {
     /// [`Error`] naming the first invalid nominal parameter ([`QuadrotorParams::validate`]) or gain
     /// ([`SosmcGains::validate`]).
     pub fn new(nominal: &QuadrotorParams, gains: &SosmcGains) -> Result<Self> {
-        nominal.validate()?;
+        let model = NominalModel::new(nominal)?;
         gains.validate()?;
         Ok(Self {
             gains: *gains,
-            mass: nominal.mass,
-            inertia: nominal.inertia,
-            drag_per_mass: nominal.translational_drag / nominal.mass,
-            angular_drag_quadratic: nominal.angular_drag_quadratic,
-            angular_drag_linear: nominal.angular_drag_linear,
-            gravity: nominal.gravity,
+            model,
             feedforward_limits: ThrustLimits {
                 min: gains.min_lift * nominal.gravity,
                 max: Real::INFINITY,
@@ -337,16 +330,6 @@ impl Sosmc {
     pub fn twisting_states(&self) -> [Real; 4] {
         [self.forward.w, self.lateral.w, self.altitude.w, self.yaw.w]
     }
-
-    /// The nominal attitude drift `F = J0⁻¹ (−η̇ × J0 η̇ − Kfa ∘ η̇|η̇| − K_lin ∘ η̇)` (SPEC §2.5).
-    fn attitude_drift(&self, rate: &Vec3) -> Vec3 {
-        let gyro = -rate.cross(&self.inertia.component_mul(rate));
-        let friction = self
-            .angular_drag_quadratic
-            .component_mul(&rate.component_mul(&rate.abs()))
-            + self.angular_drag_linear.component_mul(rate);
-        (gyro - friction).component_div(&self.inertia)
-    }
 }
 
 impl Controller for Sosmc {
@@ -369,7 +352,7 @@ impl Controller for Sosmc {
         // Feed-forward attitude realising the reference acceleration, and its derivatives.
         let f_ff = self
             .feedforward_limits
-            .apply(&(reference.acceleration + Vec3::new(0.0, 0.0, self.gravity)));
+            .apply(&(reference.acceleration + Vec3::new(0.0, 0.0, self.model.gravity)));
         let (phi_ff, theta_ff) = geometry::roll_pitch_from_thrust(&f_ff, eta.z);
         let (angle_d, rate_d, acceleration_d) =
             self.filter.step(&Vec3::new(phi_ff, theta_ff, 0.0), dt);
@@ -377,11 +360,11 @@ impl Controller for Sosmc {
         // Altitude: s_z = ė_z + λ_z e_z.
         let s_z = de.z + g.altitude_lambda * e.z;
         let st_z = self.altitude.step(&g.altitude, s_z, dt, frozen);
-        let lift =
-            (self.gravity + self.drag_per_mass.z * state.velocity.z + reference.acceleration.z
-                - g.altitude_lambda * de.z
-                + st_z)
-                .max(g.min_lift * self.gravity);
+        let drift = self.model.position_drift(&state.velocity);
+        let lift = (self.model.gravity - drift.z + reference.acceleration.z
+            - g.altitude_lambda * de.z
+            + st_z)
+            .max(g.min_lift * self.model.gravity);
         let (sf, cf) = math::sin_cos(eta.x);
         let (st, ct) = math::sin_cos(eta.y);
         let thrust_per_mass = lift / (cf * ct).max(self.min_tilt_cosine);
@@ -391,11 +374,10 @@ impl Controller for Sosmc {
         let heading = |v: &Vec3| (cy * v.x + sy * v.y, sy * v.x - cy * v.y);
         let (e_f, e_l) = heading(&e);
         let (de_f, de_l) = heading(&de);
-        let drag = self.drag_per_mass.component_mul(&state.velocity);
-        let (drag_f, drag_l) = heading(&drag);
+        let (drift_f, drift_l) = heading(&drift);
         let (ref_f, ref_l) = heading(&reference.acceleration);
-        let dde_f = thrust_per_mass * cf * st - drag_f - ref_f;
-        let dde_l = thrust_per_mass * sf - drag_l - ref_l;
+        let dde_f = thrust_per_mass * cf * st + drift_f - ref_f;
+        let dde_l = thrust_per_mass * sf + drift_l - ref_l;
 
         // Underactuated surfaces and the angular accelerations that make them twist.
         let [l1, l2, l3, l4] = g.horizontal_lambda;
@@ -415,12 +397,12 @@ impl Controller for Sosmc {
         let psi_dd = reference.yaw_acceleration - g.yaw_lambda * de_eta.z + st_psi;
 
         let eta_dd = Vec3::new(phi_dd, theta_dd, psi_dd);
-        let input = eta_dd - self.attitude_drift(&eta_dot);
-        let thrust = self.mass * thrust_per_mass;
+        let input = eta_dd - self.model.attitude_drift(&eta_dot);
+        let thrust = self.model.mass * thrust_per_mass;
         let virtual_control = Vec3::new(
             (cf * st * cy + sf * sy) * thrust_per_mass,
             (cf * st * sy - sf * cy) * thrust_per_mass,
-            cf * ct * thrust_per_mass - self.gravity,
+            cf * ct * thrust_per_mass - self.model.gravity,
         );
 
         let position_switching = Vec3::new(st_theta, st_phi, st_z);
@@ -428,7 +410,7 @@ impl Controller for Sosmc {
         ControlOutput {
             command: Command {
                 thrust,
-                torque: self.inertia.component_mul(&input),
+                torque: self.model.inertia.component_mul(&input),
             },
             diagnostics: Diagnostics {
                 position: LoopDiagnostics {
