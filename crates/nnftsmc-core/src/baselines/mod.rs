@@ -1,6 +1,8 @@
 //! Baseline controllers the paper's claim is measured against (SPEC §4), all through
 //! [`crate::controller::Controller`]:
 //!
+//! - [`Gftsmc`] (`"gftsmc"`) — global fast terminal sliding mode control (Xiong, Zhang 2017) in the
+//!   [`crate::cascade::Cascade`], the seed's baseline in sim 1;
 //! - [`Pid`] (`"pid"`) — cascaded PID as PX4 and the Crazyflie fly it;
 //! - [`Se3`] (`"se3"`) — geometric tracking control on SE(3) (Lee, Leok, McClamroch 2010);
 //! - [`Sosmc`] (`"sosmc"`) — second-order (super-twisting) sliding mode control (Zheng, Xiong, Luo 2014),
@@ -17,10 +19,12 @@
 //! keys. Controllers know only the nominal parameters.
 
 mod geometry;
+pub mod gftsmc;
 pub mod pid;
 pub mod se3;
 pub mod sosmc;
 
+pub use gftsmc::{Gftsmc, GftsmcGains, GftsmcLaw, GftsmcLoopGains, GuardCounts};
 pub use pid::{Pid, PidGains, PidLoopGains};
 pub use se3::{Se3, Se3Gains};
 pub use sosmc::{Sosmc, SosmcGains, SuperTwistingGains};
