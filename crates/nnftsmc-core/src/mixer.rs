@@ -131,11 +131,15 @@ impl Mixer {
     #[inline]
     pub fn inverse(&self, command: &Command) -> Allocation {
         let mut saturated = false;
+        // A rotor commanded to stop comes back as a square a few ulps below zero: round-off, not saturation.
+        let round_off = 64.0 * Real::EPSILON * self.speed_max * self.speed_max;
         let speeds = self.unclipped_speed_squares(command).map(|s2| {
             // NaN squares (a non-finite command) fall through both tests and stay NaN, for the caller's
             // finiteness check to see.
-            let w = if s2 < 0.0 {
+            let w = if s2 < -round_off {
                 saturated = true;
+                0.0
+            } else if s2 < 0.0 {
                 0.0
             } else {
                 math::sqrt(s2)

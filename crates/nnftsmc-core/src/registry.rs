@@ -1,1 +1,196 @@
-//! Placeholder: controllers by name (the lead writes it once the controllers land).
+//! Controllers by name: one enum over every law, so a comparison, a batch or a binding picks a controller
+//! from data without boxing (the core never allocates).
+
+use crate::controller::{ControlOutput, Controller};
+use crate::error::{Error, Result};
+use crate::gains::Tunable;
+use crate::params::QuadrotorParams;
+use crate::state::{Reference, State};
+use crate::Real;
+
+macro_rules! registry {
+    ($( $variant:ident => $name:literal, $ctrl:ty, $gains:ty; )+) => {
+        /// Every controller the crate has.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum ControllerKind {
+            $(
+                #[doc = concat!("`", $name, "`")]
+                $variant,
+            )+
+        }
+
+        impl ControllerKind {
+            /// All kinds, in the order reports list them.
+            pub const ALL: &'static [ControllerKind] = &[$(ControllerKind::$variant),+];
+
+            /// The stable name.
+            pub fn name(&self) -> &'static str {
+                match self { $(ControllerKind::$variant => $name),+ }
+            }
+
+            /// The kind called `name`.
+            ///
+            /// # Errors
+            /// [`Error::Unknown`] with `name: "controller"`.
+            pub fn from_name(name: &str) -> Result<Self> {
+                match name {
+                    $($name => Ok(ControllerKind::$variant),)+
+                    _ => Err(Error::Unknown { name: "controller" }),
+                }
+            }
+        }
+
+        /// The gains of any controller.
+        #[allow(clippy::large_enum_variant)]
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub enum AnyGains {
+            $(
+                #[doc = concat!("Gains of `", $name, "`.")]
+                $variant($gains),
+            )+
+        }
+
+        impl AnyGains {
+            /// The documented defaults of `kind`.
+            pub fn default_for(kind: ControllerKind) -> Self {
+                match kind { $(ControllerKind::$variant => AnyGains::$variant(<$gains>::default())),+ }
+            }
+
+            /// Which controller these gains are for.
+            pub fn kind(&self) -> ControllerKind {
+                match self { $(AnyGains::$variant(_) => ControllerKind::$variant),+ }
+            }
+        }
+
+        impl Tunable for AnyGains {
+            fn keys(&self) -> &'static [&'static str] {
+                match self { $(AnyGains::$variant(g) => g.keys()),+ }
+            }
+            fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+                match self { $(AnyGains::$variant(g) => g.set(key, value)),+ }
+            }
+            fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+                match self { $(AnyGains::$variant(g) => g.get(key, out)),+ }
+            }
+        }
+
+        /// Any controller, dispatched statically.
+        // The core never allocates, so the large variants cannot be boxed; a run holds one controller.
+        #[allow(clippy::large_enum_variant)]
+        #[derive(Debug, Clone)]
+        pub enum AnyController {
+            $(
+                #[doc = concat!("`", $name, "`")]
+                $variant($ctrl),
+            )+
+        }
+
+        impl AnyController {
+            /// Builds the controller `gains` are for, from the nominal parameters.
+            ///
+            /// # Errors
+            /// The controller's own validation error.
+            pub fn new(nominal: &QuadrotorParams, gains: &AnyGains) -> Result<Self> {
+                Ok(match gains { $(AnyGains::$variant(g) => AnyController::$variant(<$ctrl>::new(nominal, g)?)),+ })
+            }
+
+            /// Builds `kind` with its default gains.
+            ///
+            /// # Errors
+            /// As [`AnyController::new`].
+            pub fn with_defaults(nominal: &QuadrotorParams, kind: ControllerKind) -> Result<Self> {
+                Self::new(nominal, &AnyGains::default_for(kind))
+            }
+        }
+
+        impl Controller for AnyController {
+            fn name(&self) -> &'static str {
+                match self { $(AnyController::$variant(c) => c.name()),+ }
+            }
+            fn update(&mut self, t: Real, state: &State, reference: &Reference) -> ControlOutput {
+                match self { $(AnyController::$variant(c) => c.update(t, state, reference)),+ }
+            }
+            fn reset(&mut self) {
+                match self { $(AnyController::$variant(c) => c.reset()),+ }
+            }
+            fn set_saturated(&mut self, saturated: bool) {
+                match self { $(AnyController::$variant(c) => c.set_saturated(saturated)),+ }
+            }
+        }
+    };
+}
+
+registry! {
+    NnNftsmc => "nn-nftsmc", crate::nn_nftsmc::NnNftsmc, crate::nn_nftsmc::NnNftsmcGains;
+    Nftsmc => "nftsmc", crate::nftsmc::Nftsmc, crate::nftsmc::NftsmcGains;
+    Gftsmc => "gftsmc", crate::baselines::Gftsmc, crate::baselines::GftsmcGains;
+    Sosmc => "sosmc", crate::baselines::Sosmc, crate::baselines::SosmcGains;
+    Pid => "pid", crate::baselines::Pid, crate::baselines::PidGains;
+    Se3 => "se3", crate::baselines::Se3, crate::baselines::Se3Gains;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::EulerPlant;
+    use crate::sim::{run, SimConfig};
+
+    #[test]
+    fn names_round_trip_and_unknown_names_are_errors() {
+        for &k in ControllerKind::ALL {
+            assert_eq!(ControllerKind::from_name(k.name()).unwrap(), k);
+            assert_eq!(AnyGains::default_for(k).kind(), k);
+        }
+        assert_eq!(
+            ControllerKind::from_name("lqr").unwrap_err(),
+            Error::Unknown { name: "controller" }
+        );
+    }
+
+    #[test]
+    fn every_controller_holds_hover_through_the_enum() {
+        let params = QuadrotorParams::default();
+        let mut scenario = crate::scenario::paper(1).unwrap();
+        scenario.mass_error = 0.0;
+        scenario.inertia_error = crate::Vec3::zeros();
+        scenario.disturbance = Default::default();
+        scenario.setpoint = false;
+        scenario.initial.position = crate::Vec3::repeat(0.6);
+        scenario.initial.attitude.z = 0.5;
+        let config = SimConfig {
+            duration: Some(2.0),
+            ..SimConfig::default()
+        };
+        for &k in ControllerKind::ALL {
+            let mut c = AnyController::with_defaults(&params, k).unwrap();
+            assert_eq!(c.name(), k.name());
+            let mut plant = EulerPlant::new(params).unwrap();
+            let summary = run(&mut plant, &mut c, &scenario, &config, |_| {}).unwrap();
+            assert_eq!(
+                summary.status,
+                crate::sim::Status::Completed,
+                "{}",
+                k.name()
+            );
+            assert!(
+                summary.metrics.max_error.amax() < 1e-2,
+                "{}: {:?}",
+                k.name(),
+                summary.metrics.max_error
+            );
+        }
+    }
+
+    #[test]
+    fn gains_are_tunable_through_the_enum() {
+        let mut g = AnyGains::default_for(ControllerKind::NnNftsmc);
+        g.set("position.k1", &[3.0]).unwrap();
+        let mut out = [0.0; 3];
+        assert_eq!(g.get("position.k1", &mut out), Some(3));
+        assert_eq!(out, [3.0; 3]);
+        assert_eq!(
+            g.set("nope", &[1.0]).unwrap_err(),
+            Error::Unknown { name: "gain" }
+        );
+    }
+}
