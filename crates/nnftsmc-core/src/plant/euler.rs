@@ -22,8 +22,8 @@
 //!   [`DisturbanceKind::Acceleration`] is added as is.
 //! - The command is applied exactly: [`StepInfo::saturated`] is always false.
 //!
-//! Integration is classical RK4 ([`crate::rk4`]); every stage re-evaluates the six attitude sines and cosines,
-//! which is all the trigonometry the model needs.
+//! Integration is classical RK4 ([`crate::rk4`]); every stage re-evaluates the attitude's three sine–cosine
+//! pairs ([`math::sin_cos`], one argument reduction each), which is all the trigonometry the model needs.
 
 use crate::error::Result;
 use crate::mixer::Mixer;
@@ -154,9 +154,9 @@ impl EulerPlant {
     /// The right-hand side `ẋ = f(x)` of SPEC §1.1 with `held` fixed.
     #[inline]
     fn derivative(c: &Coefficients, held: &Held, x: &Vector12) -> Vector12 {
-        let (sf, cf) = (math::sin(x[6]), math::cos(x[6]));
-        let (st, ct) = (math::sin(x[7]), math::cos(x[7]));
-        let (sp, cp) = (math::sin(x[8]), math::cos(x[8]));
+        let (sf, cf) = math::sin_cos(x[6]);
+        let (st, ct) = math::sin_cos(x[7]);
+        let (sp, cp) = math::sin_cos(x[8]);
         let (dphi, dtheta, dpsi) = (x[9], x[10], x[11]);
         let a = held.thrust_acceleration;
         let d = &held.linear_acceleration;
