@@ -1,0 +1,58 @@
+//! A fixed amount of work for `perf stat` (cycles and instructions count only while this process runs, so
+//! A/B comparisons survive a loaded machine, unlike wall-clock medians):
+//!
+//! ```text
+//! perf stat -e cycles:u,instructions:u target/release/examples/stepcost controller 1000000
+//! ```
+//!
+//! Modes: `controller` (NN-NFTSMC `update`, replaying the benches' sim-3 window), `paper`, `rigid-body` (one
+//! RK4 step of the plant), `loop` (the closed-loop step, paper plant). The count is the number of steps; run
+//! with 0 to measure the set-up alone.
+
+use nnftsmc_benches::{closed_loop_step, window, DT};
+use nnftsmc_core::plant::PlantModel;
+use nnftsmc_core::registry::ControllerKind;
+use nnftsmc_core::{Controller, Plant, Real};
+use std::hint::black_box;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let mode = args.get(1).map(String::as_str).unwrap_or("controller");
+    let n: usize = args
+        .get(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
+    let (model, kind) = match mode {
+        "rigid-body" => (PlantModel::RigidBody, ControllerKind::Se3),
+        _ => (PlantModel::Paper, ControllerKind::NnNftsmc),
+    };
+    let w = window(model, kind, 3, 20.0, 4096);
+    let (mut c, mut p) = (w.controller.clone(), w.plant.clone());
+    let len = w.steps.len();
+    let t0 = w.steps[0].t;
+    for i in 0..n {
+        let k = i % len;
+        if k == 0 {
+            c.clone_from(&w.controller);
+            p.clone_from(&w.plant);
+        }
+        let s = &w.steps[k];
+        match mode {
+            "controller" => {
+                black_box(c.update(black_box(s.t), black_box(&s.state), black_box(&s.reference)));
+            }
+            "paper" | "rigid-body" => {
+                black_box(p.step(black_box(&s.command), black_box(&s.disturbance), DT));
+            }
+            "loop" => {
+                black_box(closed_loop_step(
+                    &mut c,
+                    &mut p,
+                    &w.scenario,
+                    t0 + k as Real * DT,
+                ));
+            }
+            _ => panic!("unknown mode {mode}"),
+        }
+    }
+}
