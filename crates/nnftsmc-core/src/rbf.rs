@@ -200,30 +200,47 @@ impl<const N: usize> RbfNetwork<N> {
     /// differences `E_{j+1} − E_j` grow by `4Δ²/σ²` per neuron: the ratios form a geometric sequence of factor
     /// `p = exp(−4Δ²/σ²)`. Starting at the centre nearest the input (the largest `h`) and walking outwards,
     /// every ratio is at most 1, so nothing overflows however far the input is (far `h` underflow to 0).
+    ///
+    /// (The channels' nearest centres and exponents are found first and their `exp` taken side by side, so
+    /// that the processor overlaps the independent chains; the arithmetic is the same as channel by channel.)
     pub fn set_input(&mut self, error: &Vec3, error_rate: &Vec3) {
         let iw = self.inv_width_sq;
-        for i in 0..3 {
-            let u = error[i] * self.inv_error_span;
-            let w = error_rate[i] * self.inv_rate_span;
-            if N == 1 {
-                self.basis[(0, i)] = math::exp(-(u * u + w * w) * iw);
-                continue;
+        let u = error * self.inv_error_span;
+        let w = error_rate * self.inv_rate_span;
+        if N == 1 {
+            for i in 0..3 {
+                self.basis[(0, i)] = math::exp(-(u[i] * u[i] + w[i] * w[i]) * iw);
             }
+            return;
+        }
+        let d = self.step;
+        let mut near = [0usize; 3];
+        let mut diff_up = [0.0; 3];
+        let mut args = [0.0; 6];
+        for i in 0..3 {
             // nearest centre to the input's projection on the diagonal, m = (u + w)/2
-            let m = 0.5 * (u + w);
-            let jf = ((m + 1.0) / self.step).clamp(0.0, (N - 1) as Real);
-            let near = (jf + 0.5) as usize;
-            let near = near.min(N - 1);
-            let xi = self.xi[near];
-            let (du, dw) = (u - xi, w - xi);
-            let h_near = math::exp(-(du * du + dw * dw) * iw);
-            self.basis[(near, i)] = h_near;
+            let m = 0.5 * (u[i] + w[i]);
+            let jf = ((m + 1.0) / d).clamp(0.0, (N - 1) as Real);
+            near[i] = ((jf + 0.5) as usize).min(N - 1);
+            let xi = self.xi[near[i]];
+            let (du, dw) = (u[i] - xi, w[i] - xi);
+            args[i] = -(du * du + dw * dw) * iw;
             // E_{j+1} − E_j = (2Δ² − 2Δ(u + w − 2ξ_j)) / σ², at j = near
-            let d = self.step;
-            let diff_up = (2.0 * d * d - 2.0 * d * (u + w - 2.0 * xi)) * iw;
+            diff_up[i] = (2.0 * d * d - 2.0 * d * (u[i] + w[i] - 2.0 * xi)) * iw;
+            // the first ratio up, or at the upper end the first ratio down (see below)
+            args[3 + i] = if near[i] + 1 < N {
+                -diff_up[i]
+            } else {
+                diff_up[i] - 4.0 * d * d * iw
+            };
+        }
+        let e = args.map(math::exp);
+        for i in 0..3 {
+            let (near, h_near) = (near[i], e[i]);
+            self.basis[(near, i)] = h_near;
             let mut up = 0.0;
             if near + 1 < N {
-                up = math::exp(-diff_up);
+                up = e[3 + i];
                 let (mut h, mut ratio) = (h_near, up);
                 for j in near + 1..N {
                     h *= ratio;
@@ -234,11 +251,14 @@ impl<const N: usize> RbfNetwork<N> {
             if near > 0 {
                 // E_{j−1} − E_j = 4Δ²/σ² − (E_{j+1} − E_j): the first ratio down is p / (first ratio up).
                 // Inside the range `up ≥ p` (the input is within Δ/2 of the centre along the diagonal), so
-                // the division is safe; at the upper end there is no ratio up and `exp` is called instead.
+                // the division is safe; at the upper end there is no ratio up and `exp` gave it directly,
+                // and where `up` underflowed (a width so small that `p` does) `exp` is called for it.
                 let mut ratio = if up > 0.0 {
                     self.ratio_step / up
+                } else if near + 1 < N {
+                    math::exp(diff_up[i] - 4.0 * d * d * iw)
                 } else {
-                    math::exp(diff_up - 4.0 * d * d * iw)
+                    e[3 + i]
                 };
                 let mut h = h_near;
                 for j in (0..near).rev() {
@@ -482,6 +502,27 @@ mod tests {
         check::<5>(0.2);
         check::<5>(0.02);
         check::<9>(0.5);
+    }
+
+    #[test]
+    #[cfg(not(feature = "f32"))]
+    fn narrow_gaussians_keep_their_relative_precision_below_the_nearest_centre() {
+        // width 0.02: p = exp(−2500) underflows, and so does the first ratio up at this input (e^−2250),
+        // so the first ratio down, e^−250, must come from its own exp rather than from p / up
+        let g = RbfGains {
+            width: 0.02,
+            ..RbfGains::default()
+        };
+        let mut net = RbfNetwork::<5>::new(g).unwrap();
+        net.set_input(&Vec3::repeat(-0.2), &Vec3::repeat(-0.2));
+        let direct = |xi: Real| math::exp(-2.0 * (-0.2 - xi) * (-0.2 - xi) / 0.0004);
+        for (j, xi) in [(2, 0.0), (1, -0.5)] {
+            let h = net.basis()[(j, 0)];
+            assert!(
+                h > 0.0 && (h - direct(xi)).abs() <= 1e-12 * direct(xi),
+                "h_{j} = {h:e}"
+            );
+        }
     }
 
     #[test]

@@ -155,16 +155,18 @@ impl Surface {
     }
 
     /// `s` and its companions for error `e` and error rate `ė`.
+    ///
+    /// (The powers of the three channels are taken first, side by side, so that the processor overlaps
+    /// their independent `ln`/`exp` chains; the arithmetic is the same as channel by channel.)
     #[inline]
     pub fn evaluate(&self, error: &Vec3, error_rate: &Vec3) -> SurfaceTerms {
         let g = &self.gains;
+        // |e|^(γ1−1) and |ė|^(γ2−1): every other power below is built from these two.
+        let pe = error.map(|e| pow_positive(math::abs(e), g.gamma1 - 1.0));
+        let pd = error_rate.map(|ed| pow_positive(math::abs(ed), g.gamma2 - 1.0));
         let mut t = SurfaceTerms::default();
         for i in 0..3 {
-            let (e, ed) = (error[i], error_rate[i]);
-            // |e|^(γ1−1) and |ė|^(γ2−1): every other power below is built from these two.
-            let pe = pow_positive(math::abs(e), g.gamma1 - 1.0);
-            let abs_ed = math::abs(ed);
-            let pd = pow_positive(abs_ed, g.gamma2 - 1.0);
+            let (e, ed, pe, pd) = (error[i], error_rate[i], pe[i], pd[i]);
             // math note: sig^(2−γ2)(ė) = ė |ė|^(1−γ2) = ė / |ė|^(γ2−1), and 0 at ė = 0.
             let sig_2mg2 = if pd > 0.0 { ed / pd } else { 0.0 };
             t.s[i] = e + g.alpha[i] * pe * e + g.beta[i] * pd * ed;
