@@ -29,6 +29,7 @@ pub type Real = f32;
 pub type Vec3 = nalgebra::Vector3<Real>;
 
 pub mod baselines;
+pub mod batch;
 pub mod cascade;
 pub mod controller;
 pub mod error;

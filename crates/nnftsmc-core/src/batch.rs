@@ -1,0 +1,371 @@
+//! Many closed-loop runs at once — Monte Carlo studies, gain sweeps, controller comparisons — into outputs the
+//! caller allocated, on one thread ([`run`], always there, `no_std` included) or on many ([`run_parallel`],
+//! feature `parallel`: `rayon` across jobs).
+//!
+//! A [`Job`] is what [`sim::run`] needs: the nominal parameters (the controller's model), the plant model,
+//! the controller's gains ([`AnyGains`], which also say which controller), the scenario (whose errors make the
+//! true plant, [`Scenario::plant_params`]) and the configuration. Jobs borrow them, so a thousand draws of one
+//! scenario cost a thousand small jobs, not a thousand scenarios.
+//!
+//! Outputs: one [`Summary`] per job (status, step count, metrics), and optionally [`Trajectories`], a slice
+//! of `jobs × rows_per_run × WIDTH` reals where run `i` writes every `every`-th sample as one row of
+//! [`COLUMNS`] (run-major, row-major: a `(jobs, rows_per_run, WIDTH)` array). Memory is what the caller keeps:
+//! summaries alone cost a few hundred bytes a run.
+//!
+//! Each job runs exactly as it would alone — the same construction and the same [`sim::run`] — so its results
+//! are bit-identical whatever the order, the thread or the number of threads.
+//!
+//! A job that fails validation leaves its slots untouched; every other job still runs, and the call returns
+//! the failure with the lowest index ([`BatchError::Job`]).
+
+use crate::error::{Error, Result};
+use crate::params::QuadrotorParams;
+use crate::plant::{AnyPlant, PlantModel};
+use crate::registry::{AnyController, AnyGains};
+use crate::scenario::Scenario;
+use crate::sim::{self, Sample, SimConfig, Summary};
+use crate::Real;
+use core::fmt;
+
+/// One run of a batch (see the module docs).
+#[derive(Debug, Clone, Copy)]
+pub struct Job<'a> {
+    /// Nominal parameters: the controller's model, and the plant's before the scenario's errors.
+    pub nominal: &'a QuadrotorParams,
+    /// Which plant flies.
+    pub plant: PlantModel,
+    /// The controller, by its gains.
+    pub gains: &'a AnyGains,
+    /// What to fly.
+    pub scenario: &'a Scenario,
+    /// How.
+    pub config: &'a SimConfig,
+}
+
+impl Job<'_> {
+    /// Samples a complete run produces (0 if `dt` or the duration is not positive and finite: the job would
+    /// fail validation).
+    pub fn steps(&self) -> usize {
+        let dt = self.config.dt;
+        let duration = self.config.duration.unwrap_or(self.scenario.duration);
+        if dt > 0.0 && dt.is_finite() && duration > 0.0 && duration.is_finite() {
+            sim::step_count(duration, dt)
+        } else {
+            0
+        }
+    }
+
+    /// Rows a complete run writes when every `every`-th sample is kept (`every ≥ 1`).
+    pub fn rows(&self, every: usize) -> usize {
+        self.steps().div_ceil(every.max(1))
+    }
+
+    /// Builds the plant (`nominal` with the scenario's errors) and the controller (from `nominal` and the
+    /// gains) and runs [`sim::run`]: what each job of a batch does.
+    ///
+    /// # Errors
+    /// [`Error`] from the true parameters, the controller's gains, or [`sim::run`]'s validation.
+    pub fn run<F: FnMut(&Sample)>(&self, on_sample: F) -> Result<Summary> {
+        let params = self.scenario.plant_params(self.nominal)?;
+        let mut plant = AnyPlant::new(self.plant, params)?;
+        let mut controller = AnyController::new(self.nominal, self.gains)?;
+        sim::run(
+            &mut plant,
+            &mut controller,
+            self.scenario,
+            self.config,
+            on_sample,
+        )
+    }
+}
+
+/// The columns of a kept sample, in order (`WIDTH` of them): time [s], state (position [m], velocity
+/// [m/s], Euler angles [rad], their rates [rad/s]), the scenario's reference (position [m], yaw [rad]), the
+/// command (thrust [N], torques [N m]), the commanded attitude (eq. 10, [rad]) and 1 where the actuators
+/// saturated (else 0).
+pub const COLUMNS: [&str; WIDTH] = [
+    "t",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "roll",
+    "pitch",
+    "yaw",
+    "roll_rate",
+    "pitch_rate",
+    "yaw_rate",
+    "x_ref",
+    "y_ref",
+    "z_ref",
+    "yaw_ref",
+    "thrust",
+    "torque_roll",
+    "torque_pitch",
+    "torque_yaw",
+    "roll_cmd",
+    "pitch_cmd",
+    "yaw_cmd",
+    "saturated",
+];
+
+/// Values per kept sample.
+pub const WIDTH: usize = 25;
+
+/// `sample` as one row of [`COLUMNS`].
+pub fn row(sample: &Sample) -> [Real; WIDTH] {
+    let s = &sample.state;
+    let r = &sample.reference;
+    let c = &sample.output.command;
+    let a = &sample.output.diagnostics.attitude_command;
+    [
+        sample.t,
+        s.position.x,
+        s.position.y,
+        s.position.z,
+        s.velocity.x,
+        s.velocity.y,
+        s.velocity.z,
+        s.attitude.x,
+        s.attitude.y,
+        s.attitude.z,
+        s.attitude_rate.x,
+        s.attitude_rate.y,
+        s.attitude_rate.z,
+        r.position.x,
+        r.position.y,
+        r.position.z,
+        r.yaw,
+        c.thrust,
+        c.torque.x,
+        c.torque.y,
+        c.torque.z,
+        a.x,
+        a.y,
+        a.z,
+        Real::from(u8::from(sample.saturated)),
+    ]
+}
+
+/// Where kept samples go: run `i` owns `data[i · rows_per_run · WIDTH ..][.. rows_per_run · WIDTH]` and writes
+/// samples `0, every, 2 every, …` as consecutive rows from its start; rows after a run's end (a run that
+/// diverged) are left as they were.
+#[derive(Debug)]
+pub struct Trajectories<'a> {
+    /// `jobs × rows_per_run × WIDTH` values.
+    pub data: &'a mut [Real],
+    /// Rows reserved per run: at least [`Job::rows`]`(every)` for every job.
+    pub rows_per_run: usize,
+    /// Keep every `every`-th sample (≥ 1).
+    pub every: usize,
+}
+
+/// Why a batch did not fill every output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BatchError {
+    /// The outputs do not match the jobs (nothing ran).
+    Outputs(Error),
+    /// Job `index` (the lowest that failed) could not run; every other job ran.
+    Job {
+        /// Which job.
+        index: usize,
+        /// Why.
+        error: Error,
+    },
+}
+
+impl fmt::Display for BatchError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            BatchError::Outputs(e) => write!(f, "batch outputs: {e}"),
+            BatchError::Job { index, error } => write!(f, "job {index}: {error}"),
+        }
+    }
+}
+
+impl core::error::Error for BatchError {}
+
+/// Checks the outputs against the jobs.
+fn check(
+    jobs: &[Job<'_>],
+    summaries: &[Summary],
+    trajectories: &Option<Trajectories<'_>>,
+) -> core::result::Result<(), BatchError> {
+    if summaries.len() != jobs.len() {
+        return Err(BatchError::Outputs(Error::Inconsistent {
+            name: "summaries",
+            rule: "one summary per job",
+        }));
+    }
+    if let Some(t) = trajectories {
+        if t.every == 0 {
+            return Err(BatchError::Outputs(Error::NotPositive {
+                name: "every",
+                value: 0.0,
+            }));
+        }
+        let expected = jobs
+            .len()
+            .checked_mul(t.rows_per_run)
+            .and_then(|n| n.checked_mul(WIDTH));
+        if expected != Some(t.data.len()) {
+            return Err(BatchError::Outputs(Error::Inconsistent {
+                name: "trajectories",
+                rule: "jobs x rows_per_run x WIDTH values",
+            }));
+        }
+    }
+    Ok(())
+}
+
+/// Runs one job into its outputs.
+fn run_one(job: &Job<'_>, summary: &mut Summary, rows: Option<(&mut [Real], usize)>) -> Result<()> {
+    *summary = match rows {
+        None => job.run(|_| {})?,
+        Some((rows, every)) => {
+            let capacity = rows.len() / WIDTH;
+            if job.rows(every) > capacity {
+                return Err(Error::Capacity {
+                    name: "rows_per_run",
+                    max: capacity,
+                });
+            }
+            let mut rows = rows.chunks_exact_mut(WIDTH);
+            let mut k = 0usize;
+            job.run(|sample| {
+                if k % every == 0 {
+                    if let Some(dst) = rows.next() {
+                        for (d, v) in dst.iter_mut().zip(row(sample)) {
+                            *d = v;
+                        }
+                    }
+                }
+                k += 1;
+            })?
+        }
+    };
+    Ok(())
+}
+
+/// The failure with the lower index.
+fn first(a: Option<(usize, Error)>, b: Option<(usize, Error)>) -> Option<(usize, Error)> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(if a.0 <= b.0 { a } else { b }),
+        (a, None) => a,
+        (None, b) => b,
+    }
+}
+
+fn outcome(failure: Option<(usize, Error)>) -> core::result::Result<(), BatchError> {
+    match failure {
+        None => Ok(()),
+        Some((index, error)) => Err(BatchError::Job { index, error }),
+    }
+}
+
+/// Runs every job in order on the calling thread.
+///
+/// # Errors
+/// [`BatchError::Outputs`] if `summaries` does not hold one slot per job or `trajectories` is not
+/// `jobs × rows_per_run × WIDTH` long (or `every = 0`); [`BatchError::Job`] for the lowest-indexed job that
+/// failed validation, or whose rows do not fit ([`Error::Capacity`] naming `rows_per_run`).
+pub fn run(
+    jobs: &[Job<'_>],
+    summaries: &mut [Summary],
+    trajectories: Option<Trajectories<'_>>,
+) -> core::result::Result<(), BatchError> {
+    check(jobs, summaries, &trajectories)?;
+    let mut failure = None;
+    match trajectories {
+        None => {
+            for (i, (job, summary)) in jobs.iter().zip(summaries.iter_mut()).enumerate() {
+                if let Err(e) = run_one(job, summary, None) {
+                    failure = first(failure, Some((i, e)));
+                }
+            }
+        }
+        Some(t) => {
+            let stride = t.rows_per_run * WIDTH;
+            // `check` made `data` exactly `jobs × stride` long; a zero stride (no rows kept) has no chunks.
+            let mut chunks = t.data.chunks_exact_mut(stride.max(1));
+            for (i, (job, summary)) in jobs.iter().zip(summaries.iter_mut()).enumerate() {
+                let rows = if stride == 0 {
+                    &mut [][..]
+                } else {
+                    chunks.next().unwrap_or(&mut [])
+                };
+                if let Err(e) = run_one(job, summary, Some((rows, t.every))) {
+                    failure = first(failure, Some((i, e)));
+                }
+            }
+        }
+    }
+    outcome(failure)
+}
+
+/// Runs the jobs across threads with `rayon` (work stealing over jobs: runs that stop early free their
+/// thread): on the global pool (all cores) for `threads = 0`, else on a pool of `threads` threads built for
+/// the call. Results are bit-identical to [`run`]'s.
+///
+/// # Errors
+/// As [`run`]; also [`BatchError::Outputs`] with [`Error::Inconsistent`] naming `threads` if the pool could
+/// not be started.
+#[cfg(feature = "parallel")]
+pub fn run_parallel(
+    jobs: &[Job<'_>],
+    summaries: &mut [Summary],
+    trajectories: Option<Trajectories<'_>>,
+    threads: usize,
+) -> core::result::Result<(), BatchError> {
+    use rayon::prelude::*;
+
+    check(jobs, summaries, &trajectories)?;
+    let work = move || -> Option<(usize, Error)> {
+        match trajectories {
+            None => jobs
+                .par_iter()
+                .zip(summaries.par_iter_mut())
+                .enumerate()
+                .map(|(i, (job, summary))| run_one(job, summary, None).err().map(|e| (i, e)))
+                .reduce(|| None, first),
+            Some(t) if t.rows_per_run == 0 => jobs
+                .par_iter()
+                .zip(summaries.par_iter_mut())
+                .enumerate()
+                .map(|(i, (job, summary))| {
+                    run_one(job, summary, Some((&mut [], t.every)))
+                        .err()
+                        .map(|e| (i, e))
+                })
+                .reduce(|| None, first),
+            Some(t) => jobs
+                .par_iter()
+                .zip(summaries.par_iter_mut())
+                .zip(t.data.par_chunks_exact_mut(t.rows_per_run * WIDTH))
+                .enumerate()
+                .map(|(i, ((job, summary), rows))| {
+                    run_one(job, summary, Some((rows, t.every)))
+                        .err()
+                        .map(|e| (i, e))
+                })
+                .reduce(|| None, first),
+        }
+    };
+    let failure = if threads == 0 {
+        work()
+    } else {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|_| {
+                BatchError::Outputs(Error::Inconsistent {
+                    name: "threads",
+                    rule: "the thread pool could not be started",
+                })
+            })?
+            .install(work)
+    };
+    outcome(failure)
+}
