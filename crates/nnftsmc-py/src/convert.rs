@@ -1,0 +1,231 @@
+//! Python values to core types and back. Only shapes, types and keys are checked here; values are validated
+//! by the core (its errors name the parameter).
+
+use crate::errors::invalid;
+use nnftsmc_core::state::{Disturbance, DisturbanceKind, Reference, State};
+use nnftsmc_core::{Real, Vec3};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+/// A number.
+pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Real> {
+    if obj.is_instance_of::<PyString>() {
+        return Err(invalid(
+            name,
+            format_args!("{name}: expected a number, got a string"),
+        ));
+    }
+    obj.extract::<Real>().map_err(|_| {
+        invalid(
+            name,
+            format_args!("{name}: expected a number, got {}", type_name(obj)),
+        )
+    })
+}
+
+/// Exactly three numbers (a list, tuple or 1-D array).
+pub(crate) fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec3> {
+    let values = numbers(obj, name)?;
+    match values[..] {
+        [x, y, z] => Ok(Vec3::new(x, y, z)),
+        _ => Err(invalid(
+            name,
+            format_args!("{name}: expected 3 numbers, got {}", values.len()),
+        )),
+    }
+}
+
+/// One number or a sequence of numbers.
+pub(crate) fn numbers(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Real>> {
+    if obj.is_instance_of::<PyString>() {
+        return Err(invalid(
+            name,
+            format_args!("{name}: expected numbers, got a string"),
+        ));
+    }
+    if let Ok(v) = obj.extract::<Real>() {
+        return Ok(vec![v]);
+    }
+    obj.extract::<Vec<Real>>().map_err(|_| {
+        invalid(
+            name,
+            format_args!(
+                "{name}: expected a flat sequence of numbers, got {}",
+                type_name(obj)
+            ),
+        )
+    })
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "an unknown type".into())
+}
+
+/// A dict, checked against the keys it may hold; `what` names it in errors.
+pub(crate) fn dict<'a, 'py>(
+    obj: &'a Bound<'py, PyAny>,
+    what: &str,
+    allowed: &[&str],
+) -> PyResult<&'a Bound<'py, PyDict>> {
+    let d = obj.cast::<PyDict>().map_err(|_| {
+        invalid(
+            what,
+            format_args!("{what}: expected a dict, got {}", type_name(obj)),
+        )
+    })?;
+    for key in d.keys() {
+        let key: String = key
+            .extract()
+            .map_err(|_| invalid(what, format_args!("{what}: keys must be strings")))?;
+        if !allowed.contains(&key.as_str()) {
+            return Err(invalid(
+                &format!("{what}.{key}"),
+                format_args!(
+                    "{what}: unknown key {key:?} (known: {})",
+                    allowed.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(d)
+}
+
+/// A field of a dict or an attribute of an object (so a `Plant` can be passed where a state is expected);
+/// `None` when absent or `None`.
+pub(crate) fn field<'py>(
+    obj: &Bound<'py, PyAny>,
+    key: &str,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
+    let value = if let Ok(d) = obj.cast::<PyDict>() {
+        d.get_item(key)?
+    } else if obj.hasattr(key)? {
+        Some(obj.getattr(key)?)
+    } else {
+        None
+    };
+    Ok(value.filter(|v| !v.is_none()))
+}
+
+/// A required field, see [`field`].
+pub(crate) fn required<'py>(
+    obj: &Bound<'py, PyAny>,
+    key: &str,
+    what: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    field(obj, key)?.ok_or_else(|| {
+        invalid(
+            &format!("{what}.{key}"),
+            format_args!("{what}: missing {key:?}"),
+        )
+    })
+}
+
+fn vec3_or_zero(obj: &Bound<'_, PyAny>, key: &str, what: &str) -> PyResult<Vec3> {
+    field(obj, key)?
+        .map(|v| vec3(&v, &format!("{what}.{key}")))
+        .transpose()
+        .map(|v| v.unwrap_or_else(Vec3::zeros))
+}
+
+fn real_or_zero(obj: &Bound<'_, PyAny>, key: &str, what: &str) -> PyResult<Real> {
+    field(obj, key)?
+        .map(|v| real(&v, &format!("{what}.{key}")))
+        .transpose()
+        .map(|v| v.unwrap_or(0.0))
+}
+
+/// A state from a dict or an object with `position`, `velocity`, `attitude`, `attitude_rate` (each three
+/// numbers; all required, so a typo cannot silently zero a field).
+pub(crate) fn state(obj: &Bound<'_, PyAny>) -> PyResult<State> {
+    let v = |key: &str| vec3(&required(obj, key, "state")?, &format!("state.{key}"));
+    Ok(State {
+        position: v("position")?,
+        velocity: v("velocity")?,
+        attitude: v("attitude")?,
+        attitude_rate: v("attitude_rate")?,
+    })
+}
+
+/// The keys of a reference dict.
+pub(crate) const REFERENCE_KEYS: [&str; 6] = [
+    "position",
+    "velocity",
+    "acceleration",
+    "yaw",
+    "yaw_rate",
+    "yaw_acceleration",
+];
+
+/// A reference from a dict (or object): `position` required, the derivatives and yaw default to zero.
+pub(crate) fn reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference> {
+    if obj.is_instance_of::<PyDict>() {
+        dict(obj, "reference", &REFERENCE_KEYS)?;
+    }
+    Ok(Reference {
+        position: vec3(
+            &required(obj, "position", "reference")?,
+            "reference.position",
+        )?,
+        velocity: vec3_or_zero(obj, "velocity", "reference")?,
+        acceleration: vec3_or_zero(obj, "acceleration", "reference")?,
+        yaw: real_or_zero(obj, "yaw", "reference")?,
+        yaw_rate: real_or_zero(obj, "yaw_rate", "reference")?,
+        yaw_acceleration: real_or_zero(obj, "yaw_acceleration", "reference")?,
+    })
+}
+
+/// `"force"` or `"acceleration"`.
+pub(crate) fn disturbance_kind(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<DisturbanceKind> {
+    let s: String = obj.extract().map_err(|_| {
+        invalid(
+            name,
+            format_args!("{name}: expected \"force\" or \"acceleration\""),
+        )
+    })?;
+    match s.as_str() {
+        "force" => Ok(DisturbanceKind::Force),
+        "acceleration" => Ok(DisturbanceKind::Acceleration),
+        other => Err(invalid(
+            name,
+            format_args!("{name}: unknown kind {other:?} (known: force, acceleration)"),
+        )),
+    }
+}
+
+/// The name of a disturbance kind, as [`disturbance_kind`] reads it.
+pub(crate) fn disturbance_kind_name(kind: DisturbanceKind) -> &'static str {
+    match kind {
+        DisturbanceKind::Force => "force",
+        DisturbanceKind::Acceleration => "acceleration",
+    }
+}
+
+/// A disturbance from `{"kind": "force" | "acceleration", "linear": 3 numbers, "angular": 3 numbers}`
+/// (`kind` defaults to `"force"`, the vectors to zero).
+pub(crate) fn disturbance(obj: &Bound<'_, PyAny>) -> PyResult<Disturbance> {
+    dict(obj, "disturbance", &["kind", "linear", "angular"])?;
+    let kind = field(obj, "kind")?
+        .map(|k| disturbance_kind(&k, "disturbance.kind"))
+        .transpose()?
+        .unwrap_or_default();
+    Ok(Disturbance {
+        kind,
+        linear: vec3_or_zero(obj, "linear", "disturbance")?,
+        angular: vec3_or_zero(obj, "angular", "disturbance")?,
+    })
+}
+
+/// A 3-vector as a new `(3,)` array.
+pub(crate) fn array3<'py>(py: Python<'py>, v: &Vec3) -> Bound<'py, PyArray1<Real>> {
+    PyArray1::from_slice(py, v.as_slice())
+}
+
+/// Rows of three, `(n, 3)`, from a flat row-major buffer (moved, not copied).
+pub(crate) fn rows3(py: Python<'_>, flat: Vec<Real>) -> PyResult<Bound<'_, PyArray2<Real>>> {
+    let n = flat.len() / 3;
+    PyArray1::from_vec(py, flat).reshape([n, 3])
+}

@@ -1,0 +1,304 @@
+//! Scenarios as plain Python data, to and from the core's `Scenario`, and the functions that evaluate them.
+//!
+//! The dict layout (every key required except where a default is stated):
+//!
+//! ```text
+//! {"duration": s, "mass_error": Δm/m0, "inertia_error": [3], "setpoint": bool, "steady_state_window": s,
+//!  "initial": {"position": [3], "velocity": [3], "attitude": [3], "attitude_rate": [3]},
+//!  "reference": {"x": signal, "y": signal, "z": signal, "yaw": signal},
+//!  "disturbance": {"kind": "force" | "acceleration", "linear": [signal x3], "angular": [signal x3]}}
+//! signal  = [segment, ...]   (increasing starts, at most MAX_SEGMENTS)
+//! segment = {"start": s, "poly": [c0, c1, c2], "sin": [A, ω, φ], "exp": [B, k, c]}   (poly/sin/exp default 0)
+//! ```
+//!
+//! A segment is `c0 + c1 t + c2 t² + A sin(ω t + φ) + B exp(k t + c)` from `start` on (`t` is absolute time).
+
+use crate::convert::{self, dict, disturbance_kind, required, vec3};
+use crate::errors::{invalid, IntoPyResult};
+use nnftsmc_core::scenario::{self, DisturbanceProfile, Scenario};
+use nnftsmc_core::state::State;
+use nnftsmc_core::trajectory::{Segment, Signal, Trajectory, MAX_SEGMENTS};
+use nnftsmc_core::Real;
+use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+const SCENARIO_KEYS: [&str; 8] = [
+    "duration",
+    "mass_error",
+    "inertia_error",
+    "setpoint",
+    "steady_state_window",
+    "initial",
+    "reference",
+    "disturbance",
+];
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+fn triple(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[Real; 3]> {
+    let v = vec3(obj, name)?;
+    Ok([v.x, v.y, v.z])
+}
+
+fn segment(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Segment> {
+    let d = dict(obj, what, &["start", "poly", "sin", "exp"])?;
+    let part = |key: &str| -> PyResult<[Real; 3]> {
+        match d.get_item(key)? {
+            Some(v) => triple(&v, &format!("{what}.{key}")),
+            None => Ok([0.0; 3]),
+        }
+    };
+    let [sin_amplitude, sin_frequency, sin_phase] = part("sin")?;
+    let [exp_amplitude, exp_rate, exp_shift] = part("exp")?;
+    Ok(Segment {
+        start: convert::real(&required(obj, "start", what)?, &format!("{what}.start"))?,
+        poly: part("poly")?,
+        sin_amplitude,
+        sin_frequency,
+        sin_phase,
+        exp_amplitude,
+        exp_rate,
+        exp_shift,
+    })
+}
+
+fn signal(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Signal> {
+    let list = obj
+        .cast::<PyList>()
+        .map_err(|_| invalid(what, format_args!("{what}: expected a list of segments")))?;
+    if list.len() > MAX_SEGMENTS {
+        return Err(invalid(
+            what,
+            format_args!("{what}: {} segments, at most {MAX_SEGMENTS}", list.len()),
+        ));
+    }
+    let mut segments = [Segment::default(); MAX_SEGMENTS];
+    for (i, (slot, item)) in segments.iter_mut().zip(list.iter()).enumerate() {
+        *slot = segment(&item, &format!("{what}[{i}]"))?;
+    }
+    Signal::new(&segments[..list.len()]).py_in(what)
+}
+
+fn signals3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[Signal; 3]> {
+    let list = obj
+        .cast::<PyList>()
+        .ok()
+        .filter(|l| l.len() == 3)
+        .ok_or_else(|| invalid(what, format_args!("{what}: expected a list of 3 signals")))?;
+    let mut out = [Signal::default(); 3];
+    for (i, (slot, item)) in out.iter_mut().zip(list.iter()).enumerate() {
+        *slot = signal(&item, &format!("{what}[{i}]"))?;
+    }
+    Ok(out)
+}
+
+/// A core scenario from the dict layout above, validated.
+pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    dict(obj, "scenario", &SCENARIO_KEYS)?;
+    let get = |key: &str| required(obj, key, "scenario");
+    let initial = get("initial")?;
+    dict(
+        &initial,
+        "initial",
+        &["position", "velocity", "attitude", "attitude_rate"],
+    )?;
+    let init = |key: &str| {
+        vec3(
+            &required(&initial, key, "initial")?,
+            &format!("initial.{key}"),
+        )
+    };
+    let reference = get("reference")?;
+    dict(&reference, "reference", &["x", "y", "z", "yaw"])?;
+    let sig = |key: &str| {
+        signal(
+            &required(&reference, key, "reference")?,
+            &format!("reference.{key}"),
+        )
+    };
+    let dist = get("disturbance")?;
+    dict(&dist, "disturbance", &["kind", "linear", "angular"])?;
+    let s = Scenario {
+        duration: convert::real(&get("duration")?, "duration")?,
+        mass_error: convert::real(&get("mass_error")?, "mass_error")?,
+        inertia_error: vec3(&get("inertia_error")?, "inertia_error")?,
+        initial: State {
+            position: init("position")?,
+            velocity: init("velocity")?,
+            attitude: init("attitude")?,
+            attitude_rate: init("attitude_rate")?,
+        },
+        trajectory: Trajectory {
+            x: sig("x")?,
+            y: sig("y")?,
+            z: sig("z")?,
+            yaw: sig("yaw")?,
+        },
+        disturbance: DisturbanceProfile {
+            kind: disturbance_kind(&required(&dist, "kind", "disturbance")?, "disturbance.kind")?,
+            linear: signals3(
+                &required(&dist, "linear", "disturbance")?,
+                "disturbance.linear",
+            )?,
+            angular: signals3(
+                &required(&dist, "angular", "disturbance")?,
+                "disturbance.angular",
+            )?,
+        },
+        setpoint: get("setpoint")?
+            .extract()
+            .map_err(|_| invalid("setpoint", "setpoint: expected a bool"))?,
+        steady_state_window: convert::real(&get("steady_state_window")?, "steady_state_window")?,
+    };
+    s.validate().py()?;
+    Ok(s)
+}
+
+fn segment_to_py<'py>(py: Python<'py>, s: &Segment) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("start", s.start)?;
+    d.set_item("poly", s.poly.to_vec())?;
+    d.set_item("sin", vec![s.sin_amplitude, s.sin_frequency, s.sin_phase])?;
+    d.set_item("exp", vec![s.exp_amplitude, s.exp_rate, s.exp_shift])?;
+    Ok(d)
+}
+
+fn signal_to_py<'py>(py: Python<'py>, s: &Signal) -> PyResult<Bound<'py, PyList>> {
+    let items = s
+        .segments()
+        .iter()
+        .map(|seg| segment_to_py(py, seg))
+        .collect::<PyResult<Vec<_>>>()?;
+    PyList::new(py, items)
+}
+
+fn signals3_to_py<'py>(py: Python<'py>, s: &[Signal; 3]) -> PyResult<Bound<'py, PyList>> {
+    let items = s
+        .iter()
+        .map(|sig| signal_to_py(py, sig))
+        .collect::<PyResult<Vec<_>>>()?;
+    PyList::new(py, items)
+}
+
+/// The dict layout of a core scenario.
+pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
+    let v = |v: &nnftsmc_core::Vec3| v.as_slice().to_vec();
+    let initial = PyDict::new(py);
+    initial.set_item("position", v(&s.initial.position))?;
+    initial.set_item("velocity", v(&s.initial.velocity))?;
+    initial.set_item("attitude", v(&s.initial.attitude))?;
+    initial.set_item("attitude_rate", v(&s.initial.attitude_rate))?;
+    let reference = PyDict::new(py);
+    for (key, sig) in AXES.iter().chain(&["yaw"]).zip([
+        &s.trajectory.x,
+        &s.trajectory.y,
+        &s.trajectory.z,
+        &s.trajectory.yaw,
+    ]) {
+        reference.set_item(*key, signal_to_py(py, sig)?)?;
+    }
+    let dist = PyDict::new(py);
+    dist.set_item("kind", convert::disturbance_kind_name(s.disturbance.kind))?;
+    dist.set_item("linear", signals3_to_py(py, &s.disturbance.linear)?)?;
+    dist.set_item("angular", signals3_to_py(py, &s.disturbance.angular)?)?;
+    let d = PyDict::new(py);
+    d.set_item("duration", s.duration)?;
+    d.set_item("mass_error", s.mass_error)?;
+    d.set_item("inertia_error", v(&s.inertia_error))?;
+    d.set_item("setpoint", s.setpoint)?;
+    d.set_item("steady_state_window", s.steady_state_window)?;
+    d.set_item("initial", initial)?;
+    d.set_item("reference", reference)?;
+    d.set_item("disturbance", dist)?;
+    Ok(d)
+}
+
+/// The built-in scenario of the paper's simulation `n` (1, 2 or 3), as the core defines it, in the dict layout.
+#[pyfunction]
+pub(crate) fn paper_scenario(py: Python<'_>, n: i64) -> PyResult<Bound<'_, PyDict>> {
+    let s = u8::try_from(n)
+        .ok()
+        .and_then(scenario::paper)
+        .ok_or_else(|| {
+            invalid(
+                "n",
+                format_args!("n: the paper has simulations 1, 2 and 3, not {n}"),
+            )
+        })?;
+    to_py(py, &s)
+}
+
+fn times<'py>(t: &PyArrayLike1<'py, Real, AllowTypeChange>) -> PyResult<Vec<Real>> {
+    let t = t
+        .as_slice()
+        .map(<[Real]>::to_vec)
+        .unwrap_or_else(|_| t.as_array().to_vec());
+    if t.iter().any(|x| !x.is_finite()) {
+        return Err(invalid("t", "t must be finite"));
+    }
+    Ok(t)
+}
+
+/// The scenario's reference at times `t` (1-D): a dict of `position`, `velocity`, `acceleration` (`(n, 3)`)
+/// and `yaw`, `yaw_rate`, `yaw_acceleration` (`(n,)`), exactly as the core evaluates it (raw set-points for
+/// set-point scenarios).
+#[pyfunction]
+pub(crate) fn reference<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    t: PyArrayLike1<'py, Real, AllowTypeChange>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = from_py(scenario)?;
+    let t = times(&t)?;
+    let (mut p, mut v, mut a) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut yaw, mut yaw_rate, mut yaw_acc) = (Vec::new(), Vec::new(), Vec::new());
+    for &ti in &t {
+        let r = s.trajectory.reference(ti);
+        p.extend_from_slice(r.position.as_slice());
+        v.extend_from_slice(r.velocity.as_slice());
+        a.extend_from_slice(r.acceleration.as_slice());
+        yaw.push(r.yaw);
+        yaw_rate.push(r.yaw_rate);
+        yaw_acc.push(r.yaw_acceleration);
+    }
+    let d = PyDict::new(py);
+    d.set_item("position", convert::rows3(py, p)?)?;
+    d.set_item("velocity", convert::rows3(py, v)?)?;
+    d.set_item("acceleration", convert::rows3(py, a)?)?;
+    d.set_item("yaw", PyArray1::from_vec(py, yaw))?;
+    d.set_item("yaw_rate", PyArray1::from_vec(py, yaw_rate))?;
+    d.set_item("yaw_acceleration", PyArray1::from_vec(py, yaw_acc))?;
+    Ok(d)
+}
+
+/// The scenario's disturbance at times `t` (1-D): a dict of `kind` and `linear`, `angular` (`(n, 3)`).
+#[pyfunction]
+pub(crate) fn disturbance<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    t: PyArrayLike1<'py, Real, AllowTypeChange>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = from_py(scenario)?;
+    let t = times(&t)?;
+    let (mut linear, mut angular) = (Vec::new(), Vec::new());
+    for &ti in &t {
+        let d = s.disturbance.at(ti);
+        linear.extend_from_slice(d.linear.as_slice());
+        angular.extend_from_slice(d.angular.as_slice());
+    }
+    let d = PyDict::new(py);
+    d.set_item("kind", convert::disturbance_kind_name(s.disturbance.kind))?;
+    d.set_item("linear", convert::rows3(py, linear)?)?;
+    d.set_item("angular", convert::rows3(py, angular)?)?;
+    Ok(d)
+}
+
+/// Validates a scenario dict (raising `ValueError` naming the first bad value) and returns it normalised
+/// through the core (floats, all segment parts present).
+#[pyfunction]
+pub(crate) fn check_scenario<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    to_py(py, &from_py(scenario)?)
+}

@@ -1,0 +1,503 @@
+"""Scenarios: what to fly, against what, from where — the paper's three simulations and your own TOML files.
+
+A scenario is plain data (:class:`Scenario`); the Rust core evaluates it. The paper's simulations ship as
+``paper1.toml``, ``paper2.toml`` and ``paper3.toml`` in this package (SPEC §3): ``paper(n)`` loads them, and
+``load(path)`` loads a file of yours in the same schema.
+
+TOML schema
+-----------
+Every number may also be written as a string holding an arithmetic expression in ``pi`` (``"4*pi"``,
+``"pi/2 + 1"``, ``"5 - pi"``): ``+ - * / **``, parentheses, numbers and ``pi`` only. Units are SI. Unknown keys
+are errors (a typo never silently zeroes a value); a malformed file raises ``ValueError`` naming the file and
+the key.
+
+.. code-block:: toml
+
+    name = "my-case"               # optional, defaults to the file name without .toml
+    description = "..."            # optional
+    duration = 30.0                # [s], required, > 0
+    mass_error = 0.1               # Δm/m0 of the true plant, default 0
+    inertia_error = 0.1            # ΔJ/J0: one number for the three axes or [ex, ey, ez], default 0
+    setpoint = false               # true: the reference is a set-point sequence, smoothed by a tanh tracking
+                                   # differentiator before the controller sees it; metrics use the raw one
+    steady_state_window = 10.0     # [s] final window of the steady-state metrics, default duration / 4
+
+    [initial]                      # each default [0, 0, 0]
+    position = [0.5, 0.5, 0.5]     # (x, y, z) [m], world frame, z up
+    velocity = [0.0, 0.0, 0.0]     # [m/s]
+    attitude = [0.0, 0.0, 0.5]     # (φ, θ, ψ) [rad], ZYX Euler angles
+    attitude_rate = [0.0, 0.0, 0.0]  # (φ̇, θ̇, ψ̇) [rad/s]
+
+    [reference]                    # x, y, z [m] and yaw [rad]; a missing one is 0
+    z = 1.0                        # a number: constant
+    x = { sin = { amplitude = 0.3, frequency = "pi/6" } }   # one segment
+    y = [                          # segments, in increasing `start` (at most MAX_SEGMENTS = 16)
+        { start = 0.0, value = 0.0 },
+        { start = 5.0, poly = [-1.0, 0.2] },                # 0.2 t - 1 from t = 5 s on
+        { start = 10.0, exp = { amplitude = 1.0, rate = -0.2, shift = 2.0 } },
+    ]
+
+    [disturbance]
+    kind = "force"                 # "force": linear in N, angular in N m (divided by the true m, J);
+                                   # "acceleration": linear in m/s², angular in rad/s²
+    linear = { x = 0.1, y = 0.1, z = 0.1 }           # x, y, z: signals as above, missing ones 0
+    angular = { roll = 0.0, pitch = 0.0, yaw = { cos = { amplitude = 0.5, frequency = 0.7 } } }
+
+A segment holds from its ``start`` [s] (default 0) until the next segment's start; the first one also before
+its start, the last one forever. It is the sum of the parts it names, in absolute time ``t``:
+
+- ``value = c`` (a constant) or ``poly = [c0, c1, c2]`` (``c0 + c1 t + c2 t²``; shorter lists allowed);
+- ``sin = { amplitude = A, frequency = ω, phase = φ }`` → ``A sin(ω t + φ)`` (``phase`` default 0), or
+  ``cos = {...}`` → ``A cos(ω t + φ)`` (one of the two per segment);
+- ``exp = { amplitude = B, rate = k, shift = c }`` → ``B exp(k t + c)`` (``amplitude`` default 1, ``shift`` 0).
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+import os
+import sys
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from .. import _nnftsmc
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised only on Python < 3.11
+    import tomli as tomllib
+
+__all__ = [
+    "Segment",
+    "Signal",
+    "Trajectory",
+    "InitialState",
+    "DisturbanceProfile",
+    "Scenario",
+    "paper",
+    "load",
+    "loads",
+    "builtin",
+    "PAPER",
+]
+
+#: The paper's simulations.
+PAPER = (1, 2, 3)
+
+Vec3 = Tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """``c0 + c1 t + c2 t² + A sin(ω t + φ) + B exp(k t + c)`` from ``start`` [s] on (absolute time ``t``)."""
+
+    start: float = 0.0
+    poly: Vec3 = (0.0, 0.0, 0.0)
+    """``(c0, c1, c2)``."""
+    sin: Vec3 = (0.0, 0.0, 0.0)
+    """``(A, ω [rad/s], φ [rad])``; a cosine is ``φ = π/2``."""
+    exp: Vec3 = (0.0, 0.0, 0.0)
+    """``(B, k [1/s], c)``."""
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {"start": self.start, "poly": list(self.poly), "sin": list(self.sin), "exp": list(self.exp)}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Segment":
+        return cls(
+            start=float(d["start"]),
+            poly=_triple(d.get("poly", (0.0, 0.0, 0.0))),
+            sin=_triple(d.get("sin", (0.0, 0.0, 0.0))),
+            exp=_triple(d.get("exp", (0.0, 0.0, 0.0))),
+        )
+
+    @classmethod
+    def constant(cls, value: float, start: float = 0.0) -> "Segment":
+        return cls(start=start, poly=(float(value), 0.0, 0.0))
+
+
+#: A piecewise signal: segments in increasing ``start``.
+Signal = Tuple[Segment, ...]
+
+
+def _triple(v: Iterable[float]) -> Vec3:
+    x, y, z = (float(c) for c in v)
+    return (x, y, z)
+
+
+def _signal_from_list(items: Sequence[Mapping[str, Any]]) -> Signal:
+    return tuple(Segment.from_dict(s) for s in items)
+
+
+def _constant(value: float) -> Signal:
+    return (Segment.constant(value),)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Reference signals: position ``x, y, z`` [m] and ``yaw`` ψ_d [rad]."""
+
+    x: Signal = field(default_factory=lambda: _constant(0.0))
+    y: Signal = field(default_factory=lambda: _constant(0.0))
+    z: Signal = field(default_factory=lambda: _constant(0.0))
+    yaw: Signal = field(default_factory=lambda: _constant(0.0))
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """The plant's state at ``t = 0``."""
+
+    position: Vec3 = (0.0, 0.0, 0.0)
+    """``(x, y, z)`` [m]."""
+    velocity: Vec3 = (0.0, 0.0, 0.0)
+    """[m/s]."""
+    attitude: Vec3 = (0.0, 0.0, 0.0)
+    """``(φ, θ, ψ)`` [rad]."""
+    attitude_rate: Vec3 = (0.0, 0.0, 0.0)
+    """``(φ̇, θ̇, ψ̇)`` [rad/s]."""
+
+
+@dataclass(frozen=True)
+class DisturbanceProfile:
+    """External disturbance as signals: ``linear`` on ``(x, y, z)``, ``angular`` on ``(φ, θ, ψ)``."""
+
+    kind: str = "force"
+    """``"force"`` (N, N m) or ``"acceleration"`` (m/s², rad/s²)."""
+    linear: Tuple[Signal, Signal, Signal] = field(default_factory=lambda: (_constant(0.0),) * 3)
+    angular: Tuple[Signal, Signal, Signal] = field(default_factory=lambda: (_constant(0.0),) * 3)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One simulation case. Plain data: :meth:`to_dict` is what the core reads (and validates)."""
+
+    name: str
+    duration: float
+    """[s]."""
+    trajectory: Trajectory = field(default_factory=Trajectory)
+    initial: InitialState = field(default_factory=InitialState)
+    disturbance: DisturbanceProfile = field(default_factory=DisturbanceProfile)
+    mass_error: float = 0.0
+    """``Δm / m0`` of the true plant."""
+    inertia_error: Vec3 = (0.0, 0.0, 0.0)
+    """``ΔJ / J0`` per axis."""
+    setpoint: bool = False
+    """The reference is a set-point sequence (smoothed before the controller; metrics use the raw one)."""
+    steady_state_window: float = 0.0
+    """[s] final window of the steady-state metrics."""
+    description: str = ""
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The plain-data layout the binding takes (see ``nnftsmc._nnftsmc.check_scenario``)."""
+        sig = lambda s: [seg.to_dict() for seg in s]  # noqa: E731
+        tr, ini, dist = self.trajectory, self.initial, self.disturbance
+        return {
+            "duration": self.duration,
+            "mass_error": self.mass_error,
+            "inertia_error": list(self.inertia_error),
+            "setpoint": self.setpoint,
+            "steady_state_window": self.steady_state_window,
+            "initial": {
+                "position": list(ini.position),
+                "velocity": list(ini.velocity),
+                "attitude": list(ini.attitude),
+                "attitude_rate": list(ini.attitude_rate),
+            },
+            "reference": {"x": sig(tr.x), "y": sig(tr.y), "z": sig(tr.z), "yaw": sig(tr.yaw)},
+            "disturbance": {
+                "kind": dist.kind,
+                "linear": [sig(s) for s in dist.linear],
+                "angular": [sig(s) for s in dist.angular],
+            },
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], name: str, description: str = "") -> "Scenario":
+        """The inverse of :meth:`to_dict` (validated by the core first)."""
+        d = _nnftsmc.check_scenario(dict(d))
+        ref, ini, dist = d["reference"], d["initial"], d["disturbance"]
+        return cls(
+            name=name,
+            description=description,
+            duration=d["duration"],
+            mass_error=d["mass_error"],
+            inertia_error=_triple(d["inertia_error"]),
+            setpoint=d["setpoint"],
+            steady_state_window=d["steady_state_window"],
+            initial=InitialState(**{k: _triple(ini[k]) for k in ("position", "velocity", "attitude", "attitude_rate")}),
+            trajectory=Trajectory(**{k: _signal_from_list(ref[k]) for k in ("x", "y", "z", "yaw")}),
+            disturbance=DisturbanceProfile(
+                kind=dist["kind"],
+                linear=tuple(_signal_from_list(s) for s in dist["linear"]),  # type: ignore[arg-type]
+                angular=tuple(_signal_from_list(s) for s in dist["angular"]),  # type: ignore[arg-type]
+            ),
+        )
+
+    def validate(self) -> "Scenario":
+        """Raises ``ValueError`` naming the first invalid value; returns ``self``."""
+        _nnftsmc.check_scenario(self.to_dict())
+        return self
+
+    def replace(self, **changes: Any) -> "Scenario":
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return replace(self, **changes)
+
+    def reference(self, t: Union[float, Sequence[float], np.ndarray]) -> Dict[str, np.ndarray]:
+        """The reference at times ``t`` as the core evaluates it: ``position``, ``velocity``, ``acceleration``
+        (``(n, 3)``), ``yaw``, ``yaw_rate``, ``yaw_acceleration`` (``(n,)``). Raw set-points for set-point
+        scenarios."""
+        return _nnftsmc.reference(self.to_dict(), np.atleast_1d(np.asarray(t, dtype=float)))
+
+    def disturbance_at(self, t: Union[float, Sequence[float], np.ndarray]) -> Dict[str, Any]:
+        """The disturbance at times ``t``: ``kind``, ``linear`` and ``angular`` (``(n, 3)``)."""
+        return _nnftsmc.disturbance(self.to_dict(), np.atleast_1d(np.asarray(t, dtype=float)))
+
+
+# --- the paper's scenarios ---------------------------------------------------------------------------------
+
+_HERE = Path(__file__).resolve().parent
+
+
+def paper(n: int, *, first_altitude: Optional[float] = None) -> Scenario:
+    """The paper's simulation ``n`` (1, 2 or 3) from the TOML file shipped in this package (SPEC §3).
+
+    ``first_altitude`` (sim 2 only) replaces ``z_d`` on ``[0, 42)`` s: the seed prints 1 m, the source it cites
+    0.5 m.
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n not in PAPER:
+        raise ValueError(f"n: the paper has simulations 1, 2 and 3, not {n!r}")
+    s = load(_HERE / f"paper{n}.toml")
+    if first_altitude is not None:
+        if n != 2:
+            raise ValueError("first_altitude: only simulation 2 has it")
+        z = s.trajectory.z
+        first = replace(z[0], poly=(float(first_altitude), 0.0, 0.0))
+        s = s.replace(trajectory=replace(s.trajectory, z=(first,) + z[1:])).validate()
+    return s
+
+
+def builtin(n: int) -> Scenario:
+    """The paper's simulation ``n`` as the Rust core defines it (``nnftsmc_core::scenario::paper``). The TOML
+    files must agree with it; the tests check that."""
+    return Scenario.from_dict(_nnftsmc.paper_scenario(n), name=f"paper{n}", description="built into the core")
+
+
+# --- TOML loading ------------------------------------------------------------------------------------------
+
+
+class _FileError(ValueError):
+    pass
+
+
+class _Reader:
+    """Reads one parsed TOML document, naming the file and the key in every error."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, message: str) -> _FileError:
+        err = _FileError(f"{self.source}: {key}: {message}")
+        err.parameter = key  # type: ignore[attr-defined]
+        return err
+
+    def table(self, value: Any, key: str, allowed: Iterable[str]) -> Mapping[str, Any]:
+        if not isinstance(value, Mapping):
+            raise self.fail(key, f"expected a table, got {type(value).__name__}")
+        allowed = tuple(allowed)
+        for k in value:
+            if k not in allowed:
+                raise self.fail(f"{key}.{k}" if key else k, f"unknown key (known: {', '.join(allowed)})")
+        return value
+
+    def number(self, value: Any, key: str) -> float:
+        if isinstance(value, bool):
+            raise self.fail(key, "expected a number, got a bool")
+        if isinstance(value, (int, float)):
+            x = float(value)
+        elif isinstance(value, str):
+            try:
+                x = _evaluate(value)
+            except (SyntaxError, ValueError, ZeroDivisionError, OverflowError) as e:
+                raise self.fail(key, f"cannot evaluate {value!r}: {e}") from None
+        else:
+            raise self.fail(key, f"expected a number, got {type(value).__name__}")
+        if not math.isfinite(x):
+            raise self.fail(key, f"must be finite, got {x}")
+        return x
+
+    def vector(self, value: Any, key: str, broadcast: bool = False) -> Vec3:
+        if broadcast and not isinstance(value, (list, tuple)):
+            x = self.number(value, key)
+            return (x, x, x)
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise self.fail(key, f"expected 3 numbers, got {value!r}")
+        x, y, z = (self.number(v, f"{key}[{i}]") for i, v in enumerate(value))
+        return (x, y, z)
+
+    def segment(self, value: Any, key: str) -> Segment:
+        t = self.table(value, key, ("start", "value", "poly", "sin", "cos", "exp"))
+        if "value" in t and "poly" in t:
+            raise self.fail(key, "give either `value` or `poly`, not both")
+        if "sin" in t and "cos" in t:
+            raise self.fail(key, "give either `sin` or `cos`, not both (one sinusoid per segment)")
+        poly = (0.0, 0.0, 0.0)
+        if "value" in t:
+            poly = (self.number(t["value"], f"{key}.value"), 0.0, 0.0)
+        if "poly" in t:
+            p = t["poly"]
+            if not isinstance(p, list) or not 1 <= len(p) <= 3:
+                raise self.fail(f"{key}.poly", f"expected 1 to 3 coefficients [c0, c1, c2], got {p!r}")
+            coeffs = [self.number(c, f"{key}.poly[{i}]") for i, c in enumerate(p)]
+            poly = _triple(coeffs + [0.0] * (3 - len(coeffs)))
+        sin = (0.0, 0.0, 0.0)
+        for which in ("sin", "cos"):
+            if which in t:
+                k = f"{key}.{which}"
+                s = self.table(t[which], k, ("amplitude", "frequency", "phase"))
+                for required in ("amplitude", "frequency"):
+                    if required not in s:
+                        raise self.fail(k, f"missing `{required}`")
+                phase = self.number(s.get("phase", 0.0), f"{k}.phase")
+                if which == "cos":
+                    phase += math.pi / 2.0
+                sin = (self.number(s["amplitude"], f"{k}.amplitude"), self.number(s["frequency"], f"{k}.frequency"), phase)
+        exp = (0.0, 0.0, 0.0)
+        if "exp" in t:
+            k = f"{key}.exp"
+            e = self.table(t["exp"], k, ("amplitude", "rate", "shift"))
+            if "rate" not in e:
+                raise self.fail(k, "missing `rate`")
+            exp = (
+                self.number(e.get("amplitude", 1.0), f"{k}.amplitude"),
+                self.number(e["rate"], f"{k}.rate"),
+                self.number(e.get("shift", 0.0), f"{k}.shift"),
+            )
+        return Segment(start=self.number(t.get("start", 0.0), f"{key}.start"), poly=poly, sin=sin, exp=exp)
+
+    def signal(self, value: Any, key: str) -> Signal:
+        if isinstance(value, list):
+            if not value:
+                raise self.fail(key, "expected at least one segment")
+            segments = tuple(self.segment(v, f"{key}[{i}]") for i, v in enumerate(value))
+        elif isinstance(value, Mapping):
+            segments = (self.segment(value, key),)
+        else:
+            segments = (Segment.constant(self.number(value, key)),)
+        if len(segments) > _nnftsmc.MAX_SEGMENTS:
+            raise self.fail(key, f"{len(segments)} segments, at most {_nnftsmc.MAX_SEGMENTS}")
+        starts = [s.start for s in segments]
+        if any(b <= a for a, b in zip(starts, starts[1:])):
+            raise self.fail(key, f"segment starts must increase, got {starts}")
+        return segments
+
+    def signals(self, value: Any, key: str, names: Tuple[str, str, str]) -> Tuple[Signal, Signal, Signal]:
+        t = self.table(value, key, names)
+        a, b, c = (self.signal(t.get(n, 0.0), f"{key}.{n}") for n in names)
+        return (a, b, c)
+
+    def scenario(self, doc: Mapping[str, Any], default_name: str) -> Scenario:
+        top = self.table(
+            doc,
+            "",
+            (
+                "name",
+                "description",
+                "duration",
+                "mass_error",
+                "inertia_error",
+                "setpoint",
+                "steady_state_window",
+                "initial",
+                "reference",
+                "disturbance",
+            ),
+        )
+        if "duration" not in top:
+            raise self.fail("duration", "missing (the simulated time in s)")
+        duration = self.number(top["duration"], "duration")
+        if duration <= 0:
+            raise self.fail("duration", f"must be positive, got {duration}")
+        for k in ("name", "description"):
+            if k in top and not isinstance(top[k], str):
+                raise self.fail(k, "expected a string")
+        setpoint = top.get("setpoint", False)
+        if not isinstance(setpoint, bool):
+            raise self.fail("setpoint", "expected true or false")
+        ini = self.table(top.get("initial", {}), "initial", ("position", "velocity", "attitude", "attitude_rate"))
+        initial = InitialState(
+            **{k: self.vector(ini[k], f"initial.{k}") for k in ("position", "velocity", "attitude", "attitude_rate") if k in ini}
+        )
+        ref = self.table(top.get("reference", {}), "reference", ("x", "y", "z", "yaw"))
+        trajectory = Trajectory(**{k: self.signal(ref[k], f"reference.{k}") for k in ("x", "y", "z", "yaw") if k in ref})
+        dist = self.table(top.get("disturbance", {}), "disturbance", ("kind", "linear", "angular"))
+        kind = dist.get("kind", "force")
+        if kind not in ("force", "acceleration"):
+            raise self.fail("disturbance.kind", f"expected \"force\" or \"acceleration\", got {kind!r}")
+        disturbance = DisturbanceProfile(
+            kind=kind,
+            linear=self.signals(dist.get("linear", {}), "disturbance.linear", ("x", "y", "z")),
+            angular=self.signals(dist.get("angular", {}), "disturbance.angular", ("roll", "pitch", "yaw")),
+        )
+        s = Scenario(
+            name=top.get("name", default_name),
+            description=top.get("description", ""),
+            duration=duration,
+            mass_error=self.number(top.get("mass_error", 0.0), "mass_error"),
+            inertia_error=self.vector(top.get("inertia_error", 0.0), "inertia_error", broadcast=True),
+            setpoint=setpoint,
+            steady_state_window=self.number(top.get("steady_state_window", duration / 4.0), "steady_state_window"),
+            initial=initial,
+            trajectory=trajectory,
+            disturbance=disturbance,
+        )
+        try:
+            return s.validate()
+        except ValueError as e:
+            raise self.fail(getattr(e, "parameter", "scenario"), str(e)) from None
+
+
+def loads(text: str, *, name: str = "scenario", source: str = "<string>") -> Scenario:
+    """A scenario from TOML text (see the module docs for the schema)."""
+    reader = _Reader(source)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise reader.fail("toml", str(e)) from None
+    return reader.scenario(doc, name)
+
+
+def load(path: Union[str, "os.PathLike[str]"]) -> Scenario:
+    """A scenario from a TOML file (see the module docs for the schema). Raises ``ValueError`` naming the file
+    and the key when the file is malformed, ``FileNotFoundError`` when it does not exist."""
+    p = Path(path)
+    return loads(p.read_text(encoding="utf-8"), name=p.stem, source=str(p))
+
+
+# --- numbers as expressions in pi --------------------------------------------------------------------------
+
+_BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv, ast.Pow: operator.pow}
+_UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
+
+
+def _evaluate(text: str) -> float:
+    """``text`` as arithmetic over numbers and ``pi``; nothing else is evaluated."""
+
+    def ev(node: ast.AST) -> float:
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id == "pi":
+            return math.pi
+        if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+            return float(_BINARY[type(node.op)](ev(node.left), ev(node.right)))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
+            return float(_UNARY[type(node.op)](ev(node.operand)))
+        raise ValueError("only numbers, pi, + - * / ** and parentheses are allowed")
+
+    return ev(ast.parse(text.strip(), mode="eval"))
