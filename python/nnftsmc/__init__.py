@@ -1,16 +1,54 @@
 """nnftsmc — adaptive neural-network nonsingular fast terminal sliding mode control (NN-NFTSMC) for quadrotors.
 
-A Rust core (plants, controllers, the closed loop, metrics) with the paper's scenarios, plots and a CLI on top.
+A Rust core (plants, controllers, the closed loop, metrics) with the paper's scenarios, plots and a CLI on top:
+
+- :class:`QuadrotorParams` — physical parameters (``QuadrotorParams.preset("A" | "B" | "C")``);
+- :class:`Plant` — the "paper" (Euler-angle) or "rigid-body" plant, stepped by hand;
+- :class:`Controller` — any control law of :func:`controllers`, one step at a time, for another simulator;
+- :func:`simulate` — one closed-loop run in Rust → :class:`SimulationResult` (numpy arrays, metrics);
+- :mod:`nnftsmc.scenarios` — the paper's simulations 1–3 and TOML scenario files;
+- :mod:`nnftsmc.plotting` — figures like the paper's; ``nnftsmc reproduce`` on the command line.
+
+Every invalid input raises :class:`ParameterError`, a ``ValueError`` whose ``parameter`` names the culprit.
 """
 
 from __future__ import annotations
 
 from . import scenarios
-from ._nnftsmc import ParameterError, QuadrotorParams, __version__
+from ._nnftsmc import (
+    ControlOutput,
+    Controller,
+    ParameterError,
+    Plant,
+    QuadrotorParams,
+    __version__,
+    controllers,
+    default_gains,
+    plants,
+)
+from .simulation import SimulationResult, simulate, simulate_all
 
 __all__ = [
+    "ControlOutput",
+    "Controller",
     "ParameterError",
+    "Plant",
     "QuadrotorParams",
+    "SimulationResult",
     "__version__",
+    "controllers",
+    "default_gains",
+    "plants",
     "scenarios",
+    "simulate",
+    "simulate_all",
 ]
+
+
+def __getattr__(name: str):  # noqa: ANN201 - module attribute hook
+    # matplotlib is imported only when the plots are asked for: `nnftsmc.plotting` works without an import.
+    if name in ("plotting", "report", "cli"):
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,203 @@
+"""Figures like the paper's Figs. 4–13 for one or several controllers on one scenario: position against the
+reference, attitude, tracking errors, control inputs, and the path in 3-D.
+
+Every function takes one :class:`~nnftsmc.simulation.SimulationResult` or a sequence of them (same scenario)
+and returns a :class:`matplotlib.figure.Figure` drawn with the Agg canvas (no display, no global pyplot
+state); :func:`save_figures` writes them all as PNG.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from .simulation import SimulationResult
+
+__all__ = [
+    "plot_position",
+    "plot_attitude",
+    "plot_errors",
+    "plot_inputs",
+    "plot_path",
+    "save_figures",
+    "FIGURES",
+]
+
+Results = Union[SimulationResult, Sequence[SimulationResult]]
+
+_REFERENCE = dict(color="black", linestyle="--", linewidth=1.2, label="reference")
+_SMOOTHED = dict(color="0.55", linestyle=":", linewidth=1.2, label="reference (smoothed)")
+
+
+def _as_list(results: Results) -> List[SimulationResult]:
+    items = [results] if isinstance(results, SimulationResult) else list(results)
+    if not items:
+        raise ValueError("results: expected at least one SimulationResult")
+    names = {r.scenario.name for r in items}
+    if len(names) > 1:
+        raise ValueError(f"results: expected one scenario, got {sorted(names)}")
+    return items
+
+
+def _figure(rows: int, title: str, height: float = 2.1) -> Tuple[Figure, np.ndarray]:
+    fig = Figure(figsize=(9.0, 0.8 + height * rows), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = np.atleast_1d(fig.subplots(rows, 1, sharex=True))
+    fig.suptitle(title)
+    return fig, axes
+
+
+def _label(r: SimulationResult) -> str:
+    if r.completed:
+        return r.controller
+    return f"{r.controller} (diverged at {r.diverged_at:.2f} s: {r.divergence})"
+
+
+def _colors(results: Sequence[SimulationResult]) -> Dict[str, str]:
+    return {r.controller: f"C{i % 10}" for i, r in enumerate(results)}
+
+
+def _mark_divergence(ax, r: SimulationResult, y: np.ndarray, color: str) -> None:
+    if not r.completed and len(r.t):
+        ax.plot(r.t[-1], y[-1], marker="x", color=color, markersize=8, linestyle="none")
+
+
+def _title(results: Sequence[SimulationResult], what: str) -> str:
+    s = results[0].scenario
+    return f"{s.name}: {what} ({results[0].plant} plant)"
+
+
+def _finish(fig: Figure, axes: np.ndarray) -> None:
+    axes[-1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    fig.legend(unique.values(), unique.keys(), loc="outside lower center", ncol=min(len(unique), 4), fontsize="small")
+
+
+def plot_position(results: Results) -> Figure:
+    """``x, y, z`` against the reference (the paper's Figs. 4, 8, 11)."""
+    rs = _as_list(results)
+    fig, axes = _figure(3, _title(rs, "position"))
+    colors = _colors(rs)
+    first = rs[0]
+    for i, (ax, name) in enumerate(zip(axes, ("x", "y", "z"))):
+        ax.plot(first.t, first.position_ref[:, i], **_REFERENCE)
+        if first.scenario.setpoint:
+            ax.plot(first.t, first.controller_position_ref[:, i], **_SMOOTHED)
+        for r in rs:
+            ax.plot(r.t, r.position[:, i], color=colors[r.controller], linewidth=1.0, label=_label(r))
+            _mark_divergence(ax, r, r.position[:, i], colors[r.controller])
+        ax.set_ylabel(f"{name} [m]")
+    _finish(fig, axes)
+    return fig
+
+
+def plot_attitude(results: Results) -> Figure:
+    """``φ, θ, ψ`` [deg], each controller with its own commanded attitude dashed (Figs. 5, 9, 12)."""
+    rs = _as_list(results)
+    fig, axes = _figure(3, _title(rs, "attitude (dashed: commanded)"))
+    colors = _colors(rs)
+    for i, (ax, name) in enumerate(zip(axes, ("φ", "θ", "ψ"))):
+        for r in rs:
+            c = colors[r.controller]
+            ax.plot(r.t, np.degrees(r.attitude[:, i]), color=c, linewidth=1.0, label=_label(r))
+            ax.plot(r.t, np.degrees(r.attitude_ref[:, i]), color=c, linewidth=0.8, linestyle="--", alpha=0.7)
+            _mark_divergence(ax, r, np.degrees(r.attitude[:, i]), c)
+        ax.set_ylabel(f"{name} [deg]")
+    _finish(fig, axes)
+    return fig
+
+
+def plot_errors(results: Results) -> Figure:
+    """Tracking errors ``e = p − p_ref`` per axis (Figs. 6, 10, 13), with the RMSE in the legend."""
+    rs = _as_list(results)
+    fig, axes = _figure(3, _title(rs, "position tracking error"))
+    colors = _colors(rs)
+    for i, (ax, name) in enumerate(zip(axes, ("x", "y", "z"))):
+        for r in rs:
+            e = r.position_error[:, i]
+            label = f"{_label(r)}, RMSE ‖e‖ = {r.metrics['rmse_norm']:.3g} m"
+            ax.plot(r.t, e, color=colors[r.controller], linewidth=1.0, label=label)
+            _mark_divergence(ax, r, e, colors[r.controller])
+        ax.axhline(0.0, color="black", linewidth=0.6)
+        ax.set_ylabel(f"e_{name} [m]")
+    _finish(fig, axes)
+    return fig
+
+
+def plot_inputs(results: Results) -> Figure:
+    """Control inputs ``U, τφ, τθ, τψ`` (Fig. 7)."""
+    rs = _as_list(results)
+    fig, axes = _figure(4, _title(rs, "control inputs"), height=1.8)
+    colors = _colors(rs)
+    labels = ("U [N]", "τφ [N m]", "τθ [N m]", "τψ [N m]")
+    for i, (ax, label) in enumerate(zip(axes, labels)):
+        for r in rs:
+            u = r.thrust if i == 0 else r.torque[:, i - 1]
+            ax.plot(r.t, u, color=colors[r.controller], linewidth=0.8, label=_label(r))
+            _mark_divergence(ax, r, u, colors[r.controller])
+        ax.set_ylabel(label)
+    _finish(fig, axes)
+    return fig
+
+
+def plot_path(results: Results) -> Figure:
+    """The flown path in 3-D against the reference."""
+    rs = _as_list(results)
+    fig = Figure(figsize=(7.5, 6.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(projection="3d")
+    colors = _colors(rs)
+    ref = rs[0].position_ref
+    ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], **_REFERENCE)
+    for r in rs:
+        p = r.position
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=colors[r.controller], linewidth=1.0, label=_label(r))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(_title(rs, "path"))
+    ax.legend(loc="upper left", fontsize="small")
+    return fig
+
+
+#: Figure kinds :func:`save_figures` writes, by file suffix.
+FIGURES = {
+    "position": plot_position,
+    "attitude": plot_attitude,
+    "errors": plot_errors,
+    "inputs": plot_inputs,
+    "path": plot_path,
+}
+
+
+def save_figures(
+    results: Results,
+    out_dir: Union[str, Path],
+    prefix: Optional[str] = None,
+    kinds: Optional[Sequence[str]] = None,
+    dpi: int = 110,
+) -> List[Path]:
+    """Writes ``{prefix}_{kind}.png`` into ``out_dir`` for each kind of :data:`FIGURES` (all by default);
+    ``prefix`` defaults to the scenario's name. Returns the paths written."""
+    rs = _as_list(results)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    prefix = prefix or rs[0].scenario.name
+    kinds = list(kinds) if kinds is not None else list(FIGURES)
+    unknown = [k for k in kinds if k not in FIGURES]
+    if unknown:
+        raise ValueError(f"kinds: unknown figure kinds {unknown} (known: {', '.join(FIGURES)})")
+    paths = []
+    for kind in kinds:
+        fig = FIGURES[kind](rs)
+        path = out / f"{prefix}_{kind}.png"
+        fig.savefig(path, dpi=dpi)
+        paths.append(path)
+    return paths

@@ -1,0 +1,306 @@
+"""``simulate``: one closed-loop run in the Rust core, returned as numpy arrays with its metrics."""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _nnftsmc
+from . import scenarios as _scenarios
+from ._nnftsmc import QuadrotorParams
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas
+
+__all__ = ["simulate", "SimulationResult", "ScenarioLike", "HIGH_FREQUENCY_CUTOFF", "COMMAND_CHANNELS"]
+
+#: What ``simulate`` accepts as a scenario: a :class:`~nnftsmc.scenarios.Scenario`, the number of one of the
+#: paper's simulations, or the path of a TOML file.
+ScenarioLike = Union["_scenarios.Scenario", int, str, "os.PathLike[str]"]
+
+#: Frequency [Hz] above which the command's power counts as high-frequency (SPEC §5 "high-frequency share").
+HIGH_FREQUENCY_CUTOFF = 5.0
+
+#: Names of the command channels, in the order of ``metrics["effort"]`` and friends.
+COMMAND_CHANNELS = ("U", "tau_phi", "tau_theta", "tau_psi")
+
+
+def as_scenario(scenario: ScenarioLike) -> "_scenarios.Scenario":
+    """A :class:`~nnftsmc.scenarios.Scenario` from anything :func:`simulate` accepts."""
+    if isinstance(scenario, _scenarios.Scenario):
+        return scenario
+    if isinstance(scenario, bool):
+        raise ValueError(f"scenario: expected a Scenario, 1, 2, 3 or a TOML path, got {scenario!r}")
+    if isinstance(scenario, int):
+        return _scenarios.paper(scenario)
+    if isinstance(scenario, (str, os.PathLike)):
+        return _scenarios.load(scenario)
+    raise ValueError(f"scenario: expected a Scenario, 1, 2, 3 or a TOML path, got {type(scenario).__name__}")
+
+
+def simulate(
+    scenario: ScenarioLike,
+    controller: str = "nn-nftsmc",
+    plant: str = "paper",
+    dt: float = 1e-3,
+    *,
+    params: Optional[QuadrotorParams] = None,
+    gains: Optional[Mapping[str, Union[float, Sequence[float]]]] = None,
+    duration: Optional[float] = None,
+    envelope: Optional[Mapping[str, float]] = None,
+    settling_band: Optional[float] = None,
+    setpoint_filter: Optional[Mapping[str, float]] = None,
+    sample_every: int = 1,
+) -> "SimulationResult":
+    """Flies ``scenario`` with the named controller (see :func:`nnftsmc.controllers`) on the named plant
+    (``"paper"``: the seed's Euler-angle model; ``"rigid-body"``: 6-DOF with rotor lag and saturation) at a
+    control and integration period ``dt`` [s]. The whole run happens in Rust with the GIL released.
+
+    Options:
+
+    - ``params``: the nominal :class:`QuadrotorParams` (Set A by default). The controller knows these; the
+      plant flies them with the scenario's ``mass_error`` and ``inertia_error``.
+    - ``gains``: ``{key: number | [3 numbers]}`` over the controller's defaults
+      (:func:`nnftsmc.default_gains` lists the keys).
+    - ``duration``: overrides the scenario's [s].
+    - ``envelope``: divergence limits ``max_tilt`` [rad], ``max_speed`` [m/s], ``max_tracking_error`` [m],
+      ``max_saturation_time`` [s].
+    - ``settling_band`` [m] of the settling-time metric (default 0.02); ``setpoint_filter``: gains ``r, a1,
+      a2, b1, b2`` of the tanh tracking differentiator that smooths set-point scenarios.
+    - ``sample_every``: record every k-th step only (metrics always use every step).
+
+    Raises ``ValueError`` naming the parameter for any invalid input.
+    """
+    sc = as_scenario(scenario)
+    raw = _nnftsmc.simulate(
+        sc.to_dict(),
+        controller,
+        plant,
+        dt,
+        params=params,
+        gains=dict(gains) if gains is not None else None,
+        duration=duration,
+        envelope=dict(envelope) if envelope is not None else None,
+        settling_band=settling_band,
+        setpoint_filter=dict(setpoint_filter) if setpoint_filter is not None else None,
+        sample_every=sample_every,
+    )
+    return SimulationResult(raw, scenario=sc, controller=controller, plant=plant, dt=dt, sample_every=sample_every)
+
+
+class SimulationResult:
+    """One run. Time runs along axis 0 of every array; vectors are ``(x, y, z)`` or ``(φ, θ, ψ)`` along axis 1.
+
+    Arrays (``n`` recorded samples; sample ``k`` is the state at ``t[k]`` and the command held over
+    ``[t[k], t[k] + dt)``):
+
+    - ``t`` ``(n,)`` [s];
+    - ``position``, ``velocity`` ``(n, 3)`` [m, m/s]; ``attitude`` ``(n, 3)`` ``(φ, θ, ψ)`` [rad];
+      ``attitude_rate`` ``(n, 3)`` [rad/s];
+    - ``position_ref`` ``(n, 3)``: the scenario's reference (raw set-points for set-point scenarios);
+      ``controller_position_ref``: what the controller was given (the smoothed set-points);
+    - ``attitude_ref`` ``(n, 3)``: the controller's commanded ``φ_d, θ_d`` and the reference ``ψ_d``;
+    - ``thrust`` ``(n,)`` [N]; ``torque`` ``(n, 3)`` ``(τφ, τθ, τψ)`` [N m]; ``saturated`` ``(n,)`` bool;
+    - ``virtual_control`` ``(n, 3)`` [m/s²]; ``disturbance_linear``, ``disturbance_angular`` ``(n, 3)``;
+    - ``diagnostics``: ``{"position.s", "position.nn_estimate", "position.observer_estimate",
+      "position.eta_hat", "attitude.s", ...}`` → ``(n, 3)`` (zero for terms a law does not have).
+
+    ``status`` is ``"completed"`` or ``"diverged"`` (then ``diverged_at`` [s] and ``divergence``, e.g.
+    ``"tilt"``, say when and why). ``metrics`` (SPEC §5) is a dict: from the core, over every step —
+    ``rmse``, ``iae``, ``ise``, ``itae``, ``max_error``, ``steady_state_rms``, ``attitude_rmse`` (``(3,)``),
+    ``rmse_norm``, ``steady_state_rms_norm``, ``steady_state_start``, ``settling_time``, ``settling_band``,
+    ``duration``, ``saturation_fraction`` (floats), ``effort`` and ``chattering`` (``(4,)`` over
+    ``COMMAND_CHANNELS``); and from the recorded samples — ``overshoot`` ``(3,)`` (largest overshoot of a
+    set-point step as a fraction of the step; NaN for scenarios that are not set-point sequences) and
+    ``high_frequency_share`` ``(4,)`` (share of the command's power, mean removed, above
+    ``HIGH_FREQUENCY_CUTOFF``; NaN unless every step was recorded).
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    attitude: np.ndarray
+    attitude_rate: np.ndarray
+    position_ref: np.ndarray
+    attitude_ref: np.ndarray
+    controller_position_ref: np.ndarray
+    thrust: np.ndarray
+    torque: np.ndarray
+    saturated: np.ndarray
+    virtual_control: np.ndarray
+    disturbance_linear: np.ndarray
+    disturbance_angular: np.ndarray
+
+    _ARRAYS = (
+        "t",
+        "position",
+        "velocity",
+        "attitude",
+        "attitude_rate",
+        "position_ref",
+        "attitude_ref",
+        "controller_position_ref",
+        "thrust",
+        "torque",
+        "saturated",
+        "virtual_control",
+        "disturbance_linear",
+        "disturbance_angular",
+    )
+
+    def __init__(
+        self,
+        raw: Dict[str, Any],
+        *,
+        scenario: "_scenarios.Scenario",
+        controller: str,
+        plant: str,
+        dt: float,
+        sample_every: int = 1,
+    ) -> None:
+        for name in self._ARRAYS:
+            arr = raw[name]
+            arr.flags.writeable = False
+            setattr(self, name, arr)
+        self.diagnostics: Dict[str, np.ndarray] = {k: v for k, v in raw.items() if "." in k}
+        for v in self.diagnostics.values():
+            v.flags.writeable = False
+        st = raw["status"]
+        self.status: str = st["status"]
+        self.diverged_at: Optional[float] = st["t"]
+        self.divergence: Optional[str] = st["reason"]
+        self.steps: int = st["steps"]
+        self.scenario = scenario
+        self.controller = controller
+        self.plant = plant
+        self.dt = dt
+        self.sample_every = sample_every
+        self.metrics: Dict[str, Any] = dict(raw["metrics"])
+        self.metrics["overshoot"] = self._overshoot()
+        self.metrics["high_frequency_share"] = self._high_frequency_share()
+
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed"
+
+    @property
+    def position_error(self) -> np.ndarray:
+        """``position − position_ref`` ``(n, 3)`` [m]."""
+        return self.position - self.position_ref
+
+    @property
+    def command(self) -> np.ndarray:
+        """``(n, 4)``: ``U, τφ, τθ, τψ``."""
+        return np.column_stack([self.thrust, self.torque])
+
+    def _overshoot(self) -> np.ndarray:
+        out = np.full(3, math.nan)
+        if not self.scenario.setpoint or len(self.t) < 2:
+            return out
+        ref, pos = self.position_ref, self.position
+        for axis in range(3):
+            r = ref[:, axis]
+            # segments between set-point changes; the step into segment i is r[start_i] − r[start_i − 1]
+            changes = np.flatnonzero(np.abs(np.diff(r)) > 1e-12) + 1
+            worst = 0.0
+            bounds = list(changes) + [len(r)]
+            previous = self.scenario.initial.position[axis]
+            start = 0
+            for end in bounds:
+                step = r[start] - previous
+                if abs(step) > 1e-9:
+                    beyond = np.sign(step) * (pos[start:end, axis] - r[start])
+                    worst = max(worst, float(beyond.max(initial=0.0)) / abs(step))
+                previous = r[start]
+                start = end
+            out[axis] = worst
+        return out
+
+    def _high_frequency_share(self) -> np.ndarray:
+        out = np.full(4, math.nan)
+        if self.sample_every != 1 or len(self.t) < 16:
+            return out
+        u = self.command - self.command.mean(axis=0)
+        power = np.abs(np.fft.rfft(u, axis=0)) ** 2
+        f = np.fft.rfftfreq(len(u), d=self.dt)
+        total = power[1:].sum(axis=0)
+        high = power[f > HIGH_FREQUENCY_CUTOFF].sum(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            share = np.where(total > 0, high / total, 0.0)
+        return share
+
+    def summary(self) -> Dict[str, Any]:
+        """Flat metrics for tables: ``scenario``, ``controller``, ``plant``, ``status``, ``diverged_at``, and
+        each metric per axis (``rmse_x``…) or channel (``effort_U``, ``chattering_tau_phi``…)."""
+        row: Dict[str, Any] = {
+            "scenario": self.scenario.name,
+            "controller": self.controller,
+            "plant": self.plant,
+            "status": self.status,
+            "diverged_at": self.diverged_at if self.diverged_at is not None else math.nan,
+            "divergence": self.divergence or "",
+        }
+        for key, value in self.metrics.items():
+            arr = np.asarray(value)
+            if arr.shape == (3,):
+                axes = ("phi", "theta", "psi") if key.startswith("attitude") else ("x", "y", "z")
+                for name, v in zip(axes, arr):
+                    row[f"{key}_{name}"] = float(v)
+            elif arr.shape == (4,):
+                for name, v in zip(COMMAND_CHANNELS, arr):
+                    row[f"{key}_{name}"] = float(v)
+            else:
+                row[key] = float(arr)
+        return row
+
+    def to_pandas(self) -> "pandas.DataFrame":
+        """The recorded arrays as a DataFrame indexed by ``t`` (needs pandas: ``pip install nnftsmc[pandas]``).
+        Columns: ``x, y, z, vx, vy, vz, phi, theta, psi, phi_rate, theta_rate, psi_rate, x_ref, y_ref, z_ref,
+        phi_ref, theta_ref, psi_ref, thrust, tau_phi, tau_theta, tau_psi, saturated``."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("to_pandas() needs pandas: pip install 'nnftsmc[pandas]'") from e
+        columns: Dict[str, np.ndarray] = {}
+
+        def add(names: Sequence[str], arr: np.ndarray) -> None:
+            for i, n in enumerate(names):
+                columns[n] = arr[:, i]
+
+        add(("x", "y", "z"), self.position)
+        add(("vx", "vy", "vz"), self.velocity)
+        add(("phi", "theta", "psi"), self.attitude)
+        add(("phi_rate", "theta_rate", "psi_rate"), self.attitude_rate)
+        add(("x_ref", "y_ref", "z_ref"), self.position_ref)
+        add(("phi_ref", "theta_ref", "psi_ref"), self.attitude_ref)
+        columns["thrust"] = self.thrust
+        add(("tau_phi", "tau_theta", "tau_psi"), self.torque)
+        columns["saturated"] = self.saturated
+        return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __repr__(self) -> str:
+        status = self.status if self.completed else f"diverged at {self.diverged_at:.3f} s ({self.divergence})"
+        return (
+            f"SimulationResult(scenario={self.scenario.name!r}, controller={self.controller!r}, "
+            f"plant={self.plant!r}, samples={len(self)}, status={status!r}, "
+            f"rmse_norm={self.metrics['rmse_norm']:.4g} m)"
+        )
+
+
+def simulate_all(
+    scenario: ScenarioLike,
+    controllers: Optional[Sequence[str]] = None,
+    **options: Any,
+) -> List[SimulationResult]:
+    """:func:`simulate` for several controllers (all of :func:`nnftsmc.controllers` by default) on one
+    scenario, with the same options."""
+    sc = as_scenario(scenario)
+    names = list(controllers) if controllers is not None else _nnftsmc.controllers()
+    return [simulate(sc, name, **options) for name in names]
+
