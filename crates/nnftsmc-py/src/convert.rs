@@ -82,12 +82,10 @@ pub(crate) fn dict<'a, 'py>(
             .extract()
             .map_err(|_| invalid(what, format_args!("{what}: keys must be strings")))?;
         if !allowed.contains(&key.as_str()) {
+            let path = format!("{what}.{key}");
             return Err(invalid(
-                &format!("{what}.{key}"),
-                format_args!(
-                    "{what}: unknown key {key:?} (known: {})",
-                    allowed.join(", ")
-                ),
+                &path,
+                format_args!("{path}: unknown key (known: {})", allowed.join(", ")),
             ));
         }
     }
@@ -117,10 +115,8 @@ pub(crate) fn required<'py>(
     what: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     field(obj, key)?.ok_or_else(|| {
-        invalid(
-            &format!("{what}.{key}"),
-            format_args!("{what}: missing {key:?}"),
-        )
+        let path = format!("{what}.{key}");
+        invalid(&path, format_args!("{path}: missing"))
     })
 }
 

@@ -4,10 +4,13 @@
 //! [`nnftsmc_core::Error`] into `ParameterError` (a `ValueError`) in [`errors`], and releases the GIL around
 //! loops. No control logic lives here; the Python package `nnftsmc` builds scenarios, plots and the CLI on it.
 
+mod controller;
 mod convert;
 mod errors;
 mod params;
+mod plant;
 mod scenario;
+mod simulate;
 
 use pyo3::prelude::*;
 
@@ -21,6 +24,13 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add("MAX_SEGMENTS", nnftsmc_core::trajectory::MAX_SEGMENTS)?;
     m.add_class::<params::PyQuadrotorParams>()?;
+    m.add_class::<plant::PyPlant>()?;
+    m.add_class::<controller::PyController>()?;
+    m.add_class::<controller::PyControlOutput>()?;
+    m.add_function(wrap_pyfunction!(plant::plants, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::default_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::paper_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::reference, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::disturbance, m)?)?;

@@ -1,0 +1,271 @@
+//! `simulate`: one closed-loop run in the core with the GIL released, its samples written into flat buffers
+//! that become numpy arrays without a copy.
+
+use crate::controller;
+use crate::convert::{self, dict, rows3};
+use crate::errors::{invalid, value_error, IntoPyResult};
+use crate::params::{nominal, PyQuadrotorParams};
+use crate::plant::model;
+use crate::scenario;
+use nnftsmc_core::metrics::Metrics;
+use nnftsmc_core::observer::TanhGains;
+use nnftsmc_core::plant::AnyPlant;
+use nnftsmc_core::registry::AnyController;
+use nnftsmc_core::sim::{self, Envelope, Sample, SimConfig, Status};
+use nnftsmc_core::{error, Real, Vec3};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The `(n, 3)` arrays a run records, in the order [`Recorder::push`] fills them.
+const ROWS: [&str; 19] = [
+    "position",
+    "velocity",
+    "attitude",
+    "attitude_rate",
+    "position_ref",
+    "attitude_ref",
+    "controller_position_ref",
+    "torque",
+    "virtual_control",
+    "disturbance_linear",
+    "disturbance_angular",
+    "position.s",
+    "position.nn_estimate",
+    "position.observer_estimate",
+    "position.eta_hat",
+    "attitude.s",
+    "attitude.nn_estimate",
+    "attitude.observer_estimate",
+    "attitude.eta_hat",
+];
+
+/// Every recorded quantity, flat and row-major.
+struct Recorder {
+    every: usize,
+    seen: usize,
+    t: Vec<Real>,
+    thrust: Vec<Real>,
+    saturated: Vec<bool>,
+    /// One buffer per entry of [`ROWS`], three values a row.
+    rows: [Vec<Real>; ROWS.len()],
+}
+
+impl Recorder {
+    fn new(every: usize, capacity: usize) -> Self {
+        Self {
+            every,
+            seen: 0,
+            t: Vec::with_capacity(capacity),
+            thrust: Vec::with_capacity(capacity),
+            saturated: Vec::with_capacity(capacity),
+            rows: core::array::from_fn(|_| Vec::with_capacity(3 * capacity)),
+        }
+    }
+
+    fn push(&mut self, s: &Sample) {
+        let keep = self.seen % self.every == 0;
+        self.seen += 1;
+        if !keep {
+            return;
+        }
+        self.t.push(s.t);
+        self.thrust.push(s.output.command.thrust);
+        self.saturated.push(s.saturated);
+        let d = &s.output.diagnostics;
+        let (p, a) = (&d.position, &d.attitude);
+        // φ_d, θ_d as the controller commanded them, ψ_d from the scenario's reference.
+        let attitude_ref = Vec3::new(d.attitude_command.x, d.attitude_command.y, s.reference.yaw);
+        let values: [&Vec3; ROWS.len()] = [
+            &s.state.position,
+            &s.state.velocity,
+            &s.state.attitude,
+            &s.state.attitude_rate,
+            &s.reference.position,
+            &attitude_ref,
+            &s.controller_reference.position,
+            &s.output.command.torque,
+            &d.virtual_control,
+            &s.disturbance.linear,
+            &s.disturbance.angular,
+            &p.s,
+            &p.nn_estimate,
+            &p.observer_estimate,
+            &p.eta_hat,
+            &a.s,
+            &a.nn_estimate,
+            &a.observer_estimate,
+            &a.eta_hat,
+        ];
+        for (rows, v) in self.rows.iter_mut().zip(values) {
+            rows.extend_from_slice(v.as_slice());
+        }
+    }
+}
+
+fn envelope(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Envelope> {
+    let mut e = Envelope::default();
+    if let Some(obj) = obj {
+        let d = dict(
+            obj,
+            "envelope",
+            &[
+                "max_tilt",
+                "max_speed",
+                "max_tracking_error",
+                "max_saturation_time",
+            ],
+        )?;
+        for (key, value) in d.iter() {
+            let key: String = key.extract()?;
+            let v = convert::real(&value, &format!("envelope.{key}"))?;
+            match key.as_str() {
+                "max_tilt" => e.max_tilt = v,
+                "max_speed" => e.max_speed = v,
+                "max_tracking_error" => e.max_tracking_error = v,
+                _ => e.max_saturation_time = v,
+            }
+        }
+    }
+    Ok(e)
+}
+
+fn tanh_gains(obj: Option<&Bound<'_, PyAny>>, default: TanhGains) -> PyResult<TanhGains> {
+    let mut g = default;
+    if let Some(obj) = obj {
+        let d = dict(obj, "setpoint_filter", &["r", "a1", "a2", "b1", "b2"])?;
+        for (key, value) in d.iter() {
+            let key: String = key.extract()?;
+            let v = convert::real(&value, &format!("setpoint_filter.{key}"))?;
+            match key.as_str() {
+                "r" => g.r = v,
+                "a1" => g.a1 = v,
+                "a2" => g.a2 = v,
+                "b1" => g.b1 = v,
+                _ => g.b2 = v,
+            }
+        }
+    }
+    g.validate()
+        .map_err(|e| value_error(e, Some(&format!("setpoint_filter.{}", e.parameter()))))?;
+    Ok(g)
+}
+
+fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let v = |v: &Vec3| PyArray1::from_slice(py, v.as_slice());
+    let c = |c: &[Real; 4]| PyArray1::from_slice(py, c);
+    d.set_item("duration", m.duration)?;
+    d.set_item("rmse", v(&m.rmse))?;
+    d.set_item("rmse_norm", m.rmse_norm)?;
+    d.set_item("iae", v(&m.iae))?;
+    d.set_item("ise", v(&m.ise))?;
+    d.set_item("itae", v(&m.itae))?;
+    d.set_item("max_error", v(&m.max_error))?;
+    d.set_item("steady_state_rms", v(&m.steady_state_rms))?;
+    d.set_item("steady_state_rms_norm", m.steady_state_rms_norm)?;
+    d.set_item("steady_state_start", m.steady_state_start)?;
+    d.set_item("attitude_rmse", v(&m.attitude_rmse))?;
+    d.set_item("settling_time", m.settling_time)?;
+    d.set_item("settling_band", m.settling_band)?;
+    d.set_item("effort", c(&m.effort))?;
+    d.set_item("chattering", c(&m.chattering))?;
+    d.set_item("saturation_fraction", m.saturation_fraction)?;
+    Ok(d)
+}
+
+fn status_dict<'py>(py: Python<'py>, s: &Status, steps: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    match s {
+        Status::Completed => {
+            d.set_item("status", "completed")?;
+            d.set_item("t", py.None())?;
+            d.set_item("reason", py.None())?;
+        }
+        Status::Diverged { t, reason } => {
+            d.set_item("status", "diverged")?;
+            d.set_item("t", *t)?;
+            d.set_item("reason", reason.name())?;
+        }
+    }
+    d.set_item("steps", steps)?;
+    Ok(d)
+}
+
+/// Runs `scenario` (the dict layout of `check_scenario`) with the named controller and plant at period `dt`
+/// [s]. `params` are the nominal parameters (Set A when `None`): the controller knows them, the plant flies
+/// them with the scenario's mass and inertia errors. `gains` (`{key: number | [3 numbers]}`) change the
+/// controller's defaults; `duration` overrides the scenario's; `envelope` (`max_tilt`, `max_speed`,
+/// `max_tracking_error`, `max_saturation_time`) and `setpoint_filter` (`r`, `a1`, `a2`, `b1`, `b2`) change
+/// the defaults of `nnftsmc_core::sim::SimConfig`; `settling_band` [m]. Every `sample_every`-th step is
+/// recorded (metrics always use every step).
+///
+/// Returns a dict: `t` `(n,)`, `thrust` `(n,)`, `saturated` `(n,)` bool, and `(n, 3)` arrays `position`,
+/// `velocity`, `attitude`, `attitude_rate`, `position_ref`, `attitude_ref`, `controller_position_ref`,
+/// `torque`, `virtual_control`, `disturbance_linear`, `disturbance_angular`, `position.s`, …,
+/// `attitude.eta_hat`; `status` (`status`, `t`, `reason`, `steps`) and `metrics`.
+#[pyfunction]
+#[pyo3(signature = (scenario, controller = "nn-nftsmc", plant = "paper", dt = 1e-3, *, params = None,
+    gains = None, duration = None, envelope = None, settling_band = None, setpoint_filter = None,
+    sample_every = 1))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyAny>,
+    controller: &str,
+    plant: &str,
+    dt: Real,
+    params: Option<PyRef<'py, PyQuadrotorParams>>,
+    gains: Option<&Bound<'py, PyDict>>,
+    duration: Option<Real>,
+    envelope: Option<&Bound<'py, PyAny>>,
+    settling_band: Option<Real>,
+    setpoint_filter: Option<&Bound<'py, PyAny>>,
+    sample_every: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let scenario = scenario::from_py(scenario)?;
+    let kind = controller::kind(controller)?;
+    let model = model(plant)?;
+    let dt = error::positive("dt", dt).py()?;
+    let duration = duration
+        .map(|d| error::positive("duration", d))
+        .transpose()
+        .py()?;
+    let every = usize::try_from(sample_every)
+        .ok()
+        .filter(|&e| e >= 1)
+        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))?;
+    let defaults = SimConfig::default();
+    let config = SimConfig {
+        dt,
+        duration,
+        envelope: self::envelope(envelope)?,
+        setpoint_filter: tanh_gains(setpoint_filter, defaults.setpoint_filter)?,
+        settling_band: settling_band.unwrap_or(defaults.settling_band),
+    };
+    let nominal = nominal(params);
+    let gains = controller::gains(kind, gains)?;
+    let mut controller = AnyController::new(&nominal, &gains).py()?;
+    let mut plant = AnyPlant::new(model, scenario.plant_params(&nominal).py()?).py()?;
+    let steps = sim::step_count(duration.unwrap_or(scenario.duration), dt);
+    let mut recorder = Recorder::new(every, steps.div_ceil(every));
+
+    let summary = py
+        .detach(|| {
+            sim::run(&mut plant, &mut controller, &scenario, &config, |s| {
+                recorder.push(s)
+            })
+        })
+        .py()?;
+
+    let out = PyDict::new(py);
+    out.set_item("t", PyArray1::from_vec(py, recorder.t))?;
+    out.set_item("thrust", PyArray1::from_vec(py, recorder.thrust))?;
+    out.set_item("saturated", PyArray1::from_vec(py, recorder.saturated))?;
+    for (name, rows) in ROWS.iter().zip(recorder.rows) {
+        out.set_item(*name, rows3(py, rows)?)?;
+    }
+    out.set_item("status", status_dict(py, &summary.status, summary.steps)?)?;
+    out.set_item("metrics", metrics_dict(py, &summary.metrics)?)?;
+    Ok(out)
+}
