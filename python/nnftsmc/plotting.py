@@ -21,6 +21,7 @@ __all__ = [
     "plot_position",
     "plot_attitude",
     "plot_errors",
+    "plot_steady_errors",
     "plot_inputs",
     "plot_path",
     "save_figures",
@@ -114,17 +115,24 @@ def plot_attitude(results: Results) -> Figure:
     return fig
 
 
-def plot_errors(results: Results) -> Figure:
-    """Tracking errors ``e = p − p_ref`` per axis (Figs. 6, 10, 13), with the RMSE in the legend."""
+def plot_errors(results: Results, start: Optional[float] = None) -> Figure:
+    """Tracking errors ``e = p − p_ref`` per axis (Figs. 6, 10, 13), with the RMSE in the legend; from
+    ``start`` [s] on only, when given (to see the steady state at its own scale)."""
     rs = _as_list(results)
-    fig, axes = _figure(3, _title(rs, "position tracking error"))
+    what = "position tracking error" if start is None else f"position tracking error from t = {start:g} s"
+    fig, axes = _figure(3, _title(rs, what))
     colors = _colors(rs)
     for i, (ax, name) in enumerate(zip(axes, ("x", "y", "z"))):
         for r in rs:
-            e = r.position_error[:, i]
-            label = f"{_label(r)}, RMSE ‖e‖ = {r.metrics['rmse_norm']:.3g} m"
-            ax.plot(r.t, e, color=colors[r.controller], linewidth=1.0, label=label)
-            _mark_divergence(ax, r, e, colors[r.controller])
+            keep = slice(None) if start is None else r.t >= start
+            e = r.position_error[keep, i]
+            if start is None:
+                label = f"{_label(r)}, RMSE ‖e‖ = {r.metrics['rmse_norm']:.3g} m"
+            else:
+                label = f"{_label(r)}, steady RMS ‖e‖ = {r.metrics['steady_state_rms_norm']:.3g} m"
+            ax.plot(r.t[keep], e, color=colors[r.controller], linewidth=1.0, label=label)
+            if len(e):
+                _mark_divergence(ax, r, e, colors[r.controller])
         ax.axhline(0.0, color="black", linewidth=0.6)
         ax.set_ylabel(f"e_{name} [m]")
     _finish(fig, axes)
@@ -167,11 +175,18 @@ def plot_path(results: Results) -> Figure:
     return fig
 
 
+def plot_steady_errors(results: Results) -> Figure:
+    """:func:`plot_errors` over the scenario's steady-state window (the metrics' final window)."""
+    rs = _as_list(results)
+    return plot_errors(rs, start=float(rs[0].metrics["steady_state_start"]))
+
+
 #: Figure kinds :func:`save_figures` writes, by file suffix.
 FIGURES = {
     "position": plot_position,
     "attitude": plot_attitude,
     "errors": plot_errors,
+    "errors_steady": plot_steady_errors,
     "inputs": plot_inputs,
     "path": plot_path,
 }

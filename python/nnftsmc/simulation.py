@@ -115,8 +115,8 @@ class SimulationResult:
     ``duration``, ``saturation_fraction`` (floats), ``effort`` and ``chattering`` (``(4,)`` over
     ``COMMAND_CHANNELS``); and from the recorded samples — ``overshoot`` ``(3,)`` (largest overshoot of a
     set-point step as a fraction of the step; NaN for scenarios that are not set-point sequences) and
-    ``high_frequency_share`` ``(4,)`` (share of the command's power, mean removed, above
-    ``HIGH_FREQUENCY_CUTOFF``; NaN unless every step was recorded).
+    ``high_frequency_share`` ``(4,)`` (share of the command's power over the steady-state window, mean
+    removed, above ``HIGH_FREQUENCY_CUTOFF``; NaN unless every step was recorded).
     """
 
     t: np.ndarray
@@ -220,10 +220,14 @@ class SimulationResult:
         return out
 
     def _high_frequency_share(self) -> np.ndarray:
+        # Over the steady-state window: there chattering is what remains, while a transient's sharp edges
+        # (a set-point step, the first instants) would count as high frequency too.
         out = np.full(4, math.nan)
-        if self.sample_every != 1 or len(self.t) < 16:
+        window = self.t >= self.metrics["steady_state_start"]
+        if self.sample_every != 1 or np.count_nonzero(window) < 16:
             return out
-        u = self.command - self.command.mean(axis=0)
+        u = self.command[window]
+        u = u - u.mean(axis=0)
         power = np.abs(np.fft.rfft(u, axis=0)) ** 2
         f = np.fft.rfftfreq(len(u), d=self.dt)
         total = power[1:].sum(axis=0)

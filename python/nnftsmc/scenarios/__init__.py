@@ -241,6 +241,8 @@ class Scenario:
     def validate(self) -> "Scenario":
         """Raises ``ValueError`` naming the first invalid value; returns ``self``."""
         _nnftsmc.check_scenario(self.to_dict())
+        # The uncertainty must leave a positive mass and inertia; the core's rule, applied to any valid set.
+        _nnftsmc.QuadrotorParams.preset("A").with_uncertainty(self.mass_error, self.inertia_error)
         return self
 
     def replace(self, **changes: Any) -> "Scenario":
