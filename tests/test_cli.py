@@ -40,6 +40,8 @@ def test_reproduce_writes_figures_and_tables(tmp_path: Path) -> None:
     assert [(r["scenario"], r["controller"]) for r in rows] == [(f"paper{n}", c) for n in (1, 2, 3) for c in names]
     assert all(float(r["duration"]) == pytest.approx(0.5) for r in rows)
     assert {"rmse_x", "rmse_norm", "effort_U", "chattering_tau_psi", "status"} <= set(rows[0])
+    page = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert all(f"](sim{n}_{kind}.png)" in page for n in (1, 2, 3) for kind in plotting.FIGURES)
     md = (tmp_path / "metrics.md").read_text(encoding="utf-8")
     assert md.count("| paper") == 3 * len(names) and "RMSE ‖e‖" in md
     assert "metrics.md" in out.getvalue()
@@ -58,6 +60,21 @@ def test_reproduce_options(tmp_path: Path) -> None:
     assert float(rows[0]["duration"]) == pytest.approx(0.6)
     assert not list(tmp_path.glob("*.png"))
     assert cli.main(["reproduce", "--out", str(tmp_path), "--controllers", "magic", "--quiet"], out=io.StringIO()) == 2
+
+
+def test_gains_file_changes_the_run(tmp_path: Path) -> None:
+    name = nnftsmc.controllers()[0]
+    key, value = next(iter(nnftsmc.default_gains(name).items()))
+    scaled = [0.5 * v for v in value] if isinstance(value, list) else 0.5 * value
+    gains = tmp_path / "gains.toml"
+    gains.write_text(f'["{name}"]\n"{key}" = {scaled!r}\n')
+    common = ["reproduce", "--sims", "3", "--controllers", name, "--duration", "1", "--no-figures", "--quiet"]
+    assert cli.main(common + ["--out", str(tmp_path / "a")], out=io.StringIO()) == 0
+    assert cli.main(common + ["--out", str(tmp_path / "b"), "--gains", str(gains)], out=io.StringIO()) == 0
+    a, b = (read_csv(tmp_path / d / "metrics.csv")[0] for d in ("a", "b"))
+    assert a["rmse_norm"] != b["rmse_norm"]
+    gains.write_text('["no-such-controller"]\n"k" = 1.0\n')
+    assert cli.main(common + ["--out", str(tmp_path / "c"), "--gains", str(gains)], out=io.StringIO()) == 2
 
 
 def test_simulate_a_user_file(tmp_path: Path) -> None:

@@ -1,7 +1,7 @@
 """The ``nnftsmc`` command.
 
 - ``nnftsmc reproduce [--out DIR]``: the paper's simulations 1–3 with every controller; figures (PNG) per
-  simulation, ``metrics.md`` and ``metrics.csv``.
+  simulation, ``metrics.md``, ``metrics.csv`` and ``report.md`` (figures and tables per simulation).
 - ``nnftsmc simulate FILE.toml``: the same for a scenario file of yours.
 - ``nnftsmc controllers``: the controller and plant names.
 """
@@ -12,11 +12,13 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import IO, List, Optional, Sequence
+from typing import IO, Any, Dict, List, Optional, Sequence
 
 from . import _nnftsmc
 from . import plotting, report
 from . import scenarios as _scenarios
+from ._nnftsmc import QuadrotorParams
+from .scenarios import tomllib
 from .simulation import SimulationResult, simulate
 
 __all__ = ["main", "Progress"]
@@ -77,6 +79,13 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--duration-scale", type=_positive_float, metavar="F", help="simulate F times each scenario's duration (e.g. 0.1)"
     )
+    p.add_argument("--preset", default="A", choices=["A", "B", "C"], help="nominal parameter set, SPEC §1.4 (default: A)")
+    p.add_argument(
+        "--gains",
+        type=Path,
+        metavar="FILE.toml",
+        help='gains per controller: a TOML table per controller name, e.g. ["nn-nftsmc"] then "position.k1" = 2.0',
+    )
     p.add_argument("--no-figures", action="store_true", help="write the metrics tables only")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -121,6 +130,21 @@ def _duration(args: argparse.Namespace, scenario: "_scenarios.Scenario") -> Opti
     return None
 
 
+def load_gains(path: Path) -> Dict[str, Dict[str, Any]]:
+    """``{controller: {key: number | [3 numbers]}}`` from a TOML file with one table per controller name."""
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{path}: {e}") from None
+    known = _nnftsmc.controllers()
+    for name, table in doc.items():
+        if name not in known:
+            raise ValueError(f"{path}: {name}: unknown controller (known: {', '.join(known)})")
+        if not isinstance(table, dict):
+            raise ValueError(f"{path}: {name}: expected a table of gains")
+    return doc
+
+
 def _run(
     args: argparse.Namespace,
     cases: Sequence["_scenarios.Scenario"],
@@ -134,29 +158,47 @@ def _run(
     if unknown:
         print(f"nnftsmc: unknown controllers {unknown} (known: {', '.join(known)})", file=sys.stderr)
         return 2
+    gains = load_gains(args.gains) if args.gains is not None else {}
+    params = QuadrotorParams.preset(args.preset)
     args.out.mkdir(parents=True, exist_ok=True)
     progress = Progress(len(cases) * len(controllers), enabled=not args.quiet)
     table = []
+    sections = []
     for scenario, prefix in zip(cases, prefixes):
         results: List[SimulationResult] = []
         for name in controllers:
-            r = simulate(scenario, name, args.plant, args.dt, duration=_duration(args, scenario))
+            r = simulate(
+                scenario,
+                name,
+                args.plant,
+                args.dt,
+                params=params,
+                gains=gains.get(name),
+                duration=_duration(args, scenario),
+            )
             results.append(r)
             status = "" if r.completed else f"  diverged at {r.diverged_at:.2f} s ({r.divergence})"
             progress.update(f"{scenario.name} {name}{status}")
-        table.extend(report.rows(results))
-        if not args.no_figures:
-            plotting.save_figures(results, args.out, prefix=prefix)
+        rows = report.rows(results)
+        table.extend(rows)
+        figures = [] if args.no_figures else plotting.save_figures(results, args.out, prefix=prefix)
+        sections.append((scenario, rows, figures))
     csv_path = report.write_csv(table, args.out / "metrics.csv")
     md_path = report.write_markdown(table, args.out / "metrics.md", title=title)
+    report_path = report.write_report(sections, args.out / "report.md", title=title, command=_command(args))
     print(report.markdown_table(table), file=out)
-    print(f"wrote {md_path}, {csv_path}" + ("" if args.no_figures else " and the figures") + f" to {args.out}/", file=out)
+    print(f"wrote {report_path.name}, {md_path.name}, {csv_path.name}" + ("" if args.no_figures else " and the figures") + f" to {args.out}/", file=out)
     return 0
+
+
+def _command(args: argparse.Namespace) -> str:
+    return "nnftsmc " + " ".join(sys.argv[1:]) if args.argv is None else "nnftsmc " + " ".join(args.argv)
 
 
 def main(argv: Optional[Sequence[str]] = None, out: Optional[IO[str]] = None) -> int:
     """Entry point of the ``nnftsmc`` command; returns the exit status."""
     args = _parser().parse_args(argv)
+    args.argv = list(argv) if argv is not None else None
     out = out if out is not None else sys.stdout
     try:
         if args.command == "controllers":

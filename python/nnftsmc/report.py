@@ -5,11 +5,11 @@ from __future__ import annotations
 import csv
 import math
 from pathlib import Path
-from typing import Any, Dict, List, Sequence, Union
+from typing import Any, Dict, List, Sequence, Tuple, Union
 
 from .simulation import SimulationResult
 
-__all__ = ["rows", "write_csv", "write_markdown", "markdown_table", "MARKDOWN_COLUMNS"]
+__all__ = ["rows", "write_csv", "write_markdown", "write_report", "markdown_table", "MARKDOWN_COLUMNS"]
 
 #: ``(header, key, format)`` of the Markdown table; ``key`` indexes :meth:`SimulationResult.summary`.
 MARKDOWN_COLUMNS = (
@@ -85,15 +85,40 @@ def markdown_table(table: Sequence[Dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: What the Markdown table's columns mean.
+LEGEND = (
+    "Errors are `e = p − p_ref` against the scenario's raw reference; RMSE over the whole run, steady ‖e‖ "
+    "is the RMS of ‖e‖ over the scenario's final window; settling is the last exit from the 2 cm band "
+    "(meaningful for set-point scenarios); overshoot is the largest over set-point steps and axes; TV is "
+    "the total variation of the command per second (chattering), summed over the three torques; HF share "
+    "is the largest share of a torque's power above 5 Hz over the final window; `–` means not applicable or not "
+    "measured.\n"
+)
+
+
 def write_markdown(table: Sequence[Dict[str, Any]], path: Union[str, Path], title: str = "Metrics") -> Path:
     """:func:`markdown_table` under a heading, with a legend of the columns."""
     p = Path(path)
-    legend = (
-        "Errors are `e = p − p_ref` against the scenario's raw reference; RMSE over the whole run, steady ‖e‖ "
-        "is the RMS of ‖e‖ over the scenario's final window; settling is the last exit from the 2 cm band "
-        "(meaningful for set-point scenarios); overshoot is the largest over set-point steps and axes; TV is "
-        "the total variation of the command per second (chattering), summed over the three torques; HF share "
-        "is the largest share of a torque's power above 5 Hz; `–` means not applicable or not measured.\n"
-    )
-    p.write_text(f"# {title}\n\n{legend}\n{markdown_table(table)}", encoding="utf-8")
+    p.write_text(f"# {title}\n\n{LEGEND}\n{markdown_table(table)}", encoding="utf-8")
+    return p
+
+
+def write_report(
+    sections: Sequence[Tuple[Any, Sequence[Dict[str, Any]], Sequence[Path]]],
+    path: Union[str, Path],
+    title: str,
+    command: str,
+) -> Path:
+    """A Markdown page: per scenario its description, metrics rows and figures (linked relative to ``path``)."""
+    p = Path(path)
+    parts = [f"# {title}\n", f"Written by `{command}`.\n", LEGEND]
+    for scenario, table, figures in sections:
+        parts.append(f"## {scenario.name}\n")
+        if scenario.description:
+            parts.append(f"{scenario.description}.\n")
+        parts.append(markdown_table(table))
+        for fig in figures:
+            rel = Path(fig).relative_to(p.parent) if Path(fig).is_relative_to(p.parent) else Path(fig)
+            parts.append(f"![{Path(fig).stem}]({rel.as_posix()})\n")
+    p.write_text("\n".join(parts), encoding="utf-8")
     return p
