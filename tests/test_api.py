@@ -93,6 +93,13 @@ def test_plant_step_moves_the_right_axes(set_a, model: str) -> None:
         assert np.all(others < 1e-3 * rates[axis]), (model, axis, rates)
 
 
+def test_only_the_rigid_body_saturates(set_a) -> None:
+    # three times the hover thrust is the rotors' limit (SPEC §1.4); ten times cannot be realised
+    assert nnftsmc.Plant(set_a, "rigid-body").step(10 * set_a.hover_thrust, [0, 0, 0], 1e-3) is True
+    assert nnftsmc.Plant(set_a, "rigid-body").step(set_a.hover_thrust, [0, 0, 0], 1e-3) is False
+    assert nnftsmc.Plant(set_a, "paper").step(10 * set_a.hover_thrust, [0, 0, 0], 1e-3) is False
+
+
 def test_plant_disturbance_kinds(set_a) -> None:
     # A force of m·a on x accelerates like an acceleration of a.
     a = nnftsmc.Plant(set_a)
