@@ -78,7 +78,10 @@ def _finish(fig: Figure, axes: np.ndarray) -> None:
         ax.grid(True, alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
     unique = dict(zip(labels, handles))
-    fig.legend(unique.values(), unique.keys(), loc="outside lower center", ncol=min(len(unique), 4), fontsize="small")
+    # as many columns as fit the figure's width (about 110 characters of small text)
+    widest = max(len(label) for label in unique)
+    ncol = max(1, min(len(unique), 4, 110 // (widest + 6)))
+    fig.legend(unique.values(), unique.keys(), loc="outside lower center", ncol=ncol, fontsize="small")
 
 
 def plot_position(results: Results) -> Figure:
@@ -99,19 +102,35 @@ def plot_position(results: Results) -> Figure:
     return fig
 
 
+def _grid(rs: Sequence[SimulationResult], columns: Sequence[str], title: str) -> Tuple[Figure, np.ndarray]:
+    """One row per controller, one column per channel, each panel on its own scale: a chattering law would
+    otherwise flatten every other law to a line."""
+    fig = Figure(figsize=(3.0 * len(columns) + 0.8, 1.2 + 1.7 * len(rs)), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(rs), len(columns), sharex=True, squeeze=False)
+    fig.suptitle(_title(rs, title))
+    for ax, label in zip(axes[0], columns):
+        ax.set_title(label, fontsize="medium")
+    for row, r in zip(axes, rs):
+        row[0].set_ylabel(r.controller if r.completed else f"{r.controller}\n(diverged at {r.diverged_at:.2f} s)", fontsize="small")
+        for ax in row:
+            ax.grid(True, alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    return fig, axes
+
+
 def plot_attitude(results: Results) -> Figure:
-    """``φ, θ, ψ`` [deg], each controller with its own commanded attitude dashed (Figs. 5, 9, 12)."""
+    """``φ, θ, ψ`` [deg] (Figs. 5, 9, 12), one row per controller, with its commanded attitude dashed."""
     rs = _as_list(results)
-    fig, axes = _figure(3, _title(rs, "attitude (dashed: commanded)"))
+    fig, axes = _grid(rs, ("φ [deg]", "θ [deg]", "ψ [deg]"), "attitude (dashed: commanded)")
     colors = _colors(rs)
-    for i, (ax, name) in enumerate(zip(axes, ("φ", "θ", "ψ"))):
-        for r in rs:
-            c = colors[r.controller]
-            ax.plot(r.t, np.degrees(r.attitude[:, i]), color=c, linewidth=1.0, label=_label(r))
-            ax.plot(r.t, np.degrees(r.attitude_ref[:, i]), color=c, linewidth=0.8, linestyle="--", alpha=0.7)
+    for row, r in zip(axes, rs):
+        c = colors[r.controller]
+        for i, ax in enumerate(row):
+            ax.plot(r.t, np.degrees(r.attitude_ref[:, i]), color="black", linewidth=0.7, linestyle="--")
+            ax.plot(r.t, np.degrees(r.attitude[:, i]), color=c, linewidth=0.8)
             _mark_divergence(ax, r, np.degrees(r.attitude[:, i]), c)
-        ax.set_ylabel(f"{name} [deg]")
-    _finish(fig, axes)
     return fig
 
 
@@ -140,18 +159,15 @@ def plot_errors(results: Results, start: Optional[float] = None) -> Figure:
 
 
 def plot_inputs(results: Results) -> Figure:
-    """Control inputs ``U, τφ, τθ, τψ`` (Fig. 7)."""
+    """Control inputs ``U, τφ, τθ, τψ`` (Fig. 7), one row per controller."""
     rs = _as_list(results)
-    fig, axes = _figure(4, _title(rs, "control inputs"), height=1.8)
+    fig, axes = _grid(rs, ("U [N]", "τφ [N m]", "τθ [N m]", "τψ [N m]"), "control inputs")
     colors = _colors(rs)
-    labels = ("U [N]", "τφ [N m]", "τθ [N m]", "τψ [N m]")
-    for i, (ax, label) in enumerate(zip(axes, labels)):
-        for r in rs:
+    for row, r in zip(axes, rs):
+        for i, ax in enumerate(row):
             u = r.thrust if i == 0 else r.torque[:, i - 1]
-            ax.plot(r.t, u, color=colors[r.controller], linewidth=0.8, label=_label(r))
+            ax.plot(r.t, u, color=colors[r.controller], linewidth=0.6)
             _mark_divergence(ax, r, u, colors[r.controller])
-        ax.set_ylabel(label)
-    _finish(fig, axes)
     return fig
 
 
