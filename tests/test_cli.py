@@ -116,3 +116,14 @@ def test_plotting_on_its_own(tmp_path: Path) -> None:
         plotting.save_figures(results, tmp_path, kinds=["spectrum"])
     with pytest.raises(ValueError, match="one scenario"):
         plotting.plot_position([results[0], nnftsmc.simulate(2, duration=0.1)])
+
+
+def test_plots_take_the_reference_from_the_longest_run() -> None:
+    diverged = nnftsmc.simulate(3, duration=0.5, envelope={"max_tracking_error": 0.01})
+    assert diverged.status == "diverged" and diverged.divergence == "tracking-error" and len(diverged) < 500
+    full = nnftsmc.simulate(3, nnftsmc.controllers()[-1], duration=0.5)
+    fig = plotting.plot_position([diverged, full])
+    reference = fig.axes[0].lines[0]
+    assert reference.get_label() == "reference" and len(reference.get_xdata()) == len(full) == 500
+    labels = [line.get_label() for line in fig.axes[0].lines]
+    assert any("diverged at" in label for label in labels)

@@ -52,6 +52,11 @@ def _figure(rows: int, title: str, height: float = 2.1) -> Tuple[Figure, np.ndar
     return fig, axes
 
 
+def _longest(rs: Sequence[SimulationResult]) -> SimulationResult:
+    """The run that lasted longest: it carries the reference over the whole horizon (others may have diverged)."""
+    return max(rs, key=len)
+
+
 def _label(r: SimulationResult) -> str:
     if r.completed:
         return r.controller
@@ -89,11 +94,11 @@ def plot_position(results: Results) -> Figure:
     rs = _as_list(results)
     fig, axes = _figure(3, _title(rs, "position"))
     colors = _colors(rs)
-    first = rs[0]
+    longest = _longest(rs)
     for i, (ax, name) in enumerate(zip(axes, ("x", "y", "z"))):
-        ax.plot(first.t, first.position_ref[:, i], **_REFERENCE)
-        if first.scenario.setpoint:
-            ax.plot(first.t, first.controller_position_ref[:, i], **_SMOOTHED)
+        ax.plot(longest.t, longest.position_ref[:, i], **_REFERENCE)
+        if longest.scenario.setpoint:
+            ax.plot(longest.t, longest.controller_position_ref[:, i], **_SMOOTHED)
         for r in rs:
             ax.plot(r.t, r.position[:, i], color=colors[r.controller], linewidth=1.0, label=_label(r))
             _mark_divergence(ax, r, r.position[:, i], colors[r.controller])
@@ -178,7 +183,7 @@ def plot_path(results: Results) -> Figure:
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
     colors = _colors(rs)
-    ref = rs[0].position_ref
+    ref = _longest(rs).position_ref
     ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], **_REFERENCE)
     for r in rs:
         p = r.position
