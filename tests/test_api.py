@@ -250,3 +250,37 @@ def test_controller_gains_and_reset() -> None:
     again = c.update(0.0, state, {"position": [0.1, 0, 1]})
     assert again.thrust == first.thrust
     np.testing.assert_array_equal(again.torque, first.torque)
+
+
+def test_simulate_releases_the_gil() -> None:
+    """Another Python thread runs while a simulation runs in Rust. With a long switch interval the spinning
+    thread gets the GIL only when the main thread gives it up: during the call, only if the binding released
+    it (`py.detach`)."""
+    import sys
+    import threading
+
+    from nnftsmc import _nnftsmc
+
+    scenario = scenarios.paper(2).to_dict()
+    count = 0
+    stop = threading.Event()
+
+    def spin() -> None:
+        nonlocal count
+        while not stop.is_set():
+            count += 1
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1.0)  # longer than the run below (about 0.1 s)
+    worker = threading.Thread(target=spin)
+    try:
+        worker.start()
+        before = count
+        raw = _nnftsmc.simulate(scenario, sample_every=100)  # 120 000 steps
+        during = count - before
+    finally:
+        stop.set()
+        worker.join()
+        sys.setswitchinterval(interval)
+    assert raw["status"]["status"] == "completed"
+    assert during > 1000, during
