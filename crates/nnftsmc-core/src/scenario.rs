@@ -62,13 +62,13 @@ impl Scenario {
     /// Checks the scenario once.
     ///
     /// # Errors
-    /// [`crate::Error`] naming `duration`, `steady_state_window`, `mass_error`, `inertia_error` or a field of
-    /// the initial state.
+    /// [`crate::Error`] naming `duration`, `steady_state_window`, `mass_error`, `inertia_error` (non-finite or
+    /// `≤ −1`, which would make the true mass or inertia non-positive) or a field of the initial state.
     pub fn validate(&self) -> Result<()> {
         error::positive("duration", self.duration)?;
         error::non_negative("steady_state_window", self.steady_state_window)?;
-        error::finite("mass_error", self.mass_error)?;
-        error::finite3("inertia_error", &self.inertia_error)?;
+        // the same rules as `QuadrotorParams::with_uncertainty`, checked on any valid parameter set
+        QuadrotorParams::default().with_uncertainty(self.mass_error, self.inertia_error)?;
         self.initial.validate()
     }
 
@@ -229,6 +229,9 @@ mod tests {
             paper(n).unwrap().validate().unwrap();
         }
         assert!(paper(0).is_none() && paper(4).is_none());
+        let mut s = paper(3).unwrap();
+        s.mass_error = -1.0;
+        assert_eq!(s.validate().unwrap_err().parameter(), "mass_error");
     }
 
     #[test]

@@ -192,6 +192,8 @@ where
     config.envelope.validate()?;
     error::positive("settling_band", config.settling_band)?;
     let mut smoother = SetpointSmoother::new(config.setpoint_filter)?;
+    // The smoothed reference starts where the vehicle is, so a take-off is a smooth climb, not a step.
+    smoother.start(&scenario.initial);
     if dt > duration {
         return Err(Error::Inconsistent {
             name: "dt",
@@ -291,6 +293,11 @@ impl SetpointSmoother {
             position: TrackingDifferentiator::new(gains)?,
             yaw: TrackingDifferentiator::new(gains)?,
         })
+    }
+
+    fn start(&mut self, initial: &State) {
+        self.position.reset_to(initial.position);
+        self.yaw.reset_to(Vec3::new(initial.attitude.z, 0.0, 0.0));
     }
 
     fn step(&mut self, raw: &Reference, dt: Real) -> Reference {
