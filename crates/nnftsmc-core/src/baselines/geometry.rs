@@ -10,6 +10,7 @@
 //!   `y_c = (−sψ_d, cψ_d, 0)`, whose ZYX yaw is exactly `ψ_d` (Mellinger & Kumar 2011; PX4's
 //!   `bodyzToAttitude`).
 
+use crate::error::{self, Error};
 use crate::{math, Real, Vec3};
 use nalgebra::Matrix3;
 
@@ -91,6 +92,43 @@ impl ThrustLimits {
 }
 
 /// The skew matrix `v̂` with `v̂ w = v × w` (the laws use `cross`; this checks [`vee_skew`]).
+/// Checks the flight-stack limits shared by the PID and SE(3) baselines: `0 < max_tilt < π/2` and
+/// `0 < thrust.min < 1 < thrust.max` (multiples of the hover thrust).
+///
+/// # Errors
+/// [`crate::Error`] naming `max_tilt`, `thrust.min` or `thrust.max`.
+pub fn validate_flight_limits(
+    max_tilt: Real,
+    thrust_min: Real,
+    thrust_max: Real,
+) -> crate::Result<()> {
+    error::positive("max_tilt", max_tilt)?;
+    if max_tilt >= math::PI / 2.0 {
+        return Err(Error::OutOfRange {
+            name: "max_tilt",
+            value: max_tilt,
+            rule: "0 < max_tilt < pi/2",
+        });
+    }
+    error::positive("thrust.min", thrust_min)?;
+    if thrust_min >= 1.0 {
+        return Err(Error::OutOfRange {
+            name: "thrust.min",
+            value: thrust_min,
+            rule: "thrust.min < 1 (a multiple of the hover thrust)",
+        });
+    }
+    error::finite("thrust.max", thrust_max)?;
+    if thrust_max <= 1.0 {
+        return Err(Error::OutOfRange {
+            name: "thrust.max",
+            value: thrust_max,
+            rule: "thrust.max > 1 (a multiple of the hover thrust)",
+        });
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 pub fn hat(v: &Vec3) -> Mat3 {
     Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)

@@ -32,7 +32,7 @@
 //!   stack.
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
-use crate::error::{self, Error, Result};
+use crate::error::{self, Result};
 use crate::gains::{self, Tunable};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
@@ -213,30 +213,7 @@ impl PidGains {
         error::positive3("attitude.kp", &self.attitude_kp)?;
         error::positive3("attitude.rate_limit", &self.rate_limit)?;
         self.rate.validate(&RATE)?;
-        error::positive("max_tilt", self.max_tilt)?;
-        if self.max_tilt >= math::PI / 2.0 {
-            return Err(Error::OutOfRange {
-                name: "max_tilt",
-                value: self.max_tilt,
-                rule: "0 < max_tilt < pi/2",
-            });
-        }
-        error::positive("thrust.min", self.thrust_min)?;
-        if self.thrust_min >= 1.0 {
-            return Err(Error::OutOfRange {
-                name: "thrust.min",
-                value: self.thrust_min,
-                rule: "thrust.min < 1 (a multiple of the hover thrust)",
-            });
-        }
-        error::finite("thrust.max", self.thrust_max)?;
-        if self.thrust_max <= 1.0 {
-            return Err(Error::OutOfRange {
-                name: "thrust.max",
-                value: self.thrust_max,
-                rule: "thrust.max > 1 (a multiple of the hover thrust)",
-            });
-        }
+        geometry::validate_flight_limits(self.max_tilt, self.thrust_min, self.thrust_max)?;
         Ok(())
     }
 }

@@ -35,7 +35,7 @@
 //!   `±integral_limit` and frozen while the actuators saturate. Drag is left to the integrals.
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
-use crate::error::{self, Error, Result};
+use crate::error::{self, Result};
 use crate::gains::{self, Tunable};
 use crate::observer::{TanhGains, TrackingDifferentiator};
 use crate::params::QuadrotorParams;
@@ -132,30 +132,7 @@ impl Se3Gains {
         error::positive3("attitude.kw", &self.kw)?;
         error::non_negative3("attitude.ki", &self.attitude_ki)?;
         error::non_negative3("attitude.integral_limit", &self.attitude_integral_limit)?;
-        error::positive("max_tilt", self.max_tilt)?;
-        if self.max_tilt >= math::PI / 2.0 {
-            return Err(Error::OutOfRange {
-                name: "max_tilt",
-                value: self.max_tilt,
-                rule: "0 < max_tilt < pi/2",
-            });
-        }
-        error::positive("thrust.min", self.thrust_min)?;
-        if self.thrust_min >= 1.0 {
-            return Err(Error::OutOfRange {
-                name: "thrust.min",
-                value: self.thrust_min,
-                rule: "thrust.min < 1 (a multiple of the hover thrust)",
-            });
-        }
-        error::finite("thrust.max", self.thrust_max)?;
-        if self.thrust_max <= 1.0 {
-            return Err(Error::OutOfRange {
-                name: "thrust.max",
-                value: self.thrust_max,
-                rule: "thrust.max > 1 (a multiple of the hover thrust)",
-            });
-        }
+        geometry::validate_flight_limits(self.max_tilt, self.thrust_min, self.thrust_max)?;
         let f = &self.angular_feedforward_filter;
         error::positive("angular_feedforward.r", f.r)?;
         error::positive("angular_feedforward.a1", f.a1)?;
