@@ -14,6 +14,38 @@
 //! - [`surface`] (eq. 15), [`observer`] (eq. 28), [`rbf`] (eq. 29–36), [`nftsmc`] (eq. 21), [`nn_nftsmc`]
 //!   (eq. 35), [`cascade`] (eq. 7–10), all behind the [`controller::Controller`] trait;
 //! - [`trajectory`], [`scenario`] (the seed's three simulations), [`sim`] (the closed loop), [`metrics`].
+//!
+//! # Example: the seed's simulation 3
+//!
+//! ```
+//! use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
+//! use nnftsmc_core::plant::EulerPlant;
+//! use nnftsmc_core::sim::{self, SimConfig, Status};
+//! use nnftsmc_core::{scenario, QuadrotorParams};
+//!
+//! let nominal = QuadrotorParams::default(); // Set A: what the controller knows
+//! let sim3 = scenario::paper(3).unwrap();
+//! let mut plant = EulerPlant::new(sim3.plant_params(&nominal)?)?; // the true plant: +15 % mass and inertia
+//! let mut controller = NnNftsmc::new(&nominal, &NnNftsmcGains::default())?;
+//! let summary = sim::run(&mut plant, &mut controller, &sim3, &SimConfig::default(), |_sample| {})?;
+//! assert_eq!(summary.status, Status::Completed);
+//! assert!(summary.metrics.steady_state_rms_norm < 1e-3); // metres, over the final 20 s
+//! # Ok::<(), nnftsmc_core::Error>(())
+//! ```
+//!
+//! # Example: one control step inside another flight stack
+//!
+//! ```
+//! use nnftsmc_core::registry::{AnyController, ControllerKind};
+//! use nnftsmc_core::{Controller, QuadrotorParams, Reference, State, Vec3};
+//!
+//! let mut controller = AnyController::with_defaults(&QuadrotorParams::default(), ControllerKind::NnNftsmc)?;
+//! let state = State { position: Vec3::new(0.0, 0.0, 1.0), ..State::default() };
+//! let reference = Reference::hold(Vec3::new(0.5, 0.0, 1.0), 0.0);
+//! let out = controller.update(0.0, &state, &reference); // infallible, allocation-free
+//! assert!(out.command.thrust > 0.0);
+//! # Ok::<(), nnftsmc_core::Error>(())
+//! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
