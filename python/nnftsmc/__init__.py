@@ -6,6 +6,7 @@ A Rust core (plants, controllers, the closed loop, metrics) with the paper's sce
 - :class:`Plant` — the "paper" (Euler-angle) or "rigid-body" plant, stepped by hand;
 - :class:`Controller` — any control law of :func:`controllers`, one step at a time, for another simulator;
 - :func:`simulate` — one closed-loop run in Rust → :class:`SimulationResult` (numpy arrays, metrics);
+- :func:`simulate_batch` — many runs at once on every core (Monte Carlo draws, sweeps) → :class:`BatchResult`;
 - :mod:`nnftsmc.scenarios` — the paper's simulations 1–3 and TOML scenario files;
 - :mod:`nnftsmc.plotting` — figures like the paper's; ``nnftsmc reproduce`` on the command line.
 
@@ -26,9 +27,11 @@ from ._nnftsmc import (
     default_gains,
     plants,
 )
+from .batch import BatchResult, simulate_batch
 from .simulation import SimulationResult, simulate, simulate_all
 
 __all__ = [
+    "BatchResult",
     "ControlOutput",
     "Controller",
     "ParameterError",
@@ -42,6 +45,7 @@ __all__ = [
     "scenarios",
     "simulate",
     "simulate_all",
+    "simulate_batch",
 ]
 
 

@@ -126,6 +126,22 @@ def simulate(
     setpoint_filter: Optional[Mapping[str, float]] = None,
     sample_every: int = 1,
 ) -> Dict[str, Any]: ...
+def simulate_batch(
+    scenarios: Sequence[Mapping[str, Any]],
+    controllers: Sequence[Tuple[str, Optional[_Gains]]],
+    params: Sequence[Optional[QuadrotorParams]],
+    plants: Sequence[str],
+    jobs: npt.NDArray[np.int64],
+    dt: float = 1e-3,
+    *,
+    duration: Optional[float] = None,
+    envelope: Optional[Mapping[str, float]] = None,
+    settling_band: Optional[float] = None,
+    setpoint_filter: Optional[Mapping[str, float]] = None,
+    keep_trajectories: bool = False,
+    sample_every: int = 1,
+    threads: int = 0,
+) -> Dict[str, Any]: ...
 def paper_scenario(n: int) -> Dict[str, Any]: ...
 def reference(scenario: Mapping[str, Any], t: _Vec) -> Dict[str, npt.NDArray[np.float64]]: ...
 def disturbance(scenario: Mapping[str, Any], t: _Vec) -> Dict[str, Any]: ...

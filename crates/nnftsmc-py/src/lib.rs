@@ -4,6 +4,7 @@
 //! [`nnftsmc_core::Error`] into `ParameterError` (a `ValueError`) in [`errors`], and releases the GIL around
 //! loops. No control logic lives here; the Python package `nnftsmc` builds scenarios, plots and the CLI on it.
 
+mod batch;
 mod controller;
 mod convert;
 mod errors;
@@ -31,6 +32,7 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(controller::controllers, m)?)?;
     m.add_function(wrap_pyfunction!(controller::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::paper_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::reference, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::disturbance, m)?)?;

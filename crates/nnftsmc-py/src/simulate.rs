@@ -103,6 +103,37 @@ impl Recorder {
     }
 }
 
+/// The `SimConfig` of `simulate`'s (and `simulate_batch`'s) keyword options.
+pub(crate) fn config(
+    dt: Real,
+    duration: Option<Real>,
+    envelope: Option<&Bound<'_, PyAny>>,
+    settling_band: Option<Real>,
+    setpoint_filter: Option<&Bound<'_, PyAny>>,
+) -> PyResult<SimConfig> {
+    let dt = error::positive("dt", dt).py()?;
+    let duration = duration
+        .map(|d| error::positive("duration", d))
+        .transpose()
+        .py()?;
+    let defaults = SimConfig::default();
+    Ok(SimConfig {
+        dt,
+        duration,
+        envelope: self::envelope(envelope)?,
+        setpoint_filter: tanh_gains(setpoint_filter, defaults.setpoint_filter)?,
+        settling_band: settling_band.unwrap_or(defaults.settling_band),
+    })
+}
+
+/// `sample_every` as a positive count.
+pub(crate) fn sample_every_option(sample_every: i64) -> PyResult<usize> {
+    usize::try_from(sample_every)
+        .ok()
+        .filter(|&e| e >= 1)
+        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))
+}
+
 fn envelope(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Envelope> {
     let mut e = Envelope::default();
     if let Some(obj) = obj {
@@ -226,23 +257,9 @@ pub(crate) fn simulate<'py>(
     let scenario = scenario::from_py(scenario)?;
     let kind = controller::kind(controller)?;
     let model = model(plant)?;
-    let dt = error::positive("dt", dt).py()?;
-    let duration = duration
-        .map(|d| error::positive("duration", d))
-        .transpose()
-        .py()?;
-    let every = usize::try_from(sample_every)
-        .ok()
-        .filter(|&e| e >= 1)
-        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))?;
-    let defaults = SimConfig::default();
-    let config = SimConfig {
-        dt,
-        duration,
-        envelope: self::envelope(envelope)?,
-        setpoint_filter: tanh_gains(setpoint_filter, defaults.setpoint_filter)?,
-        settling_band: settling_band.unwrap_or(defaults.settling_band),
-    };
+    let config = self::config(dt, duration, envelope, settling_band, setpoint_filter)?;
+    let every = sample_every_option(sample_every)?;
+    let (dt, duration) = (config.dt, config.duration);
     let nominal = nominal(params);
     let gains = controller::gains(kind, gains)?;
     let mut controller = AnyController::new(&nominal, &gains).py()?;
