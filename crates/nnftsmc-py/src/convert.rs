@@ -5,11 +5,15 @@ use crate::errors::invalid;
 use nnftsmc_core::state::{Disturbance, DisturbanceKind, Reference, State};
 use nnftsmc_core::{Real, Vec3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
 
 /// A number.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Real> {
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(f.value());
+    }
     if obj.is_instance_of::<PyString>() {
         return Err(invalid(
             name,
@@ -26,6 +30,12 @@ pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Real> {
 
 /// Exactly three numbers (a list, tuple or 1-D array).
 pub(crate) fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec3> {
+    // Fast paths for the common shapes (a per-step `update` converts seven of these): a tuple or list of
+    // three floats, a contiguous float64 array of three. Anything else takes the general path below, which
+    // gives the same values or the same errors.
+    if let Some(v) = vec3_fast(obj) {
+        return Ok(v);
+    }
     let values = numbers(obj, name)?;
     match values[..] {
         [x, y, z] => Ok(Vec3::new(x, y, z)),
@@ -34,6 +44,36 @@ pub(crate) fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec3> {
             format_args!("{name}: expected 3 numbers, got {}", values.len()),
         )),
     }
+}
+
+/// Three floats from a tuple, a list or a float64 array, without building an error on the way; `None` to take
+/// the general path.
+fn vec3_fast(obj: &Bound<'_, PyAny>) -> Option<Vec3> {
+    let float = |item: Borrowed<'_, '_, PyAny>| item.cast::<PyFloat>().ok().map(|f| f.value());
+    if let Ok(t) = obj.cast::<PyTuple>() {
+        if t.len() == 3 {
+            return Some(Vec3::new(
+                float(t.get_borrowed_item(0).ok()?)?,
+                float(t.get_borrowed_item(1).ok()?)?,
+                float(t.get_borrowed_item(2).ok()?)?,
+            ));
+        }
+    } else if let Ok(l) = obj.cast::<PyList>() {
+        if l.len() == 3 {
+            return Some(Vec3::new(
+                float(l.get_item(0).ok()?.as_borrowed())?,
+                float(l.get_item(1).ok()?.as_borrowed())?,
+                float(l.get_item(2).ok()?.as_borrowed())?,
+            ));
+        }
+    } else if let Ok(a) = obj.cast::<PyArray1<Real>>() {
+        if let Ok(ro) = a.try_readonly() {
+            if let Ok([x, y, z]) = ro.as_slice() {
+                return Some(Vec3::new(*x, *y, *z));
+            }
+        }
+    }
+    None
 }
 
 /// One number or a sequence of numbers.
@@ -127,22 +167,38 @@ fn vec3_or_zero(obj: &Bound<'_, PyAny>, key: &str, what: &str) -> PyResult<Vec3>
         .map(|v| v.unwrap_or_else(Vec3::zeros))
 }
 
-fn real_or_zero(obj: &Bound<'_, PyAny>, key: &str, what: &str) -> PyResult<Real> {
-    field(obj, key)?
-        .map(|v| real(&v, &format!("{what}.{key}")))
-        .transpose()
-        .map(|v| v.unwrap_or(0.0))
+/// A field looked up by an interned name (no string is built per call): a dict's item or an object's
+/// attribute, `None` when absent or `None`; also whether a dict holds the key at all (even as `None`).
+fn lookup<'py>(
+    obj: &Bound<'py, PyAny>,
+    key: &Bound<'py, PyString>,
+) -> PyResult<(Option<Bound<'py, PyAny>>, bool)> {
+    let value = if let Ok(d) = obj.cast::<PyDict>() {
+        d.get_item(key)?
+    } else if obj.hasattr(key)? {
+        Some(obj.getattr(key)?)
+    } else {
+        None
+    };
+    let present = value.is_some();
+    Ok((value.filter(|v| !v.is_none()), present))
 }
 
 /// A state from a dict or an object with `position`, `velocity`, `attitude`, `attitude_rate` (each three
 /// numbers; all required, so a typo cannot silently zero a field).
 pub(crate) fn state(obj: &Bound<'_, PyAny>) -> PyResult<State> {
-    let v = |key: &str| vec3(&required(obj, key, "state")?, &format!("state.{key}"));
+    let py = obj.py();
+    let v = |key: &Bound<'_, PyString>, path: &str| -> PyResult<Vec3> {
+        match lookup(obj, key)?.0 {
+            Some(value) => vec3(&value, path),
+            None => Err(invalid(path, format_args!("{path}: missing"))),
+        }
+    };
     Ok(State {
-        position: v("position")?,
-        velocity: v("velocity")?,
-        attitude: v("attitude")?,
-        attitude_rate: v("attitude_rate")?,
+        position: v(intern!(py, "position"), "state.position")?,
+        velocity: v(intern!(py, "velocity"), "state.velocity")?,
+        attitude: v(intern!(py, "attitude"), "state.attitude")?,
+        attitude_rate: v(intern!(py, "attitude_rate"), "state.attitude_rate")?,
     })
 }
 
@@ -158,19 +214,42 @@ pub(crate) const REFERENCE_KEYS: [&str; 6] = [
 
 /// A reference from a dict (or object): `position` required, the derivatives and yaw default to zero.
 pub(crate) fn reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference> {
-    if obj.is_instance_of::<PyDict>() {
-        dict(obj, "reference", &REFERENCE_KEYS)?;
+    let py = obj.py();
+    let keys = [
+        intern!(py, "position"),
+        intern!(py, "velocity"),
+        intern!(py, "acceleration"),
+        intern!(py, "yaw"),
+        intern!(py, "yaw_rate"),
+        intern!(py, "yaw_acceleration"),
+    ];
+    let mut values: [Option<Bound<'_, PyAny>>; 6] = Default::default();
+    let mut present = 0;
+    for (value, key) in values.iter_mut().zip(keys) {
+        let (v, here) = lookup(obj, key)?;
+        *value = v;
+        present += usize::from(here);
     }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        if d.len() != present {
+            // a key that is not a reference key: the full check names it
+            dict(obj, "reference", &REFERENCE_KEYS)?;
+        }
+    }
+    let [position, velocity, acceleration, yaw, yaw_rate, yaw_acceleration] = values;
+    let v3 =
+        |v: Option<Bound<'_, PyAny>>, path: &str| v.map_or(Ok(Vec3::zeros()), |v| vec3(&v, path));
+    let r = |v: Option<Bound<'_, PyAny>>, path: &str| v.map_or(Ok(0.0), |v| real(&v, path));
     Ok(Reference {
-        position: vec3(
-            &required(obj, "position", "reference")?,
-            "reference.position",
-        )?,
-        velocity: vec3_or_zero(obj, "velocity", "reference")?,
-        acceleration: vec3_or_zero(obj, "acceleration", "reference")?,
-        yaw: real_or_zero(obj, "yaw", "reference")?,
-        yaw_rate: real_or_zero(obj, "yaw_rate", "reference")?,
-        yaw_acceleration: real_or_zero(obj, "yaw_acceleration", "reference")?,
+        position: match position {
+            Some(p) => vec3(&p, "reference.position")?,
+            None => return Err(invalid("reference.position", "reference.position: missing")),
+        },
+        velocity: v3(velocity, "reference.velocity")?,
+        acceleration: v3(acceleration, "reference.acceleration")?,
+        yaw: r(yaw, "reference.yaw")?,
+        yaw_rate: r(yaw_rate, "reference.yaw_rate")?,
+        yaw_acceleration: r(yaw_acceleration, "reference.yaw_acceleration")?,
     })
 }
 
