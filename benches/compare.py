@@ -30,6 +30,8 @@ import time
 from typing import Callable, Dict, Tuple
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# numpy's BLAS threads would spin beside the timed loops; nothing here uses BLAS
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
 
@@ -41,11 +43,14 @@ SIM3_STEPS = 80_000
 
 
 def median_time(fn: Callable[[], object], repeat: int) -> float:
+    """Median wall time of ``fn()``, the result kept alive until the clock has stopped (freeing it is not part
+    of producing it)."""
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fn()
+        result = fn()
         times.append(time.perf_counter() - t0)
+        del result
     return statistics.median(times)
 
 
@@ -352,9 +357,7 @@ def main() -> None:
         times = {1: [], 2: []}
         for _ in range(max(3, args.repeat)):
             for k in (1, 2):
-                t0 = time.perf_counter()
-                nnftsmc.simulate_batch(draws, threads=k)
-                times[k].append(time.perf_counter() - t0)
+                times[k].append(median_time(lambda: nnftsmc.simulate_batch(draws, threads=k), 1))
         one, two = statistics.median(times[1]), statistics.median(times[2])
         print(
             f"simulate_batch, {args.batch_runs} sim-3 runs (metrics only):  1 thread {one:.3f} s, "
