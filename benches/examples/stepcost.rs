@@ -6,13 +6,15 @@
 //! ```
 //!
 //! Modes: `controller` (NN-NFTSMC `update`, replaying the benches' sim-3 window), `paper`, `rigid-body` (one
-//! RK4 step of the plant), `loop` (the closed-loop step, paper plant). The count is the number of steps; run
-//! with 0 to measure the set-up alone.
+//! RK4 step of the plant), `loop` (the closed-loop step, paper plant); the count is the number of steps.
+//! `sim3`: whole runs of sim 3 through `sim::run` (NN-NFTSMC, paper plant); the count is the number of runs.
+//! Run with 0 to measure the set-up alone.
 
 use nnftsmc_benches::{closed_loop_step, window, DT};
-use nnftsmc_core::plant::PlantModel;
-use nnftsmc_core::registry::ControllerKind;
-use nnftsmc_core::{Controller, Plant, Real};
+use nnftsmc_core::plant::{AnyPlant, PlantModel};
+use nnftsmc_core::registry::{AnyController, ControllerKind};
+use nnftsmc_core::sim::{self, SimConfig};
+use nnftsmc_core::{scenario, Controller, Plant, QuadrotorParams, Real};
 use std::hint::black_box;
 
 fn main() {
@@ -26,6 +28,20 @@ fn main() {
         "rigid-body" => (PlantModel::RigidBody, ControllerKind::Se3),
         _ => (PlantModel::Paper, ControllerKind::NnNftsmc),
     };
+    if mode == "sim3" {
+        let nominal = QuadrotorParams::default();
+        let sc = scenario::paper(3).unwrap();
+        let plant = AnyPlant::new(PlantModel::Paper, sc.plant_params(&nominal).unwrap()).unwrap();
+        let ctrl = AnyController::with_defaults(&nominal, ControllerKind::NnNftsmc).unwrap();
+        for _ in 0..n {
+            let (mut p, mut c) = (plant.clone(), ctrl.clone());
+            let s = sim::run(&mut p, &mut c, &sc, &SimConfig::default(), |s| {
+                black_box(s);
+            });
+            black_box(s.unwrap());
+        }
+        return;
+    }
     let w = window(model, kind, 3, 20.0, 4096);
     let (mut c, mut p) = (w.controller.clone(), w.plant.clone());
     let len = w.steps.len();
