@@ -3,7 +3,9 @@
 
     python benches/compare.py [--repeat 5] [--numpy-seconds 4] [--rotorpy-seconds 1] [--batch-runs 16]
 
-What is timed (medians of ``--repeat`` runs, one process, one thread unless said):
+What is timed (medians of ``--repeat`` runs, one process; single-thread figures by this process's CPU time, which
+is the wall time on an idle machine and leaves out other work on a shared one — ``--wall`` for wall clock; the
+batch by wall clock, since its point is the use of more cores):
 
 - ``nnftsmc.simulate(3)``: the seed's sim 3 (80 s at 1 kHz, NN-NFTSMC on the paper plant), result arrays
   and metrics included;
@@ -42,14 +44,20 @@ DT = 1e-3
 SIM3_STEPS = 80_000
 
 
-def median_time(fn: Callable[[], object], repeat: int) -> float:
-    """Median wall time of ``fn()``, the result kept alive until the clock has stopped (freeing it is not part
-    of producing it)."""
+#: The clock of single-thread figures: this process's CPU time, which on an idle machine is the wall time and
+#: on a shared one leaves out the time other work took the core (``--wall`` switches to wall-clock time).
+clock = time.process_time
+
+
+def median_time(fn: Callable[[], object], repeat: int, timer: Callable[[], float] = None) -> float:
+    """Median time of ``fn()`` by ``timer`` (default ``clock``), the result kept alive until the clock has
+    stopped (freeing it is not part of producing it)."""
+    timer = timer or clock
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = timer()
         result = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(timer() - t0)
         del result
     return statistics.median(times)
 
@@ -245,7 +253,7 @@ def numpy_sim3(steps: int) -> Tuple[np.ndarray, float]:
     dist = _nnftsmc.disturbance(sc.to_dict(), t)
     assert dist["kind"] == "acceleration"
     positions = np.empty((steps, 3))
-    t0 = time.perf_counter()
+    t0 = clock()
     for k in range(steps):
         x = plant.x
         positions[k] = x[0:3]
@@ -255,7 +263,7 @@ def numpy_sim3(steps: int) -> Tuple[np.ndarray, float]:
             ref["yaw"][k], ref["yaw_rate"][k], ref["yaw_acceleration"][k],
         )  # fmt: skip
         plant.step(thrust, torque, dist["linear"][k], dist["angular"][k], DT)
-    return positions, time.perf_counter() - t0
+    return positions, clock() - t0
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -279,10 +287,10 @@ def update_from_python(calls: int) -> float:
     times = [float(x) for x in run.t]
     ctrl = nnftsmc.Controller("nn-nftsmc")
     update = ctrl.update
-    t0 = time.perf_counter()
+    t0 = clock()
     for k in range(len(times)):
         update(times[k], states[k], refs[k])
-    return (time.perf_counter() - t0) / len(times)
+    return (clock() - t0) / len(times)
 
 
 def rotorpy_per_step(seconds: float) -> float:
@@ -298,9 +306,9 @@ def rotorpy_per_step(seconds: float) -> float:
         trajectory=ThreeDCircularTraj(radius=np.array([0.5, 0.5, 0.0])),
         sim_rate=int(round(1 / DT)),
     )
-    t0 = time.perf_counter()
+    t0 = clock()
     out = env.run(t_final=seconds, plot=False, animate_bool=False, verbose=False)
-    return (time.perf_counter() - t0) / len(out["time"])
+    return (clock() - t0) / len(out["time"])
 
 
 def machine() -> str:
@@ -323,7 +331,11 @@ def main() -> None:
     ap.add_argument("--rotorpy-seconds", type=float, default=1.0)
     ap.add_argument("--batch-runs", type=int, default=16)
     ap.add_argument("--update-calls", type=int, default=20_000)
+    ap.add_argument("--wall", action="store_true", help="time single-thread figures by wall clock, not CPU time")
     args = ap.parse_args()
+    global clock
+    if args.wall:
+        clock = time.perf_counter
     print(f"machine: {machine()}; load average {os.getloadavg()[0]:.2f}")
 
     sim3 = median_time(lambda: nnftsmc.simulate(3), args.repeat)
@@ -357,11 +369,11 @@ def main() -> None:
         times = {1: [], 2: []}
         for _ in range(max(3, args.repeat)):
             for k in (1, 2):
-                times[k].append(median_time(lambda: nnftsmc.simulate_batch(draws, threads=k), 1))
+                times[k].append(median_time(lambda: nnftsmc.simulate_batch(draws, threads=k), 1, time.perf_counter))
         one, two = statistics.median(times[1]), statistics.median(times[2])
         print(
-            f"simulate_batch, {args.batch_runs} sim-3 runs (metrics only):  1 thread {one:.3f} s, "
-            f"2 threads {two:.3f} s"
+            f"simulate_batch, {args.batch_runs} sim-3 runs (metrics only), wall clock:  1 thread {one:.3f} s, "
+            f"2 threads {two:.3f} s (load average now {os.getloadavg()[0]:.2f})"
         )
 
     print("\nratios (higher = nnftsmc faster):")

@@ -177,9 +177,10 @@ pub fn wrap_angle(a: Real) -> Real {
 /// (`|x| ≤ 707`: the result stays a normal number).
 ///
 /// tanh (odd, computed on `a = |x|`): for `a < 1/8`, Taylor to degree 15 (the next term is `< 2^-58 a`); for
-/// `1/8 ≤ a < 22`, `E/(E + 2)` with `E = e^(2a) − 1` from the same reduction: `2^k' T_hi − 1` is exact for
-/// `k' ≥ 0` (the difference of a `53`-bit number and 1 that fits 53 bits), so `E` loses nothing to
-/// cancellation; beyond 22, `tanh = ±1` to the last bit and `libm` answers (as for NaN).
+/// `1/8 ≤ a < 22`, from `E = e^(2a) − 1` by the same reduction — `2^k' T_hi − 1` is exact for `k' ≥ 0` (the
+/// difference of a 53-bit number and 1 that fits 53 bits), so `E` loses nothing to cancellation — as
+/// `E/(E + 2)` up to `ln(3)/2` and `1 − 2/(E + 2)` above; beyond 22, `tanh = ±1` to the last bit and `libm`
+/// answers (as for NaN).
 #[cfg(not(feature = "f32"))]
 mod kernel {
     use super::M;
@@ -312,7 +313,12 @@ mod kernel {
             let (e, hi, lo, p) = reduce(2.0 * a);
             let scale = pow2(e);
             let em1 = (hi * scale - 1.0) + (lo + hi * p) * scale;
-            let t = em1 / (em1 + 2.0);
+            // above ln(3)/2 the form with one rounding near 1 is the more accurate (libm's choice too)
+            let t = if a > 0.5493 {
+                1.0 - 2.0 / (em1 + 2.0)
+            } else {
+                em1 / (em1 + 2.0)
+            };
             if x < 0.0 {
                 -t
             } else {
@@ -371,8 +377,8 @@ mod tests {
     #[test]
     #[cfg(not(feature = "f32"))]
     fn exp_kernel_agrees_with_libm_to_an_ulp() {
-        // libm is within 1 ulp of the exact value and the kernel within 0.52 (0.51 measured against 50-digit
-        // decimals on 90 000 points, libm 0.85): they differ by at most 1 ulp.
+        // libm is within 1 ulp of the exact value and the kernel within 0.52 (0.512 measured against 50-digit
+        // decimals on 240 000 points, libm 0.85): they differ by at most 1 ulp.
         let mut worst = 0;
         for (lo, hi) in [(-707.0, 707.0), (-1.0, 1.0), (-1e-3, 1e-3), (-40.0, 0.0)] {
             for x in sweep(lo, hi, 200_000) {
@@ -396,8 +402,8 @@ mod tests {
     #[test]
     #[cfg(not(feature = "f32"))]
     fn tanh_kernel_agrees_with_libm_to_two_ulps() {
-        // against 50-digit decimals on 120 000 points the kernel is within 1.97 ulp of the exact value and
-        // libm within 2.08 (docs/PERFORMANCE.md): they may differ by 3 ulp, not more
+        // against 50-digit decimals on 520 000 points the kernel is within 1.93 ulp of the exact value and
+        // libm within 2.12 (docs/PERFORMANCE.md): they may differ by 3 ulp, not more
         let mut worst = 0;
         for (lo, hi) in [(-25.0, 25.0), (-1.0, 1.0), (-0.13, 0.13), (-1e-6, 1e-6)] {
             for x in sweep(lo, hi, 200_000) {
