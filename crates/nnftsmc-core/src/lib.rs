@@ -14,6 +14,7 @@
 //! - [`surface`] (eq. 15), [`observer`] (eq. 28), [`rbf`] (eq. 29–36), [`nftsmc`] (eq. 21), [`nn_nftsmc`]
 //!   (eq. 35), [`cascade`] (eq. 7–10), all behind the [`controller::Controller`] trait;
 //! - [`trajectory`], [`scenario`] (the seed's three simulations), [`sim`] (the closed loop), [`metrics`].
+//! - [`noise`] (seeded sensor noise), [`montecarlo`] (reproducible robustness studies).
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -36,8 +37,10 @@ pub mod gains;
 pub mod math;
 pub mod metrics;
 pub mod mixer;
+pub mod montecarlo;
 pub mod nftsmc;
 pub mod nn_nftsmc;
+pub mod noise;
 pub mod observer;
 pub mod params;
 pub mod plant;

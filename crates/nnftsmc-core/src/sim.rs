@@ -3,10 +3,20 @@
 //!
 //! Each sample `k` holds the state at `t_k = k dt`, the reference, and the command applied over
 //! `[t_k, t_k + dt)`. The loop allocates nothing: samples go to a caller's closure.
+//!
+//! **Measurement.** The controller sees the state through a [`Sensor`] with the configuration's
+//! [`SensorNoise`] (zero by default: the true state, bit for bit). The plant, the envelope and the metrics
+//! use the true state.
+//!
+//! **Divergence.** After every plant step the new true state is checked against the [`Envelope`]; a command
+//! that is not finite is caught before it reaches the plant. Either stops the run with
+//! [`Status::Diverged`] saying what and when; the samples and metrics up to that point are kept, and no
+//! non-finite number ever reaches the caller's closure or the metrics.
 
-use crate::controller::{ControlOutput, Controller};
+use crate::controller::{ControlOutput, Controller, LoopDiagnostics};
 use crate::error::{self, Error, Result};
 use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::noise::{Sensor, SensorNoise};
 use crate::observer::{TanhGains, TrackingDifferentiator};
 use crate::plant::Plant;
 use crate::scenario::Scenario;
@@ -61,11 +71,13 @@ pub struct SimConfig {
     pub setpoint_filter: TanhGains,
     /// Settling band for the settling-time metric [m].
     pub settling_band: Real,
+    /// Measurement noise the controller sees (zero: exact measurements).
+    pub noise: SensorNoise,
 }
 
 impl Default for SimConfig {
     /// 1 kHz, the scenario's duration, default envelope, a gentle set-point smoother (`R = 3`: rise time
-    /// ≈ 1.5 s), 2 cm settling band.
+    /// ≈ 1.5 s), 2 cm settling band, no measurement noise.
     fn default() -> Self {
         Self {
             dt: 1e-3,
@@ -79,6 +91,7 @@ impl Default for SimConfig {
                 b2: 2.0,
             },
             settling_band: 0.02,
+            noise: SensorNoise::none(),
         }
     }
 }
@@ -86,7 +99,7 @@ impl Default for SimConfig {
 /// Why a run stopped early.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Divergence {
-    /// The state (or the command) stopped being finite.
+    /// The state, the reference, or the controller's output (command or diagnostics) stopped being finite.
     NonFinite,
     /// Tilt beyond [`Envelope::max_tilt`].
     Tilt,
@@ -99,6 +112,15 @@ pub enum Divergence {
 }
 
 impl Divergence {
+    /// Every reason, in documentation order.
+    pub const ALL: [Divergence; 5] = [
+        Divergence::NonFinite,
+        Divergence::Tilt,
+        Divergence::Speed,
+        Divergence::TrackingError,
+        Divergence::Saturation,
+    ];
+
     /// A short name (`"non-finite"`, `"tilt"`, `"speed"`, `"tracking-error"`, `"saturation"`).
     pub fn name(&self) -> &'static str {
         match self {
@@ -130,8 +152,10 @@ pub enum Status {
 pub struct Sample {
     /// Time [s].
     pub t: Real,
-    /// Measured state at `t`.
+    /// True state at `t`.
     pub state: State,
+    /// What the controller measured at `t` (`state` plus the sensor noise; `state` itself without noise).
+    pub measured: State,
     /// The scenario's reference at `t` (raw set-points for set-point scenarios).
     pub reference: Reference,
     /// What the controller was given (the smoothed set-points, or `reference` itself).
@@ -172,8 +196,10 @@ pub fn step_count(duration: Real, dt: Real) -> usize {
 /// carry the scenario's true parameters (see [`Scenario::plant_params`]).
 ///
 /// # Errors
-/// [`Error`] for a non-positive or non-finite `dt` or duration, a bad envelope, or an invalid scenario. Once
-/// running, the loop cannot fail: divergence is a [`Status`].
+/// [`Error`] for a non-positive or non-finite `dt` or duration, a bad envelope (`max_tilt`, `max_speed`,
+/// `max_tracking_error`, `max_saturation_time`), `settling_band`, a set-point filter gain, a noise standard
+/// deviation (`noise.position`, …), or an invalid scenario. Once running, the loop cannot fail: divergence is
+/// a [`Status`].
 pub fn run<P, C, F>(
     plant: &mut P,
     controller: &mut C,
@@ -192,6 +218,7 @@ where
     config.envelope.validate()?;
     error::positive("settling_band", config.settling_band)?;
     let mut smoother = SetpointSmoother::new(config.setpoint_filter)?;
+    let mut sensor = Sensor::new(config.noise)?;
     if dt > duration {
         return Err(Error::Inconsistent {
             name: "dt",
@@ -220,8 +247,16 @@ where
         } else {
             reference
         };
-        let output = controller.update(t, &state, &controller_reference);
-        if !output.command.is_finite() {
+        if !reference_is_finite(&reference) || !reference_is_finite(&controller_reference) {
+            status = Status::Diverged {
+                t,
+                reason: Divergence::NonFinite,
+            };
+            break;
+        }
+        let measured = sensor.measure(&state);
+        let output = controller.update(t, &measured, &controller_reference);
+        if !output_is_finite(&output) {
             status = Status::Diverged {
                 t,
                 reason: Divergence::NonFinite,
@@ -244,6 +279,7 @@ where
         let sample = Sample {
             t,
             state,
+            measured,
             reference,
             controller_reference,
             output,
@@ -305,6 +341,39 @@ impl SetpointSmoother {
             yaw_acceleration: yaw_acceleration.x,
         }
     }
+}
+
+fn vectors_finite(vs: &[&Vec3]) -> bool {
+    vs.iter().all(|v| v.iter().all(|x| x.is_finite()))
+}
+
+fn reference_is_finite(r: &Reference) -> bool {
+    vectors_finite(&[&r.position, &r.velocity, &r.acceleration])
+        && r.yaw.is_finite()
+        && r.yaw_rate.is_finite()
+        && r.yaw_acceleration.is_finite()
+}
+
+/// The command and every diagnostic: a controller whose internal terms overflow while its command stays
+/// finite (clamped, say) is caught too.
+fn output_is_finite(o: &ControlOutput) -> bool {
+    let d = &o.diagnostics;
+    let loop_finite = |l: &LoopDiagnostics| {
+        vectors_finite(&[
+            &l.error,
+            &l.s,
+            &l.equivalent,
+            &l.switching,
+            &l.nn_estimate,
+            &l.observer_estimate,
+            &l.eta_hat,
+            &l.output,
+        ])
+    };
+    o.command.is_finite()
+        && loop_finite(&d.position)
+        && loop_finite(&d.attitude)
+        && vectors_finite(&[&d.attitude_command, &d.virtual_control])
 }
 
 fn check_envelope(
