@@ -38,6 +38,11 @@ use crate::sim::{self, Divergence, SimConfig, Status};
 use crate::trajectory::{Segment, Signal, MAX_SEGMENTS};
 use crate::{Real, Vec3};
 
+/// The convergence threshold of the project's study: a steady-state RMS of `‖e‖` below 2 cm, the default
+/// settling band of [`SimConfig`] (chosen as a plain engineering band before any study was run, not from
+/// the results).
+pub const CONVERGENCE_THRESHOLD: Real = 0.02;
+
 /// How a draw varies the base scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Perturbation {

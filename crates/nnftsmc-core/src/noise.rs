@@ -273,7 +273,9 @@ mod tests {
         let n = 200_000;
         let (mut sum, mut sum_sq, mut sum_4) = (0.0, 0.0, 0.0);
         for _ in 0..n {
-            let g = r.gaussian() as f64;
+            // accumulate in f64 in both builds (a no-op conversion in the f64 one)
+            #[allow(clippy::useless_conversion)]
+            let g = f64::from(r.gaussian());
             sum += g;
             sum_sq += g * g;
             sum_4 += g * g * g * g;

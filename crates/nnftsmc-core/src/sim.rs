@@ -99,7 +99,8 @@ impl Default for SimConfig {
 /// Why a run stopped early.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Divergence {
-    /// The state, the reference, or the controller's output (command or diagnostics) stopped being finite.
+    /// The state, the reference, the disturbance or the controller's output (command or diagnostics) stopped
+    /// being finite (caught before the plant is stepped with it).
     NonFinite,
     /// Tilt beyond [`Envelope::max_tilt`].
     Tilt,
@@ -237,33 +238,34 @@ where
     let mut saturated_since: Option<Real> = None;
     let mut status = Status::Completed;
     let mut steps = 0;
+    let mut reference = scenario.trajectory.reference(0.0);
 
     for k in 0..n {
         let t = k as Real * dt;
+        let diverged = |reason| Status::Diverged { t, reason };
+        // step 0's reference is checked here; every later one by the envelope check of the step before
+        if k == 0 && !reference_is_finite(&reference) {
+            status = diverged(Divergence::NonFinite);
+            break;
+        }
         let state = plant.state();
-        let reference = scenario.trajectory.reference(t);
         let controller_reference = if scenario.setpoint {
             smoother.step(&reference, dt)
         } else {
             reference
         };
-        if !reference_is_finite(&reference) || !reference_is_finite(&controller_reference) {
-            status = Status::Diverged {
-                t,
-                reason: Divergence::NonFinite,
-            };
+        if !reference_is_finite(&controller_reference) {
+            status = diverged(Divergence::NonFinite);
             break;
         }
         let measured = sensor.measure(&state);
         let output = controller.update(t, &measured, &controller_reference);
-        if !output_is_finite(&output) {
-            status = Status::Diverged {
-                t,
-                reason: Divergence::NonFinite,
-            };
+        let disturbance = scenario.disturbance.at(t);
+        // nothing non-finite ever reaches the plant
+        if !output_is_finite(&output) || !disturbance_is_finite(&disturbance) {
+            status = diverged(Divergence::NonFinite);
             break;
         }
-        let disturbance = scenario.disturbance.at(t);
         let info = plant.step(&output.command, &disturbance, dt);
         controller.set_saturated(info.saturated);
 
@@ -294,12 +296,12 @@ where
         } else {
             None
         };
-        let next = plant.state();
-        let t_next = t + dt;
+        let t_next = (k + 1) as Real * dt;
+        reference = scenario.trajectory.reference(t_next);
         if let Some(reason) = check_envelope(
             &envelope,
-            &next,
-            &scenario.trajectory.reference(t_next),
+            &plant.state(),
+            &reference,
             saturated_since,
             t_next,
         ) {
@@ -354,6 +356,10 @@ fn reference_is_finite(r: &Reference) -> bool {
         && r.yaw_acceleration.is_finite()
 }
 
+fn disturbance_is_finite(d: &Disturbance) -> bool {
+    vectors_finite(&[&d.linear, &d.angular])
+}
+
 /// The command and every diagnostic: a controller whose internal terms overflow while its command stays
 /// finite (clamped, say) is caught too.
 fn output_is_finite(o: &ControlOutput) -> bool {
@@ -383,7 +389,7 @@ fn check_envelope(
     saturated_since: Option<Real>,
     t: Real,
 ) -> Option<Divergence> {
-    if !state.is_finite() {
+    if !state.is_finite() || !reference_is_finite(reference) {
         return Some(Divergence::NonFinite);
     }
     let cos_tilt = math::cos(state.attitude.x) * math::cos(state.attitude.y);
