@@ -220,6 +220,8 @@ where
     error::positive("settling_band", config.settling_band)?;
     let mut smoother = SetpointSmoother::new(config.setpoint_filter)?;
     let mut sensor = Sensor::new(config.noise)?;
+    // The smoothed reference starts where the vehicle is, so a take-off is a smooth climb, not a step.
+    smoother.start(&scenario.initial);
     if dt > duration {
         return Err(Error::Inconsistent {
             name: "dt",
@@ -329,6 +331,11 @@ impl SetpointSmoother {
             position: TrackingDifferentiator::new(gains)?,
             yaw: TrackingDifferentiator::new(gains)?,
         })
+    }
+
+    fn start(&mut self, initial: &State) {
+        self.position.reset_to(initial.position);
+        self.yaw.reset_to(Vec3::new(initial.attitude.z, 0.0, 0.0));
     }
 
     fn step(&mut self, raw: &Reference, dt: Real) -> Reference {
