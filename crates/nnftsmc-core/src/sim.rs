@@ -180,15 +180,46 @@ pub struct Summary {
     pub metrics: Metrics,
 }
 
-/// Number of samples a run of `duration` at `dt` produces.
+/// Most steps one run may take: `2^(M−1)` for a mantissa of `M` bits (4.5e15 in `f64`, 8 388 608 in `f32`, a
+/// little over 2 h 19 min at 1 kHz). Beyond it the step times `t_k = k dt` are no longer strictly increasing
+/// in [`Real`], so the controllers would see zero time steps.
+pub const MAX_STEPS: usize = 1 << (Real::MANTISSA_DIGITS - 1);
+
+/// Number of samples a run of `duration` at `dt` produces (at least 1; saturates at `usize::MAX` for a
+/// ratio that does not fit, which [`steps`] and [`run`] reject).
 pub fn step_count(duration: Real, dt: Real) -> usize {
     // math note: the small slack keeps 80 / 1e-3 at 80 000 despite round-off.
     let n = duration / dt - 1e-6;
     let mut k = n as usize;
     if (k as Real) < n {
-        k += 1;
+        k = k.saturating_add(1);
     }
     k.max(1)
+}
+
+/// The validated number of samples of a run of `duration` at `dt` (see [`step_count`]).
+///
+/// # Errors
+/// [`Error`] naming `dt` or `duration` when either is not positive and finite, `dt` when it exceeds the
+/// duration or when the run would take more than [`MAX_STEPS`] steps.
+pub fn steps(duration: Real, dt: Real) -> Result<usize> {
+    let dt = error::positive("dt", dt)?;
+    let duration = error::positive("duration", duration)?;
+    if dt > duration {
+        return Err(Error::Inconsistent {
+            name: "dt",
+            rule: "dt must not exceed the duration",
+        });
+    }
+    let n = step_count(duration, dt);
+    if n > MAX_STEPS {
+        return Err(Error::OutOfRange {
+            name: "dt",
+            value: dt,
+            rule: "duration / dt must not exceed sim::MAX_STEPS (2^52 steps in f64, 2^23 in f32)",
+        });
+    }
+    Ok(n)
 }
 
 /// Runs `scenario` with `controller` on `plant`, calling `on_sample` once per step.
@@ -197,7 +228,8 @@ pub fn step_count(duration: Real, dt: Real) -> usize {
 /// carry the scenario's true parameters (see [`Scenario::plant_params`]).
 ///
 /// # Errors
-/// [`Error`] for a non-positive or non-finite `dt` or duration, a bad envelope (`max_tilt`, `max_speed`,
+/// [`Error`] for a non-positive or non-finite `dt` or duration, more than [`MAX_STEPS`] steps (see [`steps`]),
+/// a bad envelope (`max_tilt`, `max_speed`,
 /// `max_tracking_error`, `max_saturation_time`), `settling_band`, a set-point filter gain, a noise standard
 /// deviation (`noise.position`, …), or an invalid scenario. Once running, the loop cannot fail: divergence is
 /// a [`Status`].
@@ -214,24 +246,18 @@ where
     F: FnMut(&Sample),
 {
     scenario.validate()?;
-    let dt = error::positive("dt", config.dt)?;
-    let duration = error::positive("duration", config.duration.unwrap_or(scenario.duration))?;
+    let dt = config.dt;
+    let duration = config.duration.unwrap_or(scenario.duration);
+    let n = steps(duration, dt)?;
     config.envelope.validate()?;
     error::positive("settling_band", config.settling_band)?;
     let mut smoother = SetpointSmoother::new(config.setpoint_filter)?;
     let mut sensor = Sensor::new(config.noise)?;
     // The smoothed reference starts where the vehicle is, so a take-off is a smooth climb, not a step.
     smoother.start(&scenario.initial);
-    if dt > duration {
-        return Err(Error::Inconsistent {
-            name: "dt",
-            rule: "dt must not exceed the duration",
-        });
-    }
 
     plant.reset(&scenario.initial);
     controller.reset();
-    let n = step_count(duration, dt);
     let mut metrics = MetricsAccumulator::new(
         (duration - scenario.steady_state_window).max(0.0),
         config.settling_band,
@@ -424,5 +450,20 @@ mod tests {
         assert_eq!(step_count(80.0, 1e-3), 80_000);
         assert_eq!(step_count(1.0, 0.3), 4);
         assert_eq!(step_count(0.9, 0.3), 3);
+    }
+
+    #[test]
+    fn absurd_step_counts_saturate_and_are_rejected() {
+        assert_eq!(step_count(1.0, Real::MIN_POSITIVE), usize::MAX);
+        assert_eq!(
+            steps(1.0, Real::MIN_POSITIVE).unwrap_err().parameter(),
+            "dt"
+        );
+        // the last run length that keeps t_k strictly increasing is allowed, one step more is not
+        let dt = 1.0 / MAX_STEPS as Real;
+        assert_eq!(steps(1.0, dt).unwrap(), MAX_STEPS);
+        assert!(steps(1.0 + 4.0 * dt, dt).is_err());
+        assert_eq!(steps(0.0, 1e-3).unwrap_err().parameter(), "duration");
+        assert_eq!(steps(1.0, -1e-3).unwrap_err().parameter(), "dt");
     }
 }

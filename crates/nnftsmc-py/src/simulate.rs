@@ -248,8 +248,9 @@ pub(crate) fn simulate<'py>(
     let gains = controller::gains(kind, gains)?;
     let mut controller = AnyController::new(&nominal, &gains).py()?;
     let mut plant = AnyPlant::new(model, scenario.plant_params(&nominal).py()?).py()?;
-    let steps = sim::step_count(duration.unwrap_or(scenario.duration), dt);
-    let mut recorder = Recorder::new(every, steps.div_ceil(every));
+    let steps = sim::steps(duration.unwrap_or(scenario.duration), dt).py()?;
+    // Reserve at most a million samples up front: an absurd but valid run must not abort on allocation.
+    let mut recorder = Recorder::new(every, steps.div_ceil(every).min(1 << 20));
 
     let summary = py
         .detach(|| {
