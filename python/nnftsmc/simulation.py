@@ -37,6 +37,13 @@ def as_scenario(scenario: ScenarioLike) -> "_scenarios.Scenario":
     if isinstance(scenario, int):
         return _scenarios.paper(scenario)
     if isinstance(scenario, (str, os.PathLike)):
+        if not os.path.exists(scenario):
+            # an unknown scenario name is bad input, not a file-system error
+            err = _nnftsmc.ParameterError(
+                f"scenario: {os.fspath(scenario)!r} is neither 1, 2, 3 nor an existing TOML file"
+            )
+            err.parameter = "scenario"
+            raise err
         return _scenarios.load(scenario)
     raise ValueError(f"scenario: expected a Scenario, 1, 2, 3 or a TOML path, got {type(scenario).__name__}")
 

@@ -215,9 +215,15 @@ pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, P
 
 /// The built-in scenario of the paper's simulation `n` (1, 2 or 3), as the core defines it, in the dict layout.
 #[pyfunction]
-pub(crate) fn paper_scenario(py: Python<'_>, n: i64) -> PyResult<Bound<'_, PyDict>> {
-    let s = u8::try_from(n)
+pub(crate) fn paper_scenario<'py>(
+    py: Python<'py>,
+    n: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    // any object: a huge int is the named error below, not an OverflowError
+    let s = n
+        .extract::<i64>()
         .ok()
+        .and_then(|n| u8::try_from(n).ok())
         .and_then(scenario::paper)
         .ok_or_else(|| {
             invalid(
@@ -228,7 +234,19 @@ pub(crate) fn paper_scenario(py: Python<'_>, n: i64) -> PyResult<Bound<'_, PyDic
     to_py(py, &s)
 }
 
-fn times<'py>(t: &PyArrayLike1<'py, Real, AllowTypeChange>) -> PyResult<Vec<Real>> {
+/// Real times from any array-like: complex values are refused (numpy would drop their imaginary part with
+/// only a warning), as are non-finite ones.
+fn times<'py>(t: &Bound<'py, PyAny>) -> PyResult<Vec<Real>> {
+    let numpy = t.py().import("numpy")?;
+    if numpy
+        .call_method1("iscomplexobj", (t,))?
+        .extract::<bool>()?
+    {
+        return Err(invalid("t", "t must be real numbers"));
+    }
+    let t: PyArrayLike1<'py, Real, AllowTypeChange> = t
+        .extract()
+        .map_err(|_| invalid("t", "t must be a number or a 1-D array of real numbers"))?;
     let t = t
         .as_slice()
         .map(<[Real]>::to_vec)
@@ -246,10 +264,10 @@ fn times<'py>(t: &PyArrayLike1<'py, Real, AllowTypeChange>) -> PyResult<Vec<Real
 pub(crate) fn reference<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
-    t: PyArrayLike1<'py, Real, AllowTypeChange>,
+    t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = from_py(scenario)?;
-    let t = times(&t)?;
+    let t = times(t)?;
     let (mut p, mut v, mut a) = (Vec::new(), Vec::new(), Vec::new());
     let (mut yaw, mut yaw_rate, mut yaw_acc) = (Vec::new(), Vec::new(), Vec::new());
     for &ti in &t {
@@ -276,10 +294,10 @@ pub(crate) fn reference<'py>(
 pub(crate) fn disturbance<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
-    t: PyArrayLike1<'py, Real, AllowTypeChange>,
+    t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let s = from_py(scenario)?;
-    let t = times(&t)?;
+    let t = times(t)?;
     let (mut linear, mut angular) = (Vec::new(), Vec::new());
     for &ti in &t {
         let d = s.disturbance.at(ti);

@@ -204,6 +204,16 @@ fn status_dict<'py>(py: Python<'py>, s: &Status, steps: usize) -> PyResult<Bound
 /// `velocity`, `attitude`, `attitude_rate`, `position_ref`, `attitude_ref`, `controller_position_ref`,
 /// `torque`, `virtual_control`, `disturbance_linear`, `disturbance_angular`, `position.s`, …,
 /// `attitude.eta_hat`; `status` (`status`, `t`, `reason`, `steps`) and `metrics`.
+/// `sample_every` from any object: a huge int, a float or a non-positive value is a named `ValueError`, never
+/// an `OverflowError`.
+fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    obj.extract::<i64>()
+        .ok()
+        .and_then(|e| usize::try_from(e).ok())
+        .filter(|&e| e >= 1)
+        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))
+}
+
 #[pyfunction]
 #[pyo3(signature = (scenario, controller = "nn-nftsmc", plant = "paper", dt = 1e-3, *, params = None,
     gains = None, duration = None, envelope = None, settling_band = None, setpoint_filter = None,
@@ -221,7 +231,7 @@ pub(crate) fn simulate<'py>(
     envelope: Option<&Bound<'py, PyAny>>,
     settling_band: Option<Real>,
     setpoint_filter: Option<&Bound<'py, PyAny>>,
-    sample_every: i64,
+    #[pyo3(from_py_with = positive_count)] sample_every: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let scenario = scenario::from_py(scenario)?;
     let kind = controller::kind(controller)?;
@@ -231,10 +241,7 @@ pub(crate) fn simulate<'py>(
         .map(|d| error::positive("duration", d))
         .transpose()
         .py()?;
-    let every = usize::try_from(sample_every)
-        .ok()
-        .filter(|&e| e >= 1)
-        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))?;
+    let every = sample_every;
     let defaults = SimConfig::default();
     let config = SimConfig {
         dt,

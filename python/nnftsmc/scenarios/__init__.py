@@ -253,11 +253,11 @@ class Scenario:
         """The reference at times ``t`` as the core evaluates it: ``position``, ``velocity``, ``acceleration``
         (``(n, 3)``), ``yaw``, ``yaw_rate``, ``yaw_acceleration`` (``(n,)``). Raw set-points for set-point
         scenarios."""
-        return _nnftsmc.reference(self.to_dict(), np.atleast_1d(np.asarray(t, dtype=float)))
+        return _nnftsmc.reference(self.to_dict(), np.atleast_1d(np.asarray(t)))
 
     def disturbance_at(self, t: Union[float, Sequence[float], np.ndarray]) -> Dict[str, Any]:
         """The disturbance at times ``t``: ``kind``, ``linear`` and ``angular`` (``(n, 3)``)."""
-        return _nnftsmc.disturbance(self.to_dict(), np.atleast_1d(np.asarray(t, dtype=float)))
+        return _nnftsmc.disturbance(self.to_dict(), np.atleast_1d(np.asarray(t)))
 
 
 # --- the paper's scenarios ---------------------------------------------------------------------------------
