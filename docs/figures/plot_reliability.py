@@ -1,7 +1,7 @@
 """Figures of docs/RELIABILITY.md from the CSV files the core's examples write.
 
-    python docs/figures/plot_reliability.py [--long-flight docs/figures/long_flight.csv]
-        [--monte-carlo docs/figures/monte_carlo.csv] [--threshold 0.02] [--out docs/figures]
+    python docs/figures/plot_reliability.py [--long-flight out/reliability/long_flight.csv]
+        [--monte-carlo out/reliability/monte_carlo.csv] [--threshold 0.02] [--out docs/figures]
 
 Needs matplotlib and numpy only (no nnftsmc package). `scripts/reliability` runs the examples and this.
 """
@@ -31,6 +31,12 @@ def read(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+def minutes(v: np.ndarray, reduce) -> np.ndarray:
+    """`reduce` over each minute of the 1 s rows (the last, partial minute dropped)."""
+    n = len(v) // 60
+    return reduce(v[: 60 * n].reshape(n, 60), axis=1)
+
+
 def long_flight(path: Path, out: Path) -> Path:
     rows = read(path)
     by: dict[str, dict[str, np.ndarray]] = {}
@@ -45,12 +51,14 @@ def long_flight(path: Path, out: Path) -> Path:
         (axes[0, 1], lambda d: np.max([d["w_phi"], d["w_theta"], d["w_psi"]], axis=0), "max$_i$ ‖Ŵ$_i$‖, attitude loop"),
         (axes[1, 0], lambda d: d["eta_position"], "η̂, position loop [m/s²]"),
         (axes[1, 1], lambda d: d["eta_attitude"], "η̂, attitude loop [rad/s²]"),
-        (axes[2, 0], lambda d: d["err_rms"], "RMS of true ‖e‖ per 1 s window [m]"),
-        (axes[2, 1], lambda d: d["err_max"], "max of true ‖e‖ per 1 s window [m]"),
+        (axes[2, 0], lambda d: minutes(d["err_rms"] ** 2, np.mean) ** 0.5, "RMS of the true ‖e‖ per minute [m]"),
+        (axes[2, 1], lambda d: minutes(d["err_max"], np.max), "max of the true ‖e‖ per minute [m]"),
     ]
     for ax, f, title in panels:
         for cfg, d in by.items():
-            ax.plot(d["t"] / 60.0, f(d), lw=1.0, **CONFIG_STYLE[cfg])
+            y = f(d)
+            t = d["t"] if len(y) == len(d["t"]) else minutes(d["t"], np.max)
+            ax.plot(t / 60.0, y, lw=1.0, **CONFIG_STYLE[cfg])
         ax.set_title(title, fontsize=10)
         ax.grid(True, alpha=0.3)
     for ax in axes[2]:
@@ -110,11 +118,46 @@ def monte_carlo(path: Path, out: Path, threshold: float) -> Path:
     return target
 
 
+def monte_carlo_mass(path: Path, out: Path, threshold: float) -> Path:
+    rows = read(path)
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    cols = 3
+    nrows = -(-len(controllers) // cols)
+    fig, axes = plt.subplots(nrows, cols, figsize=(12, 3.4 * nrows), sharex=True, sharey=True,
+                             constrained_layout=True, squeeze=False)
+    for ax, c in zip(axes.flat, controllers):
+        sel = [r for r in rows if r["controller"] == c]
+        done = [r for r in sel if r["status"] == "completed"]
+        m = np.array([float(r["mass_error"]) for r in done])
+        ss = np.array([float(r["steady_state_rms"]) for r in done])
+        ok = ss < threshold
+        ax.scatter(100 * m[ok], ss[ok], s=4, color="tab:blue", label="converged")
+        ax.scatter(100 * m[~ok], ss[~ok], s=4, color="tab:red", label="not converged")
+        ax.axhline(threshold, color="k", lw=0.8, linestyle=":")
+        ax.set_yscale("log")
+        ax.set_title(f"{c}: {ok.sum()}/{len(sel)} converged", fontsize=10)
+        ax.grid(True, alpha=0.3, which="both")
+    for ax in axes[-1]:
+        ax.set_xlabel("mass error Δm/m0 [%]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("steady-state RMS ‖e‖ [m]")
+    for ax in axes.flat[len(controllers):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=8, loc="lower left")
+    fig.suptitle("Steady-state error against the drawn mass error (inertia errors, disturbances and noise also vary)",
+                 fontsize=11)
+    target = out / "monte_carlo_mass.png"
+    fig.savefig(target, dpi=110)
+    plt.close(fig)
+    return target
+
+
 def main() -> None:
     here = Path(__file__).resolve().parent
+    data = here.parent.parent / "out" / "reliability"
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--long-flight", type=Path, default=here / "long_flight.csv")
-    p.add_argument("--monte-carlo", type=Path, default=here / "monte_carlo.csv")
+    p.add_argument("--long-flight", type=Path, default=data / "long_flight.csv")
+    p.add_argument("--monte-carlo", type=Path, default=data / "monte_carlo.csv")
     p.add_argument("--threshold", type=float, default=0.02)
     p.add_argument("--out", type=Path, default=here)
     a = p.parse_args()
@@ -122,6 +165,7 @@ def main() -> None:
         print(long_flight(a.long_flight, a.out))
     if a.monte_carlo.exists():
         print(monte_carlo(a.monte_carlo, a.out, a.threshold))
+        print(monte_carlo_mass(a.monte_carlo, a.out, a.threshold))
 
 
 if __name__ == "__main__":
