@@ -1,0 +1,324 @@
+"""A gymnasium environment for trajectory tracking on our plants (``pip install 'nnftsmc[gym]'``).
+
+:class:`TrackingEnv` flies one of our plants (``"paper"`` or ``"rigid-body"``) along a scenario's reference, in
+its disturbance and with its mass and inertia errors (:mod:`nnftsmc.scenarios`), and lets an agent command it:
+
+- ``mode="direct"``: the action *is* the command (normalised thrust and torques);
+- ``mode="residual"``: the action is *added* to the command of one of our laws (the NN-NFTSMC by default), which
+  runs at every plant step as in :func:`nnftsmc.simulate`: with a zero action the environment flies exactly
+  the :func:`~nnftsmc.simulate` run of the same scenario, controller and ``dt``.
+
+.. code-block:: python
+
+    import gymnasium
+    env = gymnasium.make("nnftsmc.integrations.gym:nnftsmc/Tracking-v0", mode="residual")
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+Time
+    The plant and the base law step every ``dt`` [s] (default 1 ms); one environment step holds the action over
+    ``action_repeat`` plant steps (default 10: the agent acts at 100 Hz). The episode is the scenario's duration
+    (or ``duration``); it is *truncated* there.
+
+Action — ``Box(-1, 1, (4,), float32)``, ``a = (a_U, a_φ, a_θ, a_ψ)`` (clipped to ``[-1, 1]``)
+    ``U_hover = m0 g`` is the nominal hover thrust [N] and ``τ_scale = (l b ω_h², l b ω_h², 2 d ω_h²)`` [N m]
+    (one rotor's hover thrust at the arm for roll and pitch, the reaction torque of two rotors at hover speed for
+    yaw; nominal parameters). Direct: ``U = U_hover (1 + a_U)`` (``[0, 2 U_hover]``), ``τ = a_τ ∘ τ_scale``.
+    Residual: ``U = U_law + residual_scale · U_hover · a_U``, ``τ = τ_law + residual_scale · a_τ ∘ τ_scale``
+    (``residual_scale`` default 0.1).
+
+Observation — ``Box(low, high, (15,), float32)``, clipped to its bounds
+    ``[e_p (3), e_v (3), a_d (3), φ, θ, ψ − ψ_d, φ̇, θ̇, ψ̇ − ψ̇_d]``: position error ``p − p_d`` [m] within
+    ``±max_position_error``, velocity error ``v − v_d`` [m/s] within ``±max_velocity_error``, the reference
+    acceleration [m/s²] within ``±max_acceleration``, roll, pitch and the yaw error wrapped to ``[−π, π]`` [rad]
+    within ``±π``, and the Euler-angle rates (yaw's relative to the reference) [rad/s] within ``±max_rate``.
+    With the reference acceleration in it, the observation is a complete tracking state for a trajectory of
+    bounded jerk.
+
+Reward — per environment step, in ``[−w_u, 1]``
+    ``r = exp(−‖e_p‖² / σ²) − w_u ‖a‖² / 4`` at the end of the step, ``σ = reward_position_scale`` (default
+    0.1 m) and ``w_u = reward_action_weight`` (default 0.01): 1 on the reference, 0.37 at ``σ``. Every step alive
+    earns up to 1, so leaving the envelope (termination) costs the rewards of the rest of the episode.
+
+Termination
+    When ``‖e_p‖∞ > max_position_error``, the tilt ``max(|φ|, |θ|) > max_tilt``, an Euler-angle rate exceeds
+    ``max_rate``, or the state is not finite (checked after every plant step). ``info`` holds ``t``, the last
+    ``command`` ``(U, τφ, τθ, τψ)``, ``saturated`` (the plant's actuators saturated during the step),
+    ``position_error`` (the norm [m]) and, when terminated, ``reason``; in residual mode also ``law_command``.
+
+Reset
+    To the scenario's initial state with each position coordinate offset by a uniform draw in
+    ``±initial_position_noise`` (default 0.05 m) from the environment's generator — deterministic for a seed.
+    The base law is reset too.
+
+Set-point scenarios (``setpoint = true``, e.g. the paper's simulation 1) are refused: :func:`~nnftsmc.simulate`
+smooths their steps with a tracking differentiator inside the core that the binding does not expose.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+try:
+    import gymnasium
+    from gymnasium import spaces
+except ImportError as e:  # pragma: no cover - depends on the environment
+    raise ImportError("nnftsmc.integrations.gym needs gymnasium: pip install 'nnftsmc[gym]'") from e
+
+from .._nnftsmc import Controller, Plant, QuadrotorParams
+from ..simulation import ScenarioLike, as_scenario
+
+__all__ = ["TrackingEnv", "ENV_ID", "OBSERVATION_NAMES", "ACTION_NAMES"]
+
+#: The id :class:`TrackingEnv` is registered under (``gymnasium.make("nnftsmc.integrations.gym:" + ENV_ID)``
+#: imports this module first; after ``import nnftsmc.integrations.gym`` the plain id works).
+ENV_ID = "nnftsmc/Tracking-v0"
+
+#: What each observation entry is.
+OBSERVATION_NAMES = (
+    "ex", "ey", "ez", "evx", "evy", "evz", "ax_ref", "ay_ref", "az_ref",
+    "phi", "theta", "psi_error", "phi_rate", "theta_rate", "psi_rate_error",
+)  # fmt: skip
+
+#: What each action entry commands.
+ACTION_NAMES = ("thrust", "tau_phi", "tau_theta", "tau_psi")
+
+_Gains = Mapping[str, Union[float, Sequence[float]]]
+
+
+def _wrap(angle: float) -> float:
+    """``angle`` wrapped to ``[−π, π]``."""
+    return math.remainder(angle, 2.0 * math.pi)
+
+
+class TrackingEnv(gymnasium.Env):
+    """Trajectory tracking on one of our plants; see the module's documentation for the spaces and reward.
+
+    Parameters: ``scenario`` (a :class:`~nnftsmc.scenarios.Scenario`, 2 or 3 for the paper's simulations, or a
+    TOML path; default 3), ``mode`` (``"direct"`` or ``"residual"``), ``plant`` (``"paper"`` or
+    ``"rigid-body"``), ``controller`` and ``gains`` (the base law of residual mode), ``params`` (the nominal
+    parameters, Set A by default; the plant flies them with the scenario's uncertainty), ``dt``,
+    ``action_repeat``, ``duration``, ``residual_scale``, ``initial_position_noise``, the reward's
+    ``reward_position_scale`` and ``reward_action_weight``, and the envelope ``max_position_error`` [m],
+    ``max_velocity_error`` [m/s], ``max_acceleration`` [m/s²], ``max_tilt`` [rad], ``max_rate`` [rad/s].
+    """
+
+    metadata: Dict[str, Any] = {"render_modes": []}
+
+    def __init__(
+        self,
+        scenario: ScenarioLike = 3,
+        *,
+        mode: str = "direct",
+        plant: str = "paper",
+        controller: str = "nn-nftsmc",
+        gains: Optional[_Gains] = None,
+        params: Optional[QuadrotorParams] = None,
+        dt: float = 1e-3,
+        action_repeat: int = 10,
+        duration: Optional[float] = None,
+        residual_scale: float = 0.1,
+        initial_position_noise: float = 0.05,
+        reward_position_scale: float = 0.1,
+        reward_action_weight: float = 0.01,
+        max_position_error: float = 2.0,
+        max_velocity_error: float = 10.0,
+        max_acceleration: float = 20.0,
+        max_tilt: float = 1.2,
+        max_rate: float = 20.0,
+    ) -> None:
+        super().__init__()
+        if mode not in ("direct", "residual"):
+            raise ValueError(f"mode: expected 'direct' or 'residual', got {mode!r}")
+        for name, value in (
+            ("dt", dt),
+            ("residual_scale", residual_scale),
+            ("reward_position_scale", reward_position_scale),
+            ("max_position_error", max_position_error),
+            ("max_velocity_error", max_velocity_error),
+            ("max_acceleration", max_acceleration),
+            ("max_tilt", max_tilt),
+            ("max_rate", max_rate),
+        ):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: must be a positive number, got {value!r}")
+        for name, value in (("initial_position_noise", initial_position_noise), ("reward_action_weight", reward_action_weight)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name}: must be a non-negative number, got {value!r}")
+        if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
+            raise ValueError(f"action_repeat: must be a positive integer, got {action_repeat!r}")
+        sc = as_scenario(scenario)
+        if sc.setpoint:
+            raise ValueError(
+                f"scenario: {sc.name!r} is a set-point scenario; its steps are smoothed inside the core's "
+                "simulation, which the environment cannot reproduce — use a trajectory scenario"
+            )
+        self.scenario = sc
+        self.mode = mode
+        self.nominal = params if params is not None else QuadrotorParams.preset("A")
+        self.true_params = self.nominal.with_uncertainty(sc.mass_error, sc.inertia_error)
+        self.plant = Plant(self.true_params, plant)
+        self.law: Optional[Controller] = (
+            Controller(controller, self.nominal, dict(gains) if gains is not None else None) if mode == "residual" else None
+        )
+        self.dt = float(dt)
+        self.action_repeat = action_repeat
+        self.duration = float(duration) if duration is not None else sc.duration
+        if not (math.isfinite(self.duration) and self.duration >= self.dt * action_repeat):
+            raise ValueError(f"duration: must cover at least one environment step, got {self.duration!r}")
+        self.residual_scale = float(residual_scale)
+        self.initial_position_noise = float(initial_position_noise)
+        self.reward_position_scale = float(reward_position_scale)
+        self.reward_action_weight = float(reward_action_weight)
+        self.max_position_error = float(max_position_error)
+        self.max_tilt = float(max_tilt)
+        self.max_rate = float(max_rate)
+
+        p = self.nominal
+        hover_speed_sq = p.hover_rotor_speed**2
+        self.hover_thrust = p.hover_thrust
+        self.torque_scale = np.array(
+            [
+                p.arm_length * p.thrust_coefficient * hover_speed_sq,
+                p.arm_length * p.thrust_coefficient * hover_speed_sq,
+                2.0 * p.drag_coefficient * hover_speed_sq,
+            ]
+        )
+
+        # The reference and the disturbance at every plant step of the episode, evaluated once by the core.
+        self._steps = int(round(self.duration / self.dt))
+        times = np.arange(self._steps + 1) * self.dt
+        self._ref = sc.reference(times)
+        dist = sc.disturbance_at(times)
+        self._dist_kind = dist["kind"]
+        self._dist_linear = np.asarray(dist["linear"])
+        self._dist_angular = np.asarray(dist["angular"])
+
+        high = np.array(
+            [max_position_error] * 3 + [max_velocity_error] * 3 + [max_acceleration] * 3 + [math.pi] * 3 + [max_rate] * 3,
+            dtype=np.float32,
+        )
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self._k = 0
+        self._command = np.zeros(4)
+
+    # --- helpers ----------------------------------------------------------------------------------------------
+
+    def _reference(self, k: int) -> Dict[str, Any]:
+        r = self._ref
+        return {
+            "position": r["position"][k],
+            "velocity": r["velocity"][k],
+            "acceleration": r["acceleration"][k],
+            "yaw": float(r["yaw"][k]),
+            "yaw_rate": float(r["yaw_rate"][k]),
+            "yaw_acceleration": float(r["yaw_acceleration"][k]),
+        }
+
+    def _observation(self) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+        s = self.plant.state
+        k = min(self._k, self._steps)
+        r = self._ref
+        raw = np.concatenate(
+            [
+                s["position"] - r["position"][k],
+                s["velocity"] - r["velocity"][k],
+                r["acceleration"][k],
+                [s["attitude"][0], s["attitude"][1], _wrap(float(s["attitude"][2] - r["yaw"][k]))],
+                [s["attitude_rate"][0], s["attitude_rate"][1], s["attitude_rate"][2] - r["yaw_rate"][k]],
+            ]
+        )
+        high = self.observation_space.high.astype(np.float64)
+        obs = np.clip(np.nan_to_num(raw, nan=0.0), -high, high).astype(np.float32)
+        return obs, s
+
+    def _left_envelope(self, s: Dict[str, np.ndarray], k: int) -> Optional[str]:
+        values = np.concatenate([s["position"], s["velocity"], s["attitude"], s["attitude_rate"]])
+        if not np.all(np.isfinite(values)):
+            return "non-finite"
+        if np.max(np.abs(s["position"] - self._ref["position"][k])) > self.max_position_error:
+            return "tracking-error"
+        if max(abs(s["attitude"][0]), abs(s["attitude"][1])) > self.max_tilt:
+            return "tilt"
+        if np.max(np.abs(s["attitude_rate"])) > self.max_rate:
+            return "rate"
+        return None
+
+    # --- the gymnasium API ------------------------------------------------------------------------------------
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):  # type: ignore[override]
+        super().reset(seed=seed)
+        ini = self.scenario.initial
+        offset = self.np_random.uniform(-self.initial_position_noise, self.initial_position_noise, 3)
+        self.plant.reset(
+            position=np.asarray(ini.position) + offset,
+            velocity=ini.velocity,
+            attitude=ini.attitude,
+            attitude_rate=ini.attitude_rate,
+        )
+        if self.law is not None:
+            self.law.reset()
+        self._k = 0
+        self._command = np.zeros(4)
+        obs, s = self._observation()
+        info = {"t": 0.0, "position_error": float(np.linalg.norm(s["position"] - self._ref["position"][0]))}
+        return obs, info
+
+    def step(self, action: Any):  # type: ignore[override]
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(4), -1.0, 1.0)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action: must be finite, got {action!r}")
+        saturated = False
+        reason: Optional[str] = None
+        law_command = np.zeros(4)
+        for _ in range(self.action_repeat):
+            if self._k >= self._steps:
+                break
+            k = self._k
+            t = k * self.dt
+            if self.law is not None:
+                out = self.law.update(t, self.plant, self._reference(k))
+                law_command = np.concatenate([[out.thrust], out.torque])
+                scale = self.residual_scale
+                command = law_command + scale * np.concatenate([[self.hover_thrust * a[0]], a[1:] * self.torque_scale])
+            else:
+                command = np.concatenate([[self.hover_thrust * (1.0 + a[0])], a[1:] * self.torque_scale])
+            disturbance = {"kind": self._dist_kind, "linear": self._dist_linear[k], "angular": self._dist_angular[k]}
+            if not np.all(np.isfinite(command)):
+                reason = "non-finite"
+                break
+            sat = self.plant.step(float(command[0]), command[1:], self.dt, disturbance)
+            saturated = saturated or sat
+            if self.law is not None:
+                self.law.set_saturated(sat)
+            self._command = command
+            self._k += 1
+            reason = self._left_envelope(self.plant.state, self._k)
+            if reason is not None:
+                break
+        obs, s = self._observation()
+        error = float(np.linalg.norm(s["position"] - self._ref["position"][min(self._k, self._steps)]))
+        if not math.isfinite(error):
+            error = math.inf
+        reward = math.exp(-(error / self.reward_position_scale) ** 2) - self.reward_action_weight * float(a @ a) / 4.0
+        terminated = reason is not None
+        truncated = not terminated and self._k >= self._steps
+        info: Dict[str, Any] = {
+            "t": self._k * self.dt,
+            "command": self._command.copy(),
+            "saturated": saturated,
+            "position_error": error,
+        }
+        if self.law is not None:
+            info["law_command"] = law_command
+        if terminated:
+            info["reason"] = reason
+        return obs, float(reward), terminated, truncated, info
+
+
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(id=ENV_ID, entry_point=f"{__name__}:TrackingEnv")
