@@ -100,7 +100,14 @@ def test_residual_action_adds_the_documented_offset():
     _, _, _, _, info = env.step(a)
     p = nnftsmc.QuadrotorParams.preset("A")
     w2 = p.hover_rotor_speed**2
-    scale = np.array([p.hover_thrust, p.arm_length * p.thrust_coefficient * w2, p.arm_length * p.thrust_coefficient * w2, 2 * p.drag_coefficient * w2])
+    scale = np.array(
+        [
+            p.hover_thrust,
+            p.arm_length * p.thrust_coefficient * w2,
+            p.arm_length * p.thrust_coefficient * w2,
+            2 * p.drag_coefficient * w2,
+        ]
+    )
     assert np.allclose(info["command"] - info["law_command"], 0.2 * a.astype(float) * scale, rtol=1e-12, atol=1e-15)
     # out-of-range actions are clipped to the box
     _, _, _, _, info2 = env.step(np.array([5.0, 0, 0, 0], dtype=np.float32))

@@ -22,7 +22,6 @@ from rotorpy.vehicles.multirotor import Multirotor, quat_dot  # noqa: E402
 from rotorpy.wind.default_winds import SinusoidWind  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
-import nnftsmc  # noqa: E402
 from nnftsmc.integrations.rotorpy import (  # noqa: E402
     RotorPyController,
     euler_from_quaternion,
@@ -40,12 +39,16 @@ TRANSIENT = 2.0  # s: the start, where the attitude filter and the adaptation se
 
 def circle() -> ThreeDCircularTraj:
     """1 m radius at 1 m altitude, 0.2 Hz: 1.26 m/s, 1.58 m/s² centripetal."""
-    return ThreeDCircularTraj(center=np.array([0.0, 0.0, 1.0]), radius=np.array([1.0, 1.0, 0.0]), freq=np.array([0.2, 0.2, 0.0]))
+    return ThreeDCircularTraj(
+        center=np.array([0.0, 0.0, 1.0]), radius=np.array([1.0, 1.0, 0.0]), freq=np.array([0.2, 0.2, 0.0])
+    )
 
 
 def fly(controller, *, t_final: float, wind=None, abstraction: str = "cmd_ctbm") -> dict:
     traj = circle()
-    vehicle = Multirotor(hummingbird, initial_state=initial_state_on(traj, hummingbird), control_abstraction=abstraction)
+    vehicle = Multirotor(
+        hummingbird, initial_state=initial_state_on(traj, hummingbird), control_abstraction=abstraction
+    )
     env = Environment(vehicle=vehicle, controller=controller, trajectory=traj, wind_profile=wind, sim_rate=SIM_RATE)
     return env.run(t_final=t_final, terminate=False)
 
@@ -181,7 +184,11 @@ def test_nn_nftsmc_beats_rotorpys_own_se3_controller_on_the_same_flight(gusty_ci
 
 def test_motor_speed_abstraction_flies_the_same_as_thrust_and_moments():
     a = fly(RotorPyController(hummingbird), t_final=1.0, abstraction="cmd_ctbm")
-    b = fly(RotorPyController(hummingbird, control_abstraction="cmd_motor_speeds"), t_final=1.0, abstraction="cmd_motor_speeds")
+    b = fly(
+        RotorPyController(hummingbird, control_abstraction="cmd_motor_speeds"),
+        t_final=1.0,
+        abstraction="cmd_motor_speeds",
+    )
     assert np.allclose(a["state"]["x"], b["state"]["x"], atol=1e-9)
     assert np.allclose(a["control"]["cmd_motor_speeds"], b["control"]["cmd_motor_speeds"], rtol=1e-9)
 

@@ -145,7 +145,10 @@ class TrackingEnv(gymnasium.Env):
         ):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be a positive number, got {value!r}")
-        for name, value in (("initial_position_noise", initial_position_noise), ("reward_action_weight", reward_action_weight)):
+        for name, value in (
+            ("initial_position_noise", initial_position_noise),
+            ("reward_action_weight", reward_action_weight),
+        ):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name}: must be a non-negative number, got {value!r}")
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
@@ -162,7 +165,9 @@ class TrackingEnv(gymnasium.Env):
         self.true_params = self.nominal.with_uncertainty(sc.mass_error, sc.inertia_error)
         self.plant = Plant(self.true_params, plant)
         self.law: Optional[Controller] = (
-            Controller(controller, self.nominal, dict(gains) if gains is not None else None) if mode == "residual" else None
+            Controller(controller, self.nominal, dict(gains) if gains is not None else None)
+            if mode == "residual"
+            else None
         )
         self.dt = float(dt)
         self.action_repeat = action_repeat
@@ -198,7 +203,11 @@ class TrackingEnv(gymnasium.Env):
         self._dist_angular = np.asarray(dist["angular"])
 
         high = np.array(
-            [max_position_error] * 3 + [max_velocity_error] * 3 + [max_acceleration] * 3 + [math.pi] * 3 + [max_rate] * 3,
+            [max_position_error] * 3
+            + [max_velocity_error] * 3
+            + [max_acceleration] * 3
+            + [math.pi] * 3
+            + [max_rate] * 3,
             dtype=np.float32,
         )
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
@@ -304,7 +313,7 @@ class TrackingEnv(gymnasium.Env):
         error = float(np.linalg.norm(s["position"] - self._ref["position"][min(self._k, self._steps)]))
         if not math.isfinite(error):
             error = math.inf
-        reward = math.exp(-(error / self.reward_position_scale) ** 2) - self.reward_action_weight * float(a @ a) / 4.0
+        reward = math.exp(-((error / self.reward_position_scale) ** 2)) - self.reward_action_weight * float(a @ a) / 4.0
         terminated = reason is not None
         truncated = not terminated and self._k >= self._steps
         info: Dict[str, Any] = {

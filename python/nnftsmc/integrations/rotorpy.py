@@ -281,7 +281,9 @@ class RotorPyController:
         moment = np.array(out.torque, dtype=float)
         forces = self._thrust_moment_to_forces @ np.concatenate(([thrust], moment))
         speeds = np.sign(forces) * np.sqrt(np.abs(forces) / self._k_eta)
-        self.last_saturated = bool(np.any(forces < 0.0) or np.any(speeds < self._speed_min) or np.any(speeds > self._speed_max))
+        self.last_saturated = bool(
+            np.any(forces < 0.0) or np.any(speeds < self._speed_min) or np.any(speeds > self._speed_max)
+        )
         self.controller.set_saturated(self.last_saturated)
         self.last_output = out
         return {

@@ -1,0 +1,265 @@
+"""Results and sweeps as tables and labelled arrays: pandas, xarray, CSV and Parquet
+(``pip install 'nnftsmc[export]'`` for pyarrow and xarray; pandas alone does CSV).
+
+What goes in:
+
+- a :class:`~nnftsmc.SimulationResult` (one run);
+- a sweep: records of :mod:`nnftsmc.integrations.sweep` (``run_jobs``, or the Dask ``run_sweep``), or a list of
+  :class:`~nnftsmc.SimulationResult` (they become records numbered 0, 1, …).
+
+What comes out:
+
+- :func:`result_frame` — one run's samples, indexed by ``t`` (:meth:`~nnftsmc.SimulationResult.to_pandas`);
+- :func:`summary_frame` — one row per run: ``run``, the job's settings as ``job.*`` columns (vectors as
+  ``job.KEY[0..2]``, gains as ``job.gains.KEY``, parameters as ``job.params.KEY``), then the run's summary
+  (status and every metric per axis or channel, :meth:`~nnftsmc.SimulationResult.summary`);
+- :func:`trajectory_frame` — every kept sample of every run, indexed by ``(run, t)``, columns
+  :data:`VARIABLES`;
+- :func:`to_xarray` — an ``xarray.Dataset`` with ``trajectory`` over ``run × time × variable`` (NaN after a run
+  ends: a diverged run stops early), the metrics as variables over ``run``, and as coordinates along ``run``
+  the names (``scenario``, ``controller``, ``plant``, ``status``, ``divergence``) and the job's settings
+  (``job.*``, as in :func:`summary_frame`) — so ``ds.where(ds["job.mass_error"] > 0)`` selects runs;
+- :func:`write` — any of these to ``.csv`` or ``.parquet`` (by the file's suffix), and :func:`write_netcdf`
+  for the dataset.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Sequence, Tuple, Union
+
+import numpy as np
+
+from .simulation import SimulationResult
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas
+    import xarray
+
+__all__ = [
+    "VARIABLES",
+    "result_frame",
+    "summary_frame",
+    "trajectory_frame",
+    "to_xarray",
+    "write",
+    "write_netcdf",
+    "records_from_results",
+]
+
+#: A record trajectory's arrays and the columns they become — the columns of
+#: :meth:`~nnftsmc.SimulationResult.to_pandas`, in its order.
+_LAYOUT: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
+    ("position", ("x", "y", "z")),
+    ("velocity", ("vx", "vy", "vz")),
+    ("attitude", ("phi", "theta", "psi")),
+    ("attitude_rate", ("phi_rate", "theta_rate", "psi_rate")),
+    ("position_ref", ("x_ref", "y_ref", "z_ref")),
+    ("attitude_ref", ("phi_ref", "theta_ref", "psi_ref")),
+    ("thrust", ("thrust",)),
+    ("torque", ("tau_phi", "tau_theta", "tau_psi")),
+    ("saturated", ("saturated",)),
+)
+
+#: The variables of a trajectory, in column order (``saturated`` is 0 or 1 in sweeps).
+VARIABLES: Tuple[str, ...] = tuple(name for _, names in _LAYOUT for name in names)
+
+_NAMES = ("scenario", "controller", "plant", "status", "divergence")
+
+Sweep = Sequence[Union[Mapping[str, Any], SimulationResult]]
+
+
+def _pandas():
+    try:
+        import pandas
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("nnftsmc.export needs pandas: pip install 'nnftsmc[export]'") from e
+    return pandas
+
+
+def _xarray():
+    try:
+        import xarray
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("nnftsmc.export.to_xarray needs xarray: pip install 'nnftsmc[export]'") from e
+    return xarray
+
+
+def records_from_results(results: Sequence[SimulationResult]) -> List[Dict[str, Any]]:
+    """Records (as a sweep gives) of finished runs, numbered in order, every recorded sample kept."""
+    from .integrations.sweep import TRAJECTORY_ARRAYS
+
+    return [
+        {
+            "run": i,
+            "job": {"controller": r.controller, "plant": r.plant, "dt": r.dt},
+            "summary": r.summary(),
+            "trajectory": {name: np.array(getattr(r, name)) for name in TRAJECTORY_ARRAYS},
+        }
+        for i, r in enumerate(results)
+    ]
+
+
+def _records(items: Sweep) -> List[Mapping[str, Any]]:
+    if isinstance(items, SimulationResult):
+        raise TypeError("a sweep is a list of records or results; for one run use result_frame()")
+    items = list(items)
+    if items and all(isinstance(i, SimulationResult) for i in items):
+        return records_from_results(items)  # type: ignore[arg-type]
+    for i in items:
+        if not (isinstance(i, Mapping) and "summary" in i and "run" in i):
+            raise TypeError(
+                f"expected sweep records (dicts with 'run' and 'summary') or SimulationResults, got {type(i).__name__}"
+            )
+    return items  # type: ignore[return-value]
+
+
+def result_frame(result: SimulationResult) -> "pandas.DataFrame":
+    """One run's samples, indexed by ``t`` (the columns of :data:`VARIABLES`)."""
+    return result.to_pandas()
+
+
+def _flatten(prefix: str, value: Any, out: Dict[str, Any]) -> None:
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _flatten(f"{prefix}.{k}", v, out)
+    elif isinstance(value, (list, tuple, np.ndarray)):
+        values = list(value)
+        if all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in values):
+            for i, v in enumerate(values):
+                out[f"{prefix}[{i}]"] = float(v)
+        else:
+            out[prefix] = repr(values)
+    elif isinstance(value, (bool, int, float, str, np.number)) or value is None:
+        out[prefix] = value
+    else:
+        out[prefix] = str(value)
+
+
+def _row(rec: Mapping[str, Any]) -> Dict[str, Any]:
+    """``run``, the job flattened into ``job.*`` (a scenario given as data is named by the summary), the
+    summary."""
+    row: Dict[str, Any] = {"run": int(rec["run"])}
+    job = dict(rec.get("job") or {})
+    spec = job.pop("scenario", None)
+    if spec is not None and not isinstance(spec, Mapping):
+        row["job.scenario"] = str(spec)
+    for key, value in job.items():
+        _flatten(f"job.{key}", value, row)
+    row.update(rec["summary"])
+    return row
+
+
+def summary_frame(items: Sweep) -> "pandas.DataFrame":
+    """One row per run, in run order: ``run``, ``job.*`` and the summary's columns (see the module)."""
+    pd = _pandas()
+    return pd.DataFrame([_row(rec) for rec in sorted(_records(items), key=lambda r: r["run"])])
+
+
+def _columns(trajectory: Mapping[str, np.ndarray]) -> np.ndarray:
+    parts = []
+    for name, names in _LAYOUT:
+        arr = np.asarray(trajectory[name], dtype=float)
+        parts.append(arr.reshape(len(arr), len(names)))
+    return np.hstack(parts)
+
+
+def _kept(items: Sweep) -> List[Mapping[str, Any]]:
+    records = sorted(_records(items), key=lambda r: r["run"])
+    missing = [r["run"] for r in records if r.get("trajectory") is None]
+    if missing:
+        raise ValueError(
+            f"runs {missing[:5]}{'…' if len(missing) > 5 else ''} kept no trajectory (keep_trajectories=True)"
+        )
+    return records
+
+
+def trajectory_frame(items: Sweep) -> "pandas.DataFrame":
+    """Every kept sample of every run: index ``(run, t)``, columns :data:`VARIABLES`."""
+    pd = _pandas()
+    frames = []
+    for rec in _kept(items):
+        traj = rec["trajectory"]
+        t = np.asarray(traj["t"], dtype=float)
+        index = pd.MultiIndex.from_arrays([np.full(len(t), int(rec["run"])), t], names=["run", "t"])
+        frames.append(pd.DataFrame(_columns(traj), index=index, columns=list(VARIABLES)))
+    if not frames:
+        return pd.DataFrame(columns=list(VARIABLES), index=pd.MultiIndex.from_arrays([[], []], names=["run", "t"]))
+    return pd.concat(frames)
+
+
+def to_xarray(items: Sweep) -> "xarray.Dataset":
+    """The sweep as an ``xarray.Dataset`` (see the module): ``trajectory`` ``(run, time, variable)``, the
+    metrics over ``run``, the names and the job's settings as ``run`` coordinates. Runs recorded at different times share
+    the union of their times (NaN where a run has no sample)."""
+    xr = _xarray()
+    records = _kept(items)
+    times = (
+        np.unique(np.concatenate([np.asarray(r["trajectory"]["t"], dtype=float) for r in records]))
+        if records
+        else np.zeros(0)
+    )
+    data = np.full((len(records), len(times), len(VARIABLES)), math.nan)
+    for i, rec in enumerate(records):
+        t = np.asarray(rec["trajectory"]["t"], dtype=float)
+        data[i, np.searchsorted(times, t)] = _columns(rec["trajectory"])
+    runs = [int(r["run"]) for r in records]
+    coords: Dict[str, Any] = {"run": runs, "time": times, "variable": list(VARIABLES)}
+    data_vars: Dict[str, Any] = {
+        "trajectory": (("run", "time", "variable"), data, {"description": "samples of each run; NaN after it ends"}),
+    }
+    rows = [_row(rec) for rec in records]
+    keys: List[str] = []
+    for row in rows:
+        keys.extend(k for k in row if k != "run" and k not in keys)
+    for key in keys:
+        values = [row.get(key) for row in rows]
+        if key in _NAMES or key.startswith("job.") or any(isinstance(v, str) for v in values):
+            # what was asked for (the job) and the names label the runs; the metrics are the data
+            if any(isinstance(v, str) for v in values):
+                coords[key] = ("run", ["" if v is None else str(v) for v in values])
+            else:
+                coords[key] = ("run", np.array([math.nan if v is None else float(v) for v in values]))
+        else:
+            data_vars[key] = ("run", np.array([math.nan if v is None else float(v) for v in values]))
+    ds = xr.Dataset(data_vars, coords=coords)
+    ds["time"].attrs["units"] = "s"
+    return ds
+
+
+def _frame(obj: Any) -> "pandas.DataFrame":
+    pd = _pandas()
+    if isinstance(obj, pd.DataFrame):
+        return obj
+    if isinstance(obj, SimulationResult):
+        return result_frame(obj)
+    return summary_frame(obj)
+
+
+def write(obj: Any, path: Union[str, "os.PathLike[str]"]) -> Path:
+    """Writes ``obj`` — a DataFrame, a :class:`~nnftsmc.SimulationResult` (its samples) or a sweep (its summary
+    table; :func:`trajectory_frame` for the samples) — to ``path``: ``.csv`` or ``.parquet`` by its suffix
+    (Parquet needs pyarrow). A DataFrame's index is written as columns. Returns the path."""
+    path = Path(path)
+    frame = _frame(obj)
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        frame.to_csv(path, index=not isinstance(frame.index, _pandas().RangeIndex))
+    elif suffix in (".parquet", ".pq"):
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Parquet needs pyarrow: pip install 'nnftsmc[export]'") from e
+        frame.to_parquet(path)
+    else:
+        raise ValueError(f"path: expected a .csv or .parquet file, got {str(path)!r}")
+    return path
+
+
+def write_netcdf(items: Sweep, path: Union[str, "os.PathLike[str]"]) -> Path:
+    """:func:`to_xarray` of a sweep written as netCDF (xarray's default engine: netCDF4 or scipy)."""
+    path = Path(path)
+    to_xarray(items).to_netcdf(path)
+    return path
