@@ -144,7 +144,7 @@ def test_leaving_the_envelope_terminates():
     assert np.all(rewards >= -env.reward_action_weight) and np.all(rewards <= 1.0)
     # the reward is the documented function of the position error and the action
     e = infos[10]["position_error"]
-    assert rewards[10] == pytest.approx(math.exp(-((e / 0.1) ** 2)) - 0.01 * 1.0 / 4.0)
+    assert e > 0.05 and rewards[10] == pytest.approx(math.exp(-e / 0.2) - 0.01 * 1.0 / 4.0)
 
 
 def test_rejects_what_it_cannot_fly():

@@ -36,9 +36,10 @@ Observation — ``Box(low, high, (15,), float32)``, clipped to its bounds
     bounded jerk.
 
 Reward — per environment step, in ``[−w_u, 1]``
-    ``r = exp(−‖e_p‖² / σ²) − w_u ‖a‖² / 4`` at the end of the step, ``σ = reward_position_scale`` (default
-    0.1 m) and ``w_u = reward_action_weight`` (default 0.01): 1 on the reference, 0.37 at ``σ``. Every step alive
-    earns up to 1, so leaving the envelope (termination) costs the rewards of the rest of the episode.
+    ``r = exp(−‖e_p‖ / σ) − w_u ‖a‖² / 4`` at the end of the step, ``σ = reward_position_scale`` (default
+    0.2 m) and ``w_u = reward_action_weight`` (default 0.01): 1 on the reference, 0.95 at 1 cm, 0.61 at 10 cm,
+    0.08 at 50 cm — never flat, so it still points the way from far off. Every step alive earns up to 1, so
+    leaving the envelope (termination) costs the rewards of the rest of the episode.
 
 Termination
     When ``‖e_p‖∞ > max_position_error``, the tilt ``max(|φ|, |θ|) > max_tilt``, an Euler-angle rate exceeds
@@ -122,7 +123,7 @@ class TrackingEnv(gymnasium.Env):
         duration: Optional[float] = None,
         residual_scale: float = 0.1,
         initial_position_noise: float = 0.05,
-        reward_position_scale: float = 0.1,
+        reward_position_scale: float = 0.2,
         reward_action_weight: float = 0.01,
         max_position_error: float = 2.0,
         max_velocity_error: float = 10.0,
@@ -313,7 +314,7 @@ class TrackingEnv(gymnasium.Env):
         error = float(np.linalg.norm(s["position"] - self._ref["position"][min(self._k, self._steps)]))
         if not math.isfinite(error):
             error = math.inf
-        reward = math.exp(-((error / self.reward_position_scale) ** 2)) - self.reward_action_weight * float(a @ a) / 4.0
+        reward = math.exp(-error / self.reward_position_scale) - self.reward_action_weight * float(a @ a) / 4.0
         terminated = reason is not None
         truncated = not terminated and self._k >= self._steps
         info: Dict[str, Any] = {
