@@ -8,6 +8,7 @@ induced inflow, translational lift, parasitic drag), motor lag, wind fields and 
 
 .. code-block:: python
 
+    import numpy as np
     from rotorpy.environments import Environment
     from rotorpy.vehicles.multirotor import Multirotor
     from rotorpy.vehicles.hummingbird_params import quad_params
