@@ -3,10 +3,20 @@
 //!
 //! Each sample `k` holds the state at `t_k = k dt`, the reference, and the command applied over
 //! `[t_k, t_k + dt)`. The loop allocates nothing: samples go to a caller's closure.
+//!
+//! **Measurement.** The controller sees the state through a [`Sensor`] with the configuration's
+//! [`SensorNoise`] (zero by default: the true state, bit for bit). The plant, the envelope and the metrics
+//! use the true state.
+//!
+//! **Divergence.** After every plant step the new true state is checked against the [`Envelope`]; a command
+//! that is not finite is caught before it reaches the plant. Either stops the run with
+//! [`Status::Diverged`] saying what and when; the samples and metrics up to that point are kept, and no
+//! non-finite number ever reaches the caller's closure or the metrics.
 
-use crate::controller::{ControlOutput, Controller};
+use crate::controller::{ControlOutput, Controller, LoopDiagnostics};
 use crate::error::{self, Error, Result};
 use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::noise::{Sensor, SensorNoise};
 use crate::observer::{TanhGains, TrackingDifferentiator};
 use crate::plant::Plant;
 use crate::scenario::Scenario;
@@ -61,11 +71,13 @@ pub struct SimConfig {
     pub setpoint_filter: TanhGains,
     /// Settling band for the settling-time metric [m].
     pub settling_band: Real,
+    /// Measurement noise the controller sees (zero: exact measurements).
+    pub noise: SensorNoise,
 }
 
 impl Default for SimConfig {
     /// 1 kHz, the scenario's duration, default envelope, a gentle set-point smoother (`R = 3`: rise time
-    /// ≈ 1.5 s), 2 cm settling band.
+    /// ≈ 1.5 s), 2 cm settling band, no measurement noise.
     fn default() -> Self {
         Self {
             dt: 1e-3,
@@ -79,6 +91,7 @@ impl Default for SimConfig {
                 b2: 2.0,
             },
             settling_band: 0.02,
+            noise: SensorNoise::none(),
         }
     }
 }
@@ -86,7 +99,8 @@ impl Default for SimConfig {
 /// Why a run stopped early.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Divergence {
-    /// The state (or the command) stopped being finite.
+    /// The state, the reference, the disturbance or the controller's output (command or diagnostics) stopped
+    /// being finite (caught before the plant is stepped with it).
     NonFinite,
     /// Tilt beyond [`Envelope::max_tilt`].
     Tilt,
@@ -99,6 +113,15 @@ pub enum Divergence {
 }
 
 impl Divergence {
+    /// Every reason, in documentation order.
+    pub const ALL: [Divergence; 5] = [
+        Divergence::NonFinite,
+        Divergence::Tilt,
+        Divergence::Speed,
+        Divergence::TrackingError,
+        Divergence::Saturation,
+    ];
+
     /// A short name (`"non-finite"`, `"tilt"`, `"speed"`, `"tracking-error"`, `"saturation"`).
     pub fn name(&self) -> &'static str {
         match self {
@@ -130,8 +153,10 @@ pub enum Status {
 pub struct Sample {
     /// Time [s].
     pub t: Real,
-    /// Measured state at `t`.
+    /// True state at `t`.
     pub state: State,
+    /// What the controller measured at `t` (`state` plus the sensor noise; `state` itself without noise).
+    pub measured: State,
     /// The scenario's reference at `t` (raw set-points for set-point scenarios).
     pub reference: Reference,
     /// What the controller was given (the smoothed set-points, or `reference` itself).
@@ -155,15 +180,46 @@ pub struct Summary {
     pub metrics: Metrics,
 }
 
-/// Number of samples a run of `duration` at `dt` produces.
+/// Most steps one run may take: `2^(M−1)` for a mantissa of `M` bits (4.5e15 in `f64`, 8 388 608 in `f32`, a
+/// little over 2 h 19 min at 1 kHz). Beyond it the step times `t_k = k dt` are no longer strictly increasing
+/// in [`Real`], so the controllers would see zero time steps.
+pub const MAX_STEPS: usize = 1 << (Real::MANTISSA_DIGITS - 1);
+
+/// Number of samples a run of `duration` at `dt` produces (at least 1; saturates at `usize::MAX` for a
+/// ratio that does not fit, which [`steps`] and [`run`] reject).
 pub fn step_count(duration: Real, dt: Real) -> usize {
     // math note: the small slack keeps 80 / 1e-3 at 80 000 despite round-off.
     let n = duration / dt - 1e-6;
     let mut k = n as usize;
     if (k as Real) < n {
-        k += 1;
+        k = k.saturating_add(1);
     }
     k.max(1)
+}
+
+/// The validated number of samples of a run of `duration` at `dt` (see [`step_count`]).
+///
+/// # Errors
+/// [`Error`] naming `dt` or `duration` when either is not positive and finite, `dt` when it exceeds the
+/// duration or when the run would take more than [`MAX_STEPS`] steps.
+pub fn steps(duration: Real, dt: Real) -> Result<usize> {
+    let dt = error::positive("dt", dt)?;
+    let duration = error::positive("duration", duration)?;
+    if dt > duration {
+        return Err(Error::Inconsistent {
+            name: "dt",
+            rule: "dt must not exceed the duration",
+        });
+    }
+    let n = step_count(duration, dt);
+    if n > MAX_STEPS {
+        return Err(Error::OutOfRange {
+            name: "dt",
+            value: dt,
+            rule: "duration / dt must not exceed sim::MAX_STEPS (2^52 steps in f64, 2^23 in f32)",
+        });
+    }
+    Ok(n)
 }
 
 /// Runs `scenario` with `controller` on `plant`, calling `on_sample` once per step.
@@ -172,8 +228,11 @@ pub fn step_count(duration: Real, dt: Real) -> usize {
 /// carry the scenario's true parameters (see [`Scenario::plant_params`]).
 ///
 /// # Errors
-/// [`Error`] for a non-positive or non-finite `dt` or duration, a bad envelope, or an invalid scenario. Once
-/// running, the loop cannot fail: divergence is a [`Status`].
+/// [`Error`] for a non-positive or non-finite `dt` or duration, more than [`MAX_STEPS`] steps (see [`steps`]),
+/// a bad envelope (`max_tilt`, `max_speed`,
+/// `max_tracking_error`, `max_saturation_time`), `settling_band`, a set-point filter gain, a noise standard
+/// deviation (`noise.position`, …), or an invalid scenario. Once running, the loop cannot fail: divergence is
+/// a [`Status`].
 pub fn run<P, C, F>(
     plant: &mut P,
     controller: &mut C,
@@ -187,23 +246,18 @@ where
     F: FnMut(&Sample),
 {
     scenario.validate()?;
-    let dt = error::positive("dt", config.dt)?;
-    let duration = error::positive("duration", config.duration.unwrap_or(scenario.duration))?;
+    let dt = config.dt;
+    let duration = config.duration.unwrap_or(scenario.duration);
+    let n = steps(duration, dt)?;
     config.envelope.validate()?;
     error::positive("settling_band", config.settling_band)?;
     let mut smoother = SetpointSmoother::new(config.setpoint_filter)?;
+    let mut sensor = Sensor::new(config.noise)?;
     // The smoothed reference starts where the vehicle is, so a take-off is a smooth climb, not a step.
     smoother.start(&scenario.initial);
-    if dt > duration {
-        return Err(Error::Inconsistent {
-            name: "dt",
-            rule: "dt must not exceed the duration",
-        });
-    }
 
     plant.reset(&scenario.initial);
     controller.reset();
-    let n = step_count(duration, dt);
     let mut metrics = MetricsAccumulator::new(
         (duration - scenario.steady_state_window).max(0.0),
         config.settling_band,
@@ -212,25 +266,34 @@ where
     let mut saturated_since: Option<Real> = None;
     let mut status = Status::Completed;
     let mut steps = 0;
+    let mut reference = scenario.trajectory.reference(0.0);
 
     for k in 0..n {
         let t = k as Real * dt;
+        let diverged = |reason| Status::Diverged { t, reason };
+        // step 0's reference is checked here; every later one by the envelope check of the step before
+        if k == 0 && !reference_is_finite(&reference) {
+            status = diverged(Divergence::NonFinite);
+            break;
+        }
         let state = plant.state();
-        let reference = scenario.trajectory.reference(t);
         let controller_reference = if scenario.setpoint {
             smoother.step(&reference, dt)
         } else {
             reference
         };
-        let output = controller.update(t, &state, &controller_reference);
-        if !output.command.is_finite() {
-            status = Status::Diverged {
-                t,
-                reason: Divergence::NonFinite,
-            };
+        if !reference_is_finite(&controller_reference) {
+            status = diverged(Divergence::NonFinite);
             break;
         }
+        let measured = sensor.measure(&state);
+        let output = controller.update(t, &measured, &controller_reference);
         let disturbance = scenario.disturbance.at(t);
+        // nothing non-finite ever reaches the plant
+        if !output_is_finite(&output) || !disturbance_is_finite(&disturbance) {
+            status = diverged(Divergence::NonFinite);
+            break;
+        }
         let info = plant.step(&output.command, &disturbance, dt);
         controller.set_saturated(info.saturated);
 
@@ -246,6 +309,7 @@ where
         let sample = Sample {
             t,
             state,
+            measured,
             reference,
             controller_reference,
             output,
@@ -260,12 +324,12 @@ where
         } else {
             None
         };
-        let next = plant.state();
-        let t_next = t + dt;
+        let t_next = (k + 1) as Real * dt;
+        reference = scenario.trajectory.reference(t_next);
         if let Some(reason) = check_envelope(
             &envelope,
-            &next,
-            &scenario.trajectory.reference(t_next),
+            &plant.state(),
+            &reference,
             saturated_since,
             t_next,
         ) {
@@ -314,6 +378,43 @@ impl SetpointSmoother {
     }
 }
 
+fn vectors_finite(vs: &[&Vec3]) -> bool {
+    vs.iter().all(|v| v.iter().all(|x| x.is_finite()))
+}
+
+fn reference_is_finite(r: &Reference) -> bool {
+    vectors_finite(&[&r.position, &r.velocity, &r.acceleration])
+        && r.yaw.is_finite()
+        && r.yaw_rate.is_finite()
+        && r.yaw_acceleration.is_finite()
+}
+
+fn disturbance_is_finite(d: &Disturbance) -> bool {
+    vectors_finite(&[&d.linear, &d.angular])
+}
+
+/// The command and every diagnostic: a controller whose internal terms overflow while its command stays
+/// finite (clamped, say) is caught too.
+fn output_is_finite(o: &ControlOutput) -> bool {
+    let d = &o.diagnostics;
+    let loop_finite = |l: &LoopDiagnostics| {
+        vectors_finite(&[
+            &l.error,
+            &l.s,
+            &l.equivalent,
+            &l.switching,
+            &l.nn_estimate,
+            &l.observer_estimate,
+            &l.eta_hat,
+            &l.output,
+        ])
+    };
+    o.command.is_finite()
+        && loop_finite(&d.position)
+        && loop_finite(&d.attitude)
+        && vectors_finite(&[&d.attitude_command, &d.virtual_control])
+}
+
 fn check_envelope(
     envelope: &Envelope,
     state: &State,
@@ -321,7 +422,7 @@ fn check_envelope(
     saturated_since: Option<Real>,
     t: Real,
 ) -> Option<Divergence> {
-    if !state.is_finite() {
+    if !state.is_finite() || !reference_is_finite(reference) {
         return Some(Divergence::NonFinite);
     }
     let cos_tilt = math::cos(state.attitude.x) * math::cos(state.attitude.y);
@@ -349,5 +450,20 @@ mod tests {
         assert_eq!(step_count(80.0, 1e-3), 80_000);
         assert_eq!(step_count(1.0, 0.3), 4);
         assert_eq!(step_count(0.9, 0.3), 3);
+    }
+
+    #[test]
+    fn absurd_step_counts_saturate_and_are_rejected() {
+        assert_eq!(step_count(1.0, Real::MIN_POSITIVE), usize::MAX);
+        assert_eq!(
+            steps(1.0, Real::MIN_POSITIVE).unwrap_err().parameter(),
+            "dt"
+        );
+        // the last run length that keeps t_k strictly increasing is allowed, one step more is not
+        let dt = 1.0 / MAX_STEPS as Real;
+        assert_eq!(steps(1.0, dt).unwrap(), MAX_STEPS);
+        assert!(steps(1.0 + 4.0 * dt, dt).is_err());
+        assert_eq!(steps(0.0, 1e-3).unwrap_err().parameter(), "duration");
+        assert_eq!(steps(1.0, -1e-3).unwrap_err().parameter(), "dt");
     }
 }

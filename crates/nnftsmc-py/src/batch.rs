@@ -6,7 +6,7 @@ use crate::errors::{invalid, value_error};
 use crate::params::PyQuadrotorParams;
 use crate::plant::model;
 use crate::scenario;
-use crate::simulate::{config, sample_every_option};
+use crate::simulate::{config, positive_count};
 use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, COLUMNS, WIDTH};
 use nnftsmc_core::params::QuadrotorParams;
 use nnftsmc_core::plant::PlantModel;
@@ -94,11 +94,11 @@ pub(crate) fn simulate_batch<'py>(
     settling_band: Option<Real>,
     setpoint_filter: Option<&Bound<'py, PyAny>>,
     keep_trajectories: bool,
-    sample_every: i64,
+    #[pyo3(from_py_with = positive_count)] sample_every: usize,
     threads: i64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let config = config(dt, duration, envelope, settling_band, setpoint_filter)?;
-    let every = sample_every_option(sample_every)?;
+    let every = sample_every;
     let threads = usize::try_from(threads).map_err(|_| {
         invalid(
             "threads",

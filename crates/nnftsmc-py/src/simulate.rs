@@ -123,15 +123,8 @@ pub(crate) fn config(
         envelope: self::envelope(envelope)?,
         setpoint_filter: tanh_gains(setpoint_filter, defaults.setpoint_filter)?,
         settling_band: settling_band.unwrap_or(defaults.settling_band),
+        noise: defaults.noise,
     })
-}
-
-/// `sample_every` as a positive count.
-pub(crate) fn sample_every_option(sample_every: i64) -> PyResult<usize> {
-    usize::try_from(sample_every)
-        .ok()
-        .filter(|&e| e >= 1)
-        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))
 }
 
 fn envelope(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Envelope> {
@@ -223,6 +216,16 @@ fn status_dict<'py>(py: Python<'py>, s: &Status, steps: usize) -> PyResult<Bound
     Ok(d)
 }
 
+/// `sample_every` from any object: a huge int, a float or a non-positive value is a named `ValueError`, never
+/// an `OverflowError`.
+pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    obj.extract::<i64>()
+        .ok()
+        .and_then(|e| usize::try_from(e).ok())
+        .filter(|&e| e >= 1)
+        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))
+}
+
 /// Runs `scenario` (the dict layout of `check_scenario`) with the named controller and plant at period `dt`
 /// [s]. `params` are the nominal parameters (Set A when `None`): the controller knows them, the plant flies
 /// them with the scenario's mass and inertia errors. `gains` (`{key: number | [3 numbers]}`) change the
@@ -252,20 +255,21 @@ pub(crate) fn simulate<'py>(
     envelope: Option<&Bound<'py, PyAny>>,
     settling_band: Option<Real>,
     setpoint_filter: Option<&Bound<'py, PyAny>>,
-    sample_every: i64,
+    #[pyo3(from_py_with = positive_count)] sample_every: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let scenario = scenario::from_py(scenario)?;
     let kind = controller::kind(controller)?;
     let model = model(plant)?;
     let config = self::config(dt, duration, envelope, settling_band, setpoint_filter)?;
-    let every = sample_every_option(sample_every)?;
+    let every = sample_every;
     let (dt, duration) = (config.dt, config.duration);
     let nominal = nominal(params);
     let gains = controller::gains(kind, gains)?;
     let mut controller = AnyController::new(&nominal, &gains).py()?;
     let mut plant = AnyPlant::new(model, scenario.plant_params(&nominal).py()?).py()?;
-    let steps = sim::step_count(duration.unwrap_or(scenario.duration), dt);
-    let mut recorder = Recorder::new(every, steps.div_ceil(every));
+    let steps = sim::steps(duration.unwrap_or(scenario.duration), dt).py()?;
+    // Reserve at most a million samples up front: an absurd but valid run must not abort on allocation.
+    let mut recorder = Recorder::new(every, steps.div_ceil(every).min(1 << 20));
 
     let summary = py
         .detach(|| {
