@@ -85,7 +85,7 @@ impl Segment {
         if self.sin_amplitude != 0.0 {
             let w = self.sin_frequency;
             let arg = w * t + self.sin_phase;
-            let (s, c) = (math::sin(arg), math::cos(arg));
+            let (s, c) = math::sin_cos(arg);
             f += self.sin_amplitude * s;
             df += self.sin_amplitude * w * c;
             ddf -= self.sin_amplitude * w * w * s;
