@@ -103,6 +103,30 @@ impl Recorder {
     }
 }
 
+/// The `SimConfig` of `simulate`'s (and `simulate_batch`'s) keyword options.
+pub(crate) fn config(
+    dt: Real,
+    duration: Option<Real>,
+    envelope: Option<&Bound<'_, PyAny>>,
+    settling_band: Option<Real>,
+    setpoint_filter: Option<&Bound<'_, PyAny>>,
+) -> PyResult<SimConfig> {
+    let dt = error::positive("dt", dt).py()?;
+    let duration = duration
+        .map(|d| error::positive("duration", d))
+        .transpose()
+        .py()?;
+    let defaults = SimConfig::default();
+    Ok(SimConfig {
+        dt,
+        duration,
+        envelope: self::envelope(envelope)?,
+        setpoint_filter: tanh_gains(setpoint_filter, defaults.setpoint_filter)?,
+        settling_band: settling_band.unwrap_or(defaults.settling_band),
+        noise: defaults.noise,
+    })
+}
+
 fn envelope(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Envelope> {
     let mut e = Envelope::default();
     if let Some(obj) = obj {
@@ -192,6 +216,16 @@ fn status_dict<'py>(py: Python<'py>, s: &Status, steps: usize) -> PyResult<Bound
     Ok(d)
 }
 
+/// `sample_every` from any object: a huge int, a float or a non-positive value is a named `ValueError`, never
+/// an `OverflowError`.
+pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    obj.extract::<i64>()
+        .ok()
+        .and_then(|e| usize::try_from(e).ok())
+        .filter(|&e| e >= 1)
+        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))
+}
+
 /// Runs `scenario` (the dict layout of `check_scenario`) with the named controller and plant at period `dt`
 /// [s]. `params` are the nominal parameters (Set A when `None`): the controller knows them, the plant flies
 /// them with the scenario's mass and inertia errors. `gains` (`{key: number | [3 numbers]}`) change the
@@ -204,16 +238,6 @@ fn status_dict<'py>(py: Python<'py>, s: &Status, steps: usize) -> PyResult<Bound
 /// `velocity`, `attitude`, `attitude_rate`, `position_ref`, `attitude_ref`, `controller_position_ref`,
 /// `torque`, `virtual_control`, `disturbance_linear`, `disturbance_angular`, `position.s`, …,
 /// `attitude.eta_hat`; `status` (`status`, `t`, `reason`, `steps`) and `metrics`.
-/// `sample_every` from any object: a huge int, a float or a non-positive value is a named `ValueError`, never
-/// an `OverflowError`.
-fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
-    obj.extract::<i64>()
-        .ok()
-        .and_then(|e| usize::try_from(e).ok())
-        .filter(|&e| e >= 1)
-        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))
-}
-
 #[pyfunction]
 #[pyo3(signature = (scenario, controller = "nn-nftsmc", plant = "paper", dt = 1e-3, *, params = None,
     gains = None, duration = None, envelope = None, settling_band = None, setpoint_filter = None,
@@ -236,21 +260,9 @@ pub(crate) fn simulate<'py>(
     let scenario = scenario::from_py(scenario)?;
     let kind = controller::kind(controller)?;
     let model = model(plant)?;
-    let dt = error::positive("dt", dt).py()?;
-    let duration = duration
-        .map(|d| error::positive("duration", d))
-        .transpose()
-        .py()?;
+    let config = self::config(dt, duration, envelope, settling_band, setpoint_filter)?;
     let every = sample_every;
-    let defaults = SimConfig::default();
-    let config = SimConfig {
-        dt,
-        duration,
-        envelope: self::envelope(envelope)?,
-        setpoint_filter: tanh_gains(setpoint_filter, defaults.setpoint_filter)?,
-        settling_band: settling_band.unwrap_or(defaults.settling_band),
-        noise: defaults.noise,
-    };
+    let (dt, duration) = (config.dt, config.duration);
     let nominal = nominal(params);
     let gains = controller::gains(kind, gains)?;
     let mut controller = AnyController::new(&nominal, &gains).py()?;
