@@ -197,9 +197,26 @@ def plot_path(results: Results) -> Figure:
 
 
 def plot_steady_errors(results: Results) -> Figure:
-    """:func:`plot_errors` over the scenario's steady-state window (the metrics' final window)."""
+    """``|e_x|, |e_y|, |e_z|`` on a log scale over the scenario's steady-state window (the metrics' final
+    window): the controllers' steady errors differ by orders of magnitude, and on a linear scale the smallest
+    would be a flat line at zero."""
     rs = _as_list(results)
-    return plot_errors(rs, start=float(rs[0].metrics["steady_state_start"]))
+    start = float(rs[0].metrics["steady_state_start"])
+    fig, axes = _figure(3, _title(rs, f"|position tracking error| from t = {start:g} s (log scale)"))
+    colors = _colors(rs)
+    for i, (ax, name) in enumerate(zip(axes, ("x", "y", "z"))):
+        for r in rs:
+            keep = r.t >= start
+            if not np.any(keep):
+                continue
+            e = np.abs(r.position_error[keep, i])
+            label = f"{_label(r)}, steady RMS ‖e‖ = {r.metrics['steady_state_rms_norm']:.3g} m"
+            ax.semilogy(r.t[keep], np.maximum(e, 1e-12), color=colors[r.controller], linewidth=0.8, label=label)
+        ax.set_ylabel(f"|e_{name}| [m]")
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(max(lo, 1e-9), hi)
+    _finish(fig, axes)
+    return fig
 
 
 #: Figure kinds :func:`save_figures` writes, by file suffix.
