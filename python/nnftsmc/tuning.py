@@ -1,0 +1,327 @@
+"""Gain tuning by a fixed objective and a deterministic search: how the NN-NFTSMC defaults are checked.
+
+The seed's Table 1 (its gains) is lost, so the gains are ours. This module makes "ours" a procedure, not a
+taste: one objective over the paper's three simulations, one search, no randomness. ``nnftsmc tune`` runs it.
+
+Objective
+---------
+For a gain set ``g`` flown on sims 1–3 (:func:`evaluate`), with per simulation ``n`` its steady-state RMS
+``SS_n`` of ``‖e‖`` over the scenario's final window [m], its ``RMSE_n`` of ``‖e‖`` over the whole run [m], and
+its chattering, the total variation per second of the thrust ``TV_U,n`` [N/s] and of the three torques summed
+``TV_τ,n`` [N m/s]:
+
+.. code-block:: text
+
+    J(g) = Σ_n [ w_ss log10 max(SS_n, SS_floor) + w_rmse log10 RMSE_n + w_chat ½ (log10 TV_U,n + log10 TV_τ,n) ]
+
+with ``w_ss = w_rmse = w_chat = 1`` and ``SS_floor = 1e-5 m`` (:data:`WEIGHTS`, :data:`STEADY_FLOOR`). Logs
+make the terms scale-free: a factor 10 in any of them weighs the same, so no unit choice hides in the
+weights. The floor says that steady-state errors below 10 µm (50× below the project's target of 5e-4 m, and
+below what any position sensor resolves) buy nothing, so the search does not trade chattering for them. A run
+that does not complete (diverged: tilt, speed, tracking error, saturation, non-finite) costs ``+∞``, as does
+a gain set the controller rejects.
+
+Search
+------
+Coordinate search on a multiplicative (log) grid over the gains of :data:`SEARCH_SPACE` (each one number for
+the three channels of its loop), in that fixed order: for each gain, try ``value × f`` and ``value / f``
+(clipped to the gain's bounds) and keep the best if it lowers ``J``; repeat sweeps over all gains until one
+sweep improves nothing (at most :data:`MAX_SWEEPS` sweeps), then refine ``f`` through :data:`FACTORS`
+(2, √2, 2^¼). Ties keep the current value, so the result is a deterministic function of the start point. The
+surface exponents ``γ1 = 2``, ``γ2 = 5/3`` (SPEC §2.1), the observer's shape ``a1 = a2 = 1``, ``b1 = b2 = 2``,
+the network's size, widths and spans and the cascade's limits are not searched.
+
+Two starts are used (:data:`STARTS`): the current defaults (does the search move them, i.e. are they a local
+optimum of ``J`` on this grid?) and a neutral point with every gain at a round, untuned value (does the search
+find the defaults again from elsewhere?).
+
+The rigid-body plant
+--------------------
+The same objective and search find a gain set for the rigid-body plant (:data:`RIGID_BODY`), with two
+differences, both forced: the objective runs over sims 2 and 3 only (sim 1's 0.1 N m yaw disturbance exceeds
+the rotors' yaw authority, so no gain set can fly it), and the switching term uses the boundary layer
+``tanh(s/ε)`` with ``ε = 0.01`` (m, rad) in both loops (SPEC §2.3's option for real flight, not searched): with
+``sign(s)`` no point of the neutral start's neighbourhood completes both scenarios, and the search needs a
+finite start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
+
+from . import _nnftsmc
+from ._nnftsmc import QuadrotorParams
+from .simulation import simulate
+
+__all__ = [
+    "Gain",
+    "SEARCH_SPACE",
+    "WEIGHTS",
+    "STEADY_FLOOR",
+    "FACTORS",
+    "MAX_SWEEPS",
+    "STARTS",
+    "RIGID_BODY",
+    "Evaluation",
+    "TuningResult",
+    "evaluate",
+    "cost",
+    "start_point",
+    "coordinate_search",
+    "gains_toml",
+    "full_gains",
+    "budget",
+]
+
+#: Weights of the objective's terms (see the module docs).
+WEIGHTS = {"steady": 1.0, "rmse": 1.0, "chattering": 1.0}
+
+#: Steady-state errors below this [m] count as this.
+STEADY_FLOOR = 1e-5
+
+#: Multiplicative steps of the search, coarse to fine.
+FACTORS = (2.0, 2.0**0.5, 2.0**0.25)
+
+#: Largest number of sweeps over all gains at one step size.
+MAX_SWEEPS = 12
+
+
+@dataclass(frozen=True)
+class Gain:
+    """One searched gain: its key (as :func:`nnftsmc.default_gains` names it), bounds and neutral start."""
+
+    key: str
+    low: float
+    high: float
+    neutral: float
+    unit: str = ""
+
+
+#: The searched gains, in search order (position loop, attitude loop, network).
+SEARCH_SPACE: Tuple[Gain, ...] = (
+    Gain("position.alpha", 0.05, 20.0, 1.0, "1/m"),
+    Gain("position.beta", 0.05, 20.0, 1.0, "s^γ2 / m^(γ2−1)"),
+    Gain("position.k1", 0.1, 200.0, 1.0, "1/s²"),
+    Gain("position.eta.rate", 1e-4, 10.0, 0.1, "λ"),
+    Gain("position.eta.initial", 1e-4, 5.0, 0.1, "m/s²"),
+    Gain("position.observer.r", 2.0, 400.0, 20.0, "rad/s"),
+    Gain("attitude.alpha", 0.05, 20.0, 1.0, "1/rad"),
+    Gain("attitude.beta", 0.01, 20.0, 1.0, "s^γ2 / rad^(γ2−1)"),
+    Gain("attitude.k1", 1.0, 2000.0, 10.0, "1/s²"),
+    Gain("attitude.eta.rate", 1e-3, 100.0, 0.1, "λ"),
+    Gain("attitude.eta.initial", 1e-3, 50.0, 0.1, "rad/s²"),
+    Gain("attitude.observer.r", 2.0, 400.0, 20.0, "rad/s"),
+    Gain("rbf.learning_rate", 1e-3, 100.0, 1.0, "Γ (both loops)"),
+)
+
+#: The two start points of :func:`coordinate_search` used by the report.
+STARTS = ("defaults", "neutral")
+
+#: How the rigid-body gain set is searched (see the module docs): scenarios, gains held fixed, start point.
+RIGID_BODY: Dict[str, Any] = {
+    "plant": "rigid-body",
+    "sims": (2, 3),
+    "fixed": {"position.boundary_layer": 0.01, "attitude.boundary_layer": 0.01},
+    "start": "neutral",
+}
+
+
+def _expand(gains: Mapping[str, float]) -> Dict[str, float]:
+    """Search keys to controller keys: ``rbf.learning_rate`` sets both loops' learning rate."""
+    out: Dict[str, float] = {}
+    for key, value in gains.items():
+        if key.startswith("rbf."):
+            out[f"position.{key}"] = value
+            out[f"attitude.{key}"] = value
+        else:
+            out[key] = value
+    return out
+
+
+def start_point(which: str, controller: str = "nn-nftsmc", space: Sequence[Gain] = SEARCH_SPACE) -> Dict[str, float]:
+    """``"defaults"``: the controller's current default of each searched gain (the first channel's);
+    ``"neutral"``: each gain's :attr:`Gain.neutral`."""
+    if which == "neutral":
+        return {g.key: g.neutral for g in space}
+    if which != "defaults":
+        raise ValueError(f"start: expected one of {', '.join(STARTS)}, got {which!r}")
+    defaults = _nnftsmc.default_gains(controller)
+    out = {}
+    for g in space:
+        key = f"position.{g.key}" if g.key.startswith("rbf.") else g.key
+        value = defaults[key]
+        out[g.key] = float(value[0] if isinstance(value, list) else value)
+    return out
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """A gain set flown on the tuning scenarios: ``cost`` (``J``, ``inf`` if any run failed) and, per
+    scenario, ``status`` and the metrics the objective uses (``steady``, ``rmse``, ``tv_u``, ``tv_tau``)."""
+
+    gains: Dict[str, float]
+    cost: float
+    runs: Dict[int, Dict[str, object]]
+
+    @property
+    def completed(self) -> bool:
+        return all(r["status"] == "completed" for r in self.runs.values())
+
+
+def cost(runs: Mapping[int, Mapping[str, object]]) -> float:
+    """``J`` of the module docs from the per-scenario metrics of :func:`evaluate`."""
+    total = 0.0
+    for r in runs.values():
+        if r["status"] != "completed":
+            return math.inf
+        steady, rmse, tv_u, tv_tau = (float(r[k]) for k in ("steady", "rmse", "tv_u", "tv_tau"))  # type: ignore[arg-type]
+        if not all(math.isfinite(v) and v > 0 for v in (rmse, tv_u, tv_tau)) or not math.isfinite(steady):
+            return math.inf
+        total += WEIGHTS["steady"] * math.log10(max(steady, STEADY_FLOOR))
+        total += WEIGHTS["rmse"] * math.log10(rmse)
+        total += WEIGHTS["chattering"] * 0.5 * (math.log10(tv_u) + math.log10(tv_tau))
+    return total
+
+
+def evaluate(
+    gains: Mapping[str, float],
+    controller: str = "nn-nftsmc",
+    plant: str = "paper",
+    sims: Sequence[int] = (1, 2, 3),
+    dt: float = 1e-3,
+    params: Optional[QuadrotorParams] = None,
+    fixed: Optional[Mapping[str, float]] = None,
+) -> Evaluation:
+    """Flies ``gains`` (search keys) and ``fixed`` (controller keys, not searched), over the controller's
+    defaults, on the paper's simulations ``sims``."""
+    expanded = {**dict(fixed or {}), **_expand(gains)}
+    runs: Dict[int, Dict[str, object]] = {}
+    for n in sims:
+        try:
+            # metrics use every step whatever is recorded: record almost nothing
+            r = simulate(n, controller, plant, dt, params=params, gains=expanded, sample_every=1_000_000)
+        except ValueError as e:  # a gain outside the controller's rules
+            runs[n] = {"status": f"rejected: {e}"}
+            return Evaluation(dict(gains), math.inf, runs)
+        m = r.metrics
+        runs[n] = {
+            "status": r.status,
+            "diverged_at": r.diverged_at,
+            "divergence": r.divergence,
+            "steady": float(m["steady_state_rms_norm"]),
+            "rmse": float(m["rmse_norm"]),
+            "tv_u": float(m["chattering"][0]),
+            "tv_tau": float(sum(m["chattering"][1:])),
+        }
+        if not r.completed:
+            break
+    return Evaluation(dict(gains), cost(runs), runs)
+
+
+@dataclass
+class TuningResult:
+    """What :func:`coordinate_search` found: the ``best`` evaluation, the ``start`` one, every step that
+    improved ``J`` (``history``: ``(factor, key, old, new, J)``), per step size the sweeps made and whether
+    the last one improved nothing (``levels``: ``(factor, sweeps, converged)``), and the number of
+    evaluations."""
+
+    start: Evaluation
+    best: Evaluation
+    history: List[Tuple[float, str, float, float, float]] = field(default_factory=list)
+    levels: List[Tuple[float, int, bool]] = field(default_factory=list)
+    evaluations: int = 0
+
+    def changed(self, rel: float = 1e-9) -> Dict[str, Tuple[float, float]]:
+        """The gains the search moved: ``{key: (start, best)}``."""
+        return {
+            k: (v, self.best.gains[k])
+            for k, v in self.start.gains.items()
+            if abs(self.best.gains[k] - v) > rel * abs(v)
+        }
+
+
+def budget(space: Sequence[Gain] = SEARCH_SPACE) -> int:
+    """The largest number of evaluations :func:`coordinate_search` can make (for a progress bar)."""
+    return 1 + len(FACTORS) * MAX_SWEEPS * len(space) * 2
+
+
+def coordinate_search(
+    start: Mapping[str, float],
+    controller: str = "nn-nftsmc",
+    plant: str = "paper",
+    sims: Sequence[int] = (1, 2, 3),
+    space: Sequence[Gain] = SEARCH_SPACE,
+    dt: float = 1e-3,
+    params: Optional[QuadrotorParams] = None,
+    on_evaluation: Optional[Callable[[Evaluation, int], None]] = None,
+    fixed: Optional[Mapping[str, float]] = None,
+) -> TuningResult:
+    """The search of the module docs from ``start`` (values for every gain of ``space``); ``fixed`` gains
+    (controller keys) are set in every evaluation and not searched.
+
+    ``on_evaluation(evaluation, count)`` is called after each evaluation (a progress bar). Raises
+    ``ValueError`` if the start point itself does not complete every scenario (the search needs a finite
+    ``J`` to improve on)."""
+    keys = [g.key for g in space]
+    missing = [k for k in keys if k not in start]
+    if missing:
+        raise ValueError(f"start: no value for {missing}")
+    bounds = {g.key: (g.low, g.high) for g in space}
+    count = 0
+
+    def run(gains: Mapping[str, float]) -> Evaluation:
+        nonlocal count
+        ev = evaluate(gains, controller, plant, sims, dt, params, fixed)
+        count += 1
+        if on_evaluation is not None:
+            on_evaluation(ev, count)
+        return ev
+
+    current = run({k: float(start[k]) for k in keys})
+    if not math.isfinite(current.cost):
+        failed = {n: r["status"] for n, r in current.runs.items() if r["status"] != "completed"}
+        raise ValueError(f"start: the start point does not complete every scenario: {failed}")
+    result = TuningResult(start=current, best=current)
+    for f in FACTORS:
+        sweeps, converged = 0, False
+        for _ in range(MAX_SWEEPS):
+            sweeps += 1
+            improved = False
+            for key in keys:
+                lo, hi = bounds[key]
+                value = current.gains[key]
+                best = current
+                for candidate in (value * f, value / f):
+                    candidate = min(max(candidate, lo), hi)
+                    if abs(candidate - value) <= 1e-12 * abs(value):
+                        continue
+                    ev = run({**current.gains, key: candidate})
+                    if ev.cost < best.cost:
+                        best = ev
+                if best is not current:
+                    result.history.append((f, key, value, best.gains[key], best.cost))
+                    current = best
+                    improved = True
+            if not improved:
+                converged = True
+                break
+        result.levels.append((f, sweeps, converged))
+    result.best = current
+    result.evaluations = count
+    return result
+
+
+def full_gains(gains: Mapping[str, float], fixed: Optional[Mapping[str, float]] = None) -> Dict[str, float]:
+    """Controller keys for ``simulate(gains=...)`` from search keys and fixed gains."""
+    return {**dict(fixed or {}), **_expand(gains)}
+
+
+def gains_toml(gains: Mapping[str, float], controller: str = "nn-nftsmc", fixed: Optional[Mapping[str, float]] = None) -> str:
+    """A gains file for ``nnftsmc reproduce --gains`` / ``simulate --gains``: the searched (and fixed) gains of
+    one controller."""
+    lines = [f'["{controller}"]']
+    for key, value in full_gains(gains, fixed).items():
+        lines.append(f'"{key}" = {value!r}')
+    return "\n".join(lines) + "\n"
