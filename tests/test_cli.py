@@ -40,14 +40,16 @@ def test_reproduce_writes_figures_and_tables(tmp_path: Path) -> None:
     assert [(r["scenario"], r["controller"]) for r in rows] == [(f"paper{n}", c) for n in (1, 2, 3) for c in names]
     assert all(float(r["duration"]) == pytest.approx(0.5) for r in rows)
     assert {"rmse_x", "rmse_norm", "effort_U", "chattering_tau_psi", "status"} <= set(rows[0])
-    page = (tmp_path / "report.md").read_text(encoding="utf-8")
+    page = (tmp_path / "REPRODUCTION.md").read_text(encoding="utf-8")
     assert all(f"](sim{n}_{kind}.png)" in page for n in (1, 2, 3) for kind in plotting.FIGURES)
     md = (tmp_path / "metrics.md").read_text(encoding="utf-8")
     assert md.count("| paper") == 3 * len(names) and "RMSE ‖e‖" in md
     assert "metrics.md" in out.getvalue()
-    # the progress bar went to stderr: one line per run when stderr is not a terminal
+    # the progress bar went to stderr: one line per run when stderr is not a terminal (each simulation ×
+    # controller on both plants, the NN ablation per simulation, the Lyapunov run)
     progress = err.getvalue().splitlines()
-    assert len(progress) == 3 * len(names) and progress[-1].startswith("[" + "#" * 28 + "]")
+    runs = 2 * 3 * len(names) + 3 + 1
+    assert len(progress) == runs and progress[-1].startswith("[" + "#" * 28 + f"] {runs}/{runs}")
 
 
 def test_reproduce_options(tmp_path: Path) -> None:
@@ -100,7 +102,8 @@ def test_the_installed_command_runs(tmp_path: Path) -> None:
                           capture_output=True, text=True, check=True)
     assert (tmp_path / "metrics.md").exists() and (tmp_path / "sim3_errors.png").exists()
     n = len(nnftsmc.controllers())
-    assert f"] {n}/{n} " in done.stderr  # the progress bar, on stderr
+    runs = 2 * n + 1 + 1  # both plants, the NN ablation, the Lyapunov run
+    assert f"] {runs}/{runs} " in done.stderr  # the progress bar, on stderr
 
 
 def test_plotting_on_its_own(tmp_path: Path) -> None:

@@ -1,8 +1,12 @@
 """The ``nnftsmc`` command.
 
-- ``nnftsmc reproduce [--out DIR]``: the paper's simulations 1–3 with every controller; figures (PNG) per
-  simulation, ``metrics.md``, ``metrics.csv`` and ``report.md`` (figures and tables per simulation).
-- ``nnftsmc simulate FILE.toml``: the same for a scenario file of yours.
+- ``nnftsmc reproduce [--out DIR] [--report PATH]``: the full reproduction of the paper (sims 1–3 with every
+  controller on the paper plant, the same on the rigid-body plant, the Lyapunov evidence, the NN ablation, the
+  tuning searches): figures (PNG), ``metrics.csv``, ``metrics_rigid_body.csv``, ``metrics.md`` into ``DIR``
+  and the report ``REPRODUCTION.md`` (in ``DIR``, or at ``PATH``; figure links relative to it);
+  ``--write-golden PATH`` also writes the golden-test record. See :mod:`nnftsmc.report`.
+- ``nnftsmc tune``: the NN-NFTSMC gain search of :mod:`nnftsmc.tuning`; prints the best gains and their table.
+- ``nnftsmc simulate FILE.toml``: a scenario file of yours with every controller: figures and tables.
 - ``nnftsmc controllers``: the controller and plant names.
 """
 
@@ -15,7 +19,7 @@ from pathlib import Path
 from typing import IO, Any, Dict, List, Optional, Sequence
 
 from . import _nnftsmc
-from . import plotting, report
+from . import plotting, report, tuning
 from . import scenarios as _scenarios
 from ._nnftsmc import QuadrotorParams
 from .scenarios import tomllib
@@ -28,19 +32,25 @@ class Progress:
     """A progress bar on a stream (stderr by default): redrawn in place on a terminal, one line per step
     otherwise (logs stay readable)."""
 
-    def __init__(self, total: int, stream: Optional[IO[str]] = None, width: int = 28, enabled: bool = True) -> None:
+    def __init__(
+        self, total: int, stream: Optional[IO[str]] = None, width: int = 28, enabled: bool = True, every: int = 1
+    ) -> None:
         self.total = max(total, 1)
         self.done = 0
         self.stream = stream if stream is not None else sys.stderr
         self.width = width
         self.enabled = enabled
+        self.every = max(every, 1)
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.start = time.perf_counter()
 
     def update(self, label: str) -> None:
-        """Counts one step done, labelled ``label``."""
+        """Counts one step done, labelled ``label``. Off a terminal only every ``every``-th step (and the
+        last) prints a line."""
         self.done += 1
         if not self.enabled:
+            return
+        if not self.tty and self.done % self.every and self.done != self.total:
             return
         filled = round(self.width * self.done / self.total)
         bar = "#" * filled + "." * (self.width - filled)
@@ -53,6 +63,12 @@ class Progress:
         else:
             self.stream.write(line + "\n")
         self.stream.flush()
+
+    def finish(self, label: str) -> None:
+        """Ends the bar early (a search that converged before its budget): the last step, labelled ``label``."""
+        self.total = max(self.done, 1)
+        self.done -= 1
+        self.update(label)
 
 
 def _positive_float(text: str) -> float:
@@ -100,13 +116,48 @@ def _parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser(
         "reproduce",
-        help="the paper's simulations 1-3 with every controller: figures and metrics tables",
-        description="Runs the paper's simulations with every controller and writes, into --out, the figures "
-        "sim<N>_{position,attitude,errors,inputs,path}.png and the tables metrics.md and metrics.csv.",
+        help="the paper's reproduction: every simulation and controller, figures, tables and REPRODUCTION.md",
+        description="The full reproduction of the paper (defaults): sims 1-3 with every controller on the paper "
+        "plant (figures sim<N>_{position,attitude,errors,errors_steady,inputs,path}.png), the same on the "
+        "rigid-body plant, the Lyapunov evidence (lyapunov.png), the NN ablation and the NN-NFTSMC tuning searches "
+        "(a few minutes); writes metrics.csv, metrics_rigid_body.csv and metrics.md into --out and the report "
+        "REPRODUCTION.md (into --out, or at --report). The README's ./scripts/reproduce runs it into docs/.",
     )
-    rep.add_argument("--out", type=Path, default=Path("reproduce-out"), help="output directory (default: reproduce-out)")
+    rep.add_argument("--out", type=Path, default=Path("reproduce-out"), help="directory of figures and tables (default: reproduce-out)")
+    rep.add_argument("--report", type=Path, metavar="PATH", help="the Markdown report (default: OUT/REPRODUCTION.md)")
+    rep.add_argument(
+        "--write-golden",
+        type=Path,
+        metavar="PATH",
+        help="also write the golden-test record of the paper-plant runs (tests/golden/paper.json)",
+    )
     rep.add_argument("--sims", nargs="+", type=int, choices=_scenarios.PAPER, default=list(_scenarios.PAPER), help="which simulations (default: 1 2 3)")
     _add_run_options(rep)
+    rep.add_argument("--no-rigid-body", action="store_true", help="skip the rigid-body table")
+    rep.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov evidence")
+    rep.add_argument("--no-ablation", action="store_true", help="skip the NN ablation (learning rate 0)")
+    rep.add_argument("--no-tune", action="store_true", help="skip the tuning searches (the defaults' objective is still shown)")
+
+    tun = sub.add_parser(
+        "tune",
+        help="the NN-NFTSMC gain search (fixed objective over sims 1-3): prints the best gains and their table",
+        description="Coordinate search of nnftsmc.tuning over the main NN-NFTSMC gains with the fixed objective J "
+        "over the paper's sims 1-3 (see python -c 'import nnftsmc.tuning as t; help(t)'). Deterministic.",
+    )
+    tun.add_argument("--start", choices=tuning.STARTS, default="neutral", help="start point (default: neutral)")
+    tun.add_argument("--plant", default="paper", choices=_nnftsmc.plants(), help="plant model (default: paper)")
+    tun.add_argument(
+        "--sims",
+        nargs="+",
+        type=int,
+        choices=_scenarios.PAPER,
+        help="scenarios of the objective (default: 1 2 3; on the rigid-body plant 2 3, with the boundary layer of "
+        "nnftsmc.tuning.RIGID_BODY)",
+    )
+    tun.add_argument("--dt", type=_positive_float, default=1e-3, help="control and integration period [s] (default: 1e-3)")
+    tun.add_argument("--preset", default="A", choices=["A", "B", "C"], help="nominal parameter set (default: A)")
+    tun.add_argument("--write", type=Path, metavar="FILE.toml", help="write the best gains as a gains file (for --gains)")
+    tun.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sim = sub.add_parser(
         "simulate",
@@ -191,6 +242,92 @@ def _run(
     return 0
 
 
+def _reproduce(args: argparse.Namespace, out: IO[str]) -> int:
+    options = report.Options(
+        sims=sorted(set(args.sims)),
+        controllers=args.controllers,
+        plant=args.plant,
+        dt=args.dt,
+        duration=args.duration,
+        duration_scale=args.duration_scale,
+        preset=args.preset,
+        gains=load_gains(args.gains) if args.gains is not None else {},
+        figures=not args.no_figures,
+        rigid_body=not args.no_rigid_body,
+        lyapunov=not args.no_lyapunov,
+        ablation=not args.no_ablation,
+        tune=not args.no_tune,
+    )
+    controllers = options.controllers or _nnftsmc.controllers()
+    runs = len(options.sims) * len(controllers) * (2 if options.rigid_body and options.plant == "paper" else 1)
+    if report.PROPOSED in controllers:
+        runs += len(options.sims) * options.ablation + options.lyapunov
+    will_tune = (
+        options.tune
+        and options.plant == "paper"
+        and options.full_length
+        and report.PROPOSED in controllers
+        and set(options.sims) == set(_scenarios.PAPER)
+    )
+    runs += len(tuning.STARTS) if will_tune else 0
+    if options.tune and options.full_length and options.rigid_body and options.plant == "paper" and report.PROPOSED in controllers \
+            and set(tuning.RIGID_BODY["sims"]) <= set(options.sims):
+        runs += 1 + len(options.sims)  # the rigid-body search and the runs of its gain set
+    progress = Progress(runs, enabled=not args.quiet)
+    searches: Dict[str, Progress] = {}
+
+    def on_tuning(count: int, budget: int, cost: float) -> None:
+        bar = searches.get("current")
+        if bar is None or count == 1:
+            bar = searches["current"] = Progress(budget, enabled=not args.quiet, every=25)
+        bar.update(f"tuning evaluation {count}: J = {cost:.3f}")
+
+    def on_run(label: str) -> None:
+        if label.startswith("tuning") and "current" in searches:
+            searches.pop("current").finish(label)
+        progress.update(label)
+
+    rep = report.reproduce(options, out_dir=args.out, progress=on_run, tuning_progress=on_tuning)
+    page = report.write_reproduction(rep, args.out, args.report, command=_command(args))
+    if args.write_golden is not None:
+        report.write_golden(rep, args.write_golden)
+    table = [row for n in options.sims for row in rep.main[n]]
+    print(report.markdown_table(table), file=out)
+    print(f"wrote {page} and, into {args.out}/, metrics.csv, metrics.md" + ("" if args.no_figures else " and the figures")
+          + (f"; golden record {args.write_golden}" if args.write_golden is not None else ""), file=out)
+    return 0
+
+
+def _tune(args: argparse.Namespace, out: IO[str]) -> int:
+    params = QuadrotorParams.preset(args.preset)
+    rigid = args.plant == tuning.RIGID_BODY["plant"]
+    sims = sorted(set(args.sims)) if args.sims else list(tuning.RIGID_BODY["sims"] if rigid else _scenarios.PAPER)
+    fixed = tuning.RIGID_BODY["fixed"] if rigid else None
+    bar = Progress(tuning.budget(), enabled=not args.quiet, every=25)
+    result = tuning.coordinate_search(
+        tuning.start_point(args.start),
+        plant=args.plant,
+        sims=sims,
+        dt=args.dt,
+        params=params,
+        on_evaluation=lambda ev, count: bar.update(f"evaluation {count}: J = {ev.cost:.3f}"),
+        fixed=fixed,
+    )
+    bar.finish(f"done: J = {result.best.cost:.3f} after {result.evaluations} evaluations")
+    print(f"start ({args.start}): J = {result.start.cost:.4f}; best: J = {result.best.cost:.4f} "
+          f"({result.evaluations} evaluations)", file=out)
+    print("| gain | start | best |\n|---|--:|--:|", file=out)
+    for g in tuning.SEARCH_SPACE:
+        print(f"| {g.key} | {result.start.gains[g.key]:.6g} | {result.best.gains[g.key]:.6g} |", file=out)
+    print("\n| sim | steady ‖e‖ [m] | RMSE ‖e‖ [m] | TV U [N/s] | TV τ [N m/s] |\n|---|--:|--:|--:|--:|", file=out)
+    for n, run in result.best.runs.items():
+        print(f"| {n} | {run['steady']:.3e} | {run['rmse']:.4f} | {run['tv_u']:.3g} | {run['tv_tau']:.3g} |", file=out)
+    if args.write is not None:
+        args.write.write_text(tuning.gains_toml(result.best.gains, fixed=fixed), encoding="utf-8")
+        print(f"wrote {args.write}", file=out)
+    return 0
+
+
 def _command(args: argparse.Namespace) -> str:
     return "nnftsmc " + " ".join(sys.argv[1:]) if args.argv is None else "nnftsmc " + " ".join(args.argv)
 
@@ -206,9 +343,9 @@ def main(argv: Optional[Sequence[str]] = None, out: Optional[IO[str]] = None) ->
             print("plants: " + " ".join(_nnftsmc.plants()), file=out)
             return 0
         if args.command == "reproduce":
-            cases = [_scenarios.paper(n) for n in args.sims]
-            title = f"Paper reproduction: simulations {', '.join(map(str, args.sims))} ({args.plant} plant, dt = {args.dt:g} s)"
-            return _run(args, cases, [f"sim{n}" for n in args.sims], title, out)
+            return _reproduce(args, out)
+        if args.command == "tune":
+            return _tune(args, out)
         scenario = _scenarios.load(args.file)
         title = f"{scenario.name} ({args.plant} plant, dt = {args.dt:g} s)"
         return _run(args, [scenario], [scenario.name], title, out)
