@@ -262,6 +262,9 @@ def _report_row(r: SimulationResult) -> Dict[str, Any]:
     row["itae_sum"] = sum(row[f"itae_{a}"] for a in "xyz")
     row["effort_tau"] = sum(row[f"effort_{c}"] for c in ("tau_phi", "tau_theta", "tau_psi"))
     if len(r.t):
+        for loop in ("position", "attitude"):
+            eta = r.diagnostics.get(f"{loop}.eta_hat")
+            row[f"final_eta_{loop}"] = float(np.max(eta[-1])) if eta is not None and len(eta) else math.nan
         row["peak_U"] = float(np.max(np.abs(r.thrust)))
         row["peak_tau_roll_pitch"] = float(np.max(np.abs(r.torque[:, :2])))
         row["peak_tau_yaw"] = float(np.max(np.abs(r.torque[:, 2])))
@@ -1139,6 +1142,23 @@ def _verdicts(rep: Reproduction) -> Tuple[str, List[str]]:
     return "\n".join(lines) + "\n", notes
 
 
+def _eta_note(rep: Reproduction) -> str:
+    """NN-NFTSMC's adapted switching gains at the end of each simulation against NFTSMC's fixed ``K2``."""
+    k2 = _nnftsmc.default_gains("nftsmc")
+    k2 = {**k2, **dict(rep.options.gains.get("nftsmc", {}))}
+    ends = []
+    for n in rep.main:
+        row = rep.row(n, PROPOSED)
+        if row and not math.isnan(row.get("final_eta_position", math.nan)):
+            ends.append(f"{_g(row['final_eta_position'])} m/s² and {_g(row['final_eta_attitude'])} rad/s² (sim {n})")
+    if not ends:
+        return ""
+    first = lambda v: v[0] if isinstance(v, list) else v  # noqa: E731
+    return (" In NN-NFTSMC the observer's estimate, not the switching term, rejects the uncertainty: its adaptive "
+            "switching gains end at " + ", ".join(ends) + f", against NFTSMC's fixed `K2` = {_g(first(k2['position.k2']))} "
+            f"m/s² and {_g(first(k2['attitude.k2']))} rad/s².")
+
+
 def _worst_axis(row: Mapping[str, Any]) -> str:
     """The axis of the largest set-point overshoot of a run."""
     values = {a: row.get(f"overshoot_{a}", math.nan) for a in "xyz"}
@@ -1172,9 +1192,8 @@ def _extras(rep: Reproduction) -> str:
             "network, a fixed switching gain `K2` above the scenarios' uncertainty bound. NFTSMC against NN-NFTSMC: "
             + "; ".join(cells) + ". "
             + (f"In {worse} of {len(cells)} simulations the fixed gain that covers the bound leaves both a larger "
-               "steady error and far more chattering: the observer's estimate, not the switching term, is what "
-               "rejects the uncertainty in NN-NFTSMC, so its adaptive `η̂` can stay small." if worse else
-               "The fixed gain does not do worse here.") + "\n"
+               "steady error and far more chattering." if worse else "The fixed gain does not do worse here.")
+            + _eta_note(rep) + "\n"
         )
     if {"pid", "se3", PROPOSED} <= present:
         cells = []
