@@ -485,7 +485,9 @@ def reproduce(
                 rep.tuning["rigid-body"] = rigid_tuned
                 # the same set, boundary layer and all, on the paper plant: does the boundary layer change the
                 # paper-plant picture (chattering)?
-                rep.tuning["rigid-body on paper"] = tuning.evaluate(rigid_tuned.best.gains, params=params, fixed=cfg["fixed"])
+                rep.tuning["rigid-body on paper"] = {
+                    n: tuning.evaluate(rigid_tuned.best.gains, sims=(n,), params=params, fixed=cfg["fixed"]) for n in (1, 2, 3)
+                }
             tick("tuning for the rigid-body plant" + (f": J = {rigid_tuned.best.cost:.3f}" if rigid_tuned else ": no finite start"))
         for n in opt.sims:
             results = fly("rigid-body", n, controllers, opt.gains)
@@ -1007,7 +1009,8 @@ def _lyapunov_section(rep: Reproduction, page: Path) -> str:
         reached = pos["reached_ok"] and att["reached_ok"]
         parts.append(
             f"The band is measured over the second half of the reference's first, smooth segment ({end / 2:.2f}–{end:.2f} s). "
-            f"What it shows: from t = 0, `½ sᵀs` of both loops does not increase on at least {100 * mono:.1f} % of the steps "
+            "What it shows: from t = 0, `½ sᵀs` of both loops does not increase "
+            + ("on any step " if mono >= 1.0 else f"on at least {100 * mono:.1f} % of the steps ")
             + (f"until ‖s‖ first reaches {REACH:g} (within {max(pos['reached'], att['reached']):.2f} s), "
                if reached else "of the run without reaching the band, ")
             + f"falling by {_orders(pos['v0'], pos['band'])} (position) and {_orders(att['v0'], att['band'])} "
@@ -1390,18 +1393,21 @@ def _tuning_section(rep: Reproduction) -> str:
         on_paper = rep.tuning.get("rigid-body on paper")
         if on_paper is not None:
             cells = []
-            for n in (1, 2, 3):
-                run, so = on_paper.runs.get(n, {}), rep.row(n, "sosmc")
+            for n, ev in on_paper.items():
+                run, so = ev.runs.get(n, {}), rep.row(n, "sosmc")
                 if run.get("status") != "completed":
-                    cells.append(f"sim {n} {run.get('status', 'not flown')}")
+                    status = str(run.get("status", "not flown"))
+                    if status == "diverged":
+                        status += f" at {float(run['diverged_at']):.2f} s ({run['divergence']})"
+                    cells.append(f"sim {n} {status}")
                     continue
                 cells.append(
                     f"sim {n}: steady ‖e‖ {_g(float(run['steady']), 2)} m, torque TV {_g(float(run['tv_tau']))} N m/s"
                     + (f" (SOSMC {_g(so['steady_state_rms_norm'], 2)} m, {_g(so['chattering_tau'])} N m/s)" if so else "")
                 )
             parts.append(
-                "The same set (with its boundary layer, so not the seed's `sign(s)` law) on the paper plant: J = "
-                f"{on_paper.cost:.3f}; " + "; ".join(cells) + ".\n"
+                "The same set (with its boundary layer, so not the seed's `sign(s)` law) on the paper plant: "
+                + "; ".join(cells) + ".\n"
             )
     elif "rigid-body failed" in rep.tuning:
         parts.append(f"The rigid-body search could not start: {rep.tuning['rigid-body failed']}.\n")
