@@ -16,6 +16,10 @@ arrays or None}`` — ``summary`` is :meth:`nnftsmc.SimulationResult.summary` (s
 :mod:`nnftsmc.export` turns records into pandas, xarray, CSV and Parquet; :mod:`nnftsmc.integrations.dask`
 runs jobs on a cluster.
 
+:func:`run_jobs` runs jobs through the batch runner (:func:`nnftsmc.simulate_batch`: in Rust, across threads,
+the GIL released); :func:`run_job` runs one through :func:`nnftsmc.simulate`. Their records are the same, value
+for value.
+
 .. code-block:: python
 
     from nnftsmc.integrations.sweep import monte_carlo_jobs, grid_jobs, run_jobs
@@ -28,12 +32,14 @@ runs jobs on a cluster.
 from __future__ import annotations
 
 import itertools
-from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
+import math
+from typing import Any, Dict, Iterable, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
 from .. import scenarios as _scenarios
 from .._nnftsmc import QuadrotorParams
+from ..batch import TRAJECTORY_COLUMNS, BatchResult, simulate_batch
 from ..simulation import SimulationResult, as_scenario, simulate
 
 __all__ = [
@@ -181,11 +187,19 @@ def _trajectory(result: SimulationResult) -> Dict[str, np.ndarray]:
     return {name: np.array(getattr(result, name)) for name in TRAJECTORY_ARRAYS}
 
 
-def run_job(job: Mapping[str, Any], *, sample_every: int = 10) -> SimulationResult:
-    """The :class:`~nnftsmc.SimulationResult` of one job, every ``sample_every``-th step recorded. The core's
-    metrics use every step; ``overshoot`` uses the recorded samples and ``high_frequency_share`` is NaN unless
-    ``sample_every == 1`` (see :class:`~nnftsmc.SimulationResult`)."""
-    job = make_job(job)
+class _Prepared(NamedTuple):
+    """A job resolved into :func:`nnftsmc.simulate`'s arguments."""
+
+    scenario: "_scenarios.Scenario"
+    controller: Any
+    plant: Any
+    dt: float
+    params: Optional[QuadrotorParams]
+    gains: Any
+    duration: Any
+
+
+def _prepare(job: Job) -> _Prepared:
     sc = _scenario(job["scenario"])
     changes: Dict[str, Any] = {}
     if "mass_error" in job:
@@ -202,18 +216,113 @@ def run_job(job: Mapping[str, Any], *, sample_every: int = 10) -> SimulationResu
     if changes:
         sc = sc.replace(**changes).validate()
     params = job.get("params")
-    duration = job.get("duration")
-    dt = float(job.get("dt", 1e-3))
-    return simulate(
-        sc,
-        job.get("controller", "nn-nftsmc"),
-        job.get("plant", "paper"),
-        dt,
+    return _Prepared(
+        scenario=sc,
+        controller=job.get("controller", "nn-nftsmc"),
+        plant=job.get("plant", "paper"),
+        dt=float(job.get("dt", 1e-3)),
         params=QuadrotorParams(**params) if params is not None else None,
         gains=job.get("gains"),
-        duration=duration,
+        duration=job.get("duration"),
+    )
+
+
+def run_job(job: Mapping[str, Any], *, sample_every: int = 10) -> SimulationResult:
+    """The :class:`~nnftsmc.SimulationResult` of one job, every ``sample_every``-th step recorded. The core's
+    metrics use every step; ``overshoot`` uses the recorded samples and ``high_frequency_share`` is NaN unless
+    ``sample_every == 1`` (see :class:`~nnftsmc.SimulationResult`)."""
+    return _simulate(_prepare(make_job(job)), sample_every)
+
+
+def _simulate(p: _Prepared, sample_every: int) -> SimulationResult:
+    return simulate(
+        p.scenario,
+        p.controller,
+        p.plant,
+        p.dt,
+        params=p.params,
+        gains=p.gains,
+        duration=p.duration,
         sample_every=sample_every,
     )
+
+
+#: The core's metrics in the order :func:`nnftsmc.simulate` returns them, which is the order of a summary's
+#: columns (``overshoot`` and ``high_frequency_share`` follow, from :class:`~nnftsmc.SimulationResult`).
+_CORE_METRICS = (
+    "duration",
+    "rmse",
+    "rmse_norm",
+    "iae",
+    "ise",
+    "itae",
+    "max_error",
+    "steady_state_rms",
+    "steady_state_rms_norm",
+    "steady_state_start",
+    "attitude_rmse",
+    "settling_time",
+    "settling_band",
+    "effort",
+    "chattering",
+    "saturation_fraction",
+)
+
+#: Trajectory arrays as columns of :data:`nnftsmc.batch.TRAJECTORY_COLUMNS`. ``attitude_ref`` is what
+#: :class:`~nnftsmc.SimulationResult` records: the commanded ``φ_d, θ_d`` and the reference's ``ψ_d``.
+_BATCH_COLUMNS = {
+    "position": ("x", "y", "z"),
+    "velocity": ("vx", "vy", "vz"),
+    "attitude": ("roll", "pitch", "yaw"),
+    "attitude_rate": ("roll_rate", "pitch_rate", "yaw_rate"),
+    "position_ref": ("x_ref", "y_ref", "z_ref"),
+    "attitude_ref": ("roll_cmd", "pitch_cmd", "yaw_ref"),
+    "torque": ("torque_roll", "torque_pitch", "torque_yaw"),
+}
+
+#: Most trajectory values (8 bytes each) one ``simulate_batch`` call of :func:`run_jobs` holds: 128 MiB.
+_TRAJECTORY_BUDGET = 1 << 24
+
+
+class _BatchRun(SimulationResult):
+    """Run ``i`` of a :class:`~nnftsmc.BatchResult` with what a record takes from a run — status, metrics and
+    the :data:`TRAJECTORY_ARRAYS` (empty when the batch kept metrics only) — so that ``overshoot``,
+    ``high_frequency_share`` and :meth:`summary` come from :class:`~nnftsmc.SimulationResult`'s own code.
+    Private: it lacks the arrays the batch runner does not keep (``controller_position_ref``, diagnostics…),
+    and never leaves this module."""
+
+    # not SimulationResult.__init__, which reads simulate's dict of arrays
+    def __init__(self, batch: BatchResult, i: int, p: _Prepared, sample_every: int) -> None:
+        if batch.trajectories is not None:
+            cols = batch.trajectory(i)
+            self.t = np.array(cols["t"])
+            for name, columns in _BATCH_COLUMNS.items():
+                setattr(self, name, np.column_stack([cols[c] for c in columns]))
+            self.thrust = np.array(cols["thrust"])
+            self.saturated = cols["saturated"] != 0
+        else:
+            self.t = np.empty(0)
+            for name in _BATCH_COLUMNS:
+                setattr(self, name, np.empty((0, 3)))
+            self.thrust = np.empty(0)
+            self.saturated = np.empty(0, dtype=bool)
+        self.status = batch.status[i]
+        self.diverged_at = None if batch.completed[i] else float(batch.diverged_at[i])
+        self.divergence = batch.divergence[i]
+        self.steps = int(batch.steps[i])
+        self.scenario = p.scenario
+        self.controller = p.controller
+        self.plant = p.plant
+        self.dt = p.dt
+        self.sample_every = sample_every
+        order = [k for k in _CORE_METRICS if k in batch.metrics]
+        order += [k for k in batch.metrics if k not in _CORE_METRICS]
+        self.metrics = {}
+        for key in order:
+            value = batch.metrics[key][i]
+            self.metrics[key] = float(value) if np.ndim(value) == 0 else np.array(value)
+        self.metrics["overshoot"] = self._overshoot()
+        self.metrics["high_frequency_share"] = self._high_frequency_share()
 
 
 def _record(run: int, job: Job, result: SimulationResult, keep_trajectory: bool) -> Record:
@@ -225,23 +334,98 @@ def _record(run: int, job: Job, result: SimulationResult, keep_trajectory: bool)
     }
 
 
+def _hashable(value: Any) -> Any:
+    try:
+        hash(value)
+    except TypeError:
+        return ("unhashable", id(value))  # a bad value: its batch fails and the run raises (see run_jobs)
+    return value
+
+
+def _rows(p: _Prepared, sample_every: int) -> int:
+    """About the rows a run keeps (for the memory budget only)."""
+    try:
+        duration = float(p.duration if p.duration is not None else p.scenario.duration)
+        return max(1, math.ceil(duration / p.dt / max(1, int(sample_every)))) + 1
+    except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+        return 1
+
+
 def run_jobs(
     jobs: Sequence[Mapping[str, Any]],
     *,
     keep_trajectories: bool = False,
     sample_every: int = 10,
     first_run: int = 0,
+    threads: int = 0,
 ) -> List[Record]:
-    """Runs ``jobs`` here, one after another, and returns their records (``run`` counts from ``first_run``).
+    """Runs ``jobs`` here and returns their records in job order (``run`` counts from ``first_run``).
 
-    This is the one place that turns jobs into runs, for a local study and for every Dask worker alike.
+    This is the one place that turns jobs into runs, for a local study and for every Dask worker alike. The
+    runs go through :func:`nnftsmc.simulate_batch` on ``threads`` threads (0: every core), one call per group
+    of jobs sharing ``dt`` and ``duration`` (what a batch shares), cut so that no call keeps more than 128 MiB
+    of samples. Each record is the one :func:`run_job` gives, value for value: the batch runs are
+    bit-identical to :func:`nnftsmc.simulate`'s, and ``overshoot`` and ``high_frequency_share`` are computed
+    by :class:`~nnftsmc.SimulationResult`'s code from the samples the batch keeps (kept for set-point
+    scenarios or ``sample_every == 1`` even when ``keep_trajectories`` is false; dropped after).
+
+    A job that fails raises the error :func:`run_job` raises for it: when a batch fails, its jobs are run one
+    by one with :func:`run_job` (the records then come from those runs if none fails).
     """
-    records = []
-    for i, job in enumerate(jobs):
-        job = make_job(job)
-        result = run_job(job, sample_every=sample_every)
-        records.append(_record(first_run + i, job, result, keep_trajectories))
-    return records
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
+        raise ValueError(f"threads: expected 0 (every core) or a positive number of threads, got {threads!r}")
+    jobs = [make_job(j) for j in jobs]
+    prepared = [_prepare(j) for j in jobs]
+    groups: Dict[Tuple[Any, ...], List[int]] = {}
+    for i, p in enumerate(prepared):
+        keep = keep_trajectories or sample_every == 1 or p.scenario.setpoint
+        groups.setdefault((p.dt, _hashable(p.duration), bool(keep)), []).append(i)
+    results: Dict[int, SimulationResult] = {}
+    for (dt, _, keep), members in groups.items():
+        for batch in _within_budget(members, prepared, sample_every, keep):
+            results.update(zip(batch, _run_batch([prepared[i] for i in batch], dt, keep, sample_every, threads)))
+    return [_record(first_run + i, job, results[i], keep_trajectories) for i, job in enumerate(jobs)]
+
+
+def _within_budget(members: List[int], prepared: List[_Prepared], sample_every: int, keep: bool) -> List[List[int]]:
+    """``members`` cut into consecutive batches whose trajectories fit :data:`_TRAJECTORY_BUDGET`."""
+    if not keep:
+        return [members]
+    batches: List[List[int]] = []
+    current: List[int] = []
+    rows = 0
+    for i in members:
+        r = _rows(prepared[i], sample_every)
+        # the batch reserves its longest run's rows for every run
+        if current and (len(current) + 1) * max(rows, r) * len(TRAJECTORY_COLUMNS) > _TRAJECTORY_BUDGET:
+            batches.append(current)
+            current, rows = [], 0
+        current.append(i)
+        rows = max(rows, r)
+    batches.append(current)
+    return batches
+
+
+def _run_batch(
+    batch: List[_Prepared], dt: float, keep: bool, sample_every: int, threads: int
+) -> List[SimulationResult]:
+    try:
+        out = simulate_batch(
+            [p.scenario for p in batch],
+            [p.controller for p in batch],
+            [p.plant for p in batch],
+            dt,
+            params=[p.params for p in batch],
+            gains=[p.gains for p in batch],
+            duration=batch[0].duration,
+            keep="trajectories" if keep else "metrics",
+            sample_every=sample_every,
+            threads=threads,
+        )
+    except (ValueError, TypeError, OverflowError):
+        # the failing job raises its own error, as it would alone
+        return [_simulate(p, sample_every) for p in batch]
+    return [_BatchRun(out, i, p, sample_every) for i, p in enumerate(batch)]
 
 
 def chunks(jobs: Sequence[Job], size: int) -> List[Tuple[int, List[Job]]]:
@@ -252,7 +436,13 @@ def chunks(jobs: Sequence[Job], size: int) -> List[Tuple[int, List[Job]]]:
 
 
 def run_chunk(
-    first_run: int, chunk: Sequence[Mapping[str, Any]], keep_trajectories: bool = False, sample_every: int = 10
+    first_run: int,
+    chunk: Sequence[Mapping[str, Any]],
+    keep_trajectories: bool = False,
+    sample_every: int = 10,
+    threads: int = 0,
 ) -> List[Record]:
     """:func:`run_jobs` of one chunk whose first job is run ``first_run`` (what a Dask worker calls)."""
-    return run_jobs(chunk, keep_trajectories=keep_trajectories, sample_every=sample_every, first_run=first_run)
+    return run_jobs(
+        chunk, keep_trajectories=keep_trajectories, sample_every=sample_every, first_run=first_run, threads=threads
+    )
