@@ -52,6 +52,7 @@ def run_sweep(
     chunk_size: Optional[int] = None,
     keep_trajectories: bool = False,
     sample_every: int = 10,
+    threads: int = 1,
     on_progress: Optional[Callable[[int, int], None]] = None,
 ) -> List[Record]:
     """Runs ``jobs`` on ``client``'s cluster; returns their records in run order (``run`` = the job's index).
@@ -60,6 +61,8 @@ def run_sweep(
       chunk does not hold the others up);
     - ``keep_trajectories``, ``sample_every``: keep every ``sample_every``-th sample of each run (what travels
       back is that much smaller);
+    - ``threads``: threads each task's batch runs on (default 1: Dask already runs one task per worker thread,
+      so more would oversubscribe the cores; 0 = every core of the worker's machine);
     - ``on_progress(done, total)``: called as runs come back.
 
     A job that fails (an invalid parameter, say) raises its error here.
@@ -72,7 +75,9 @@ def run_sweep(
         chunk_size = max(1, math.ceil(len(jobs) / (4 * threads)))
     parts = chunks(jobs, chunk_size)
     # run_chunk lives in a module the workers import (not in __main__ when this runs as a script)
-    task = functools.partial(run_chunk, keep_trajectories=keep_trajectories, sample_every=sample_every)
+    task = functools.partial(
+        run_chunk, keep_trajectories=keep_trajectories, sample_every=sample_every, threads=threads
+    )
     futures = client.map(task, [start for start, _ in parts], [c for _, c in parts], pure=False)
     records: List[Record] = []
     try:
