@@ -182,6 +182,35 @@ mod tests {
     }
 
     #[test]
+    fn every_controller_commands_hover_thrust_and_no_torque_at_rest_on_its_reference() {
+        let p = QuadrotorParams::default();
+        let hold = Reference::hold(crate::Vec3::new(1.0, 2.0, 3.0), 0.4);
+        let s = State {
+            position: hold.position,
+            attitude: crate::Vec3::new(0.0, 0.0, 0.4),
+            ..State::default()
+        };
+        for &k in ControllerKind::ALL {
+            let mut c = AnyController::with_defaults(&p, k).unwrap();
+            for step in 0..3 {
+                let out = c.update(step as Real * 1e-3, &s, &hold);
+                assert!(
+                    (out.command.thrust - p.hover_thrust()).abs() < 1e-4,
+                    "{}: {:?}",
+                    k.name(),
+                    out.command
+                );
+                assert!(
+                    out.command.torque.amax() < 1e-6,
+                    "{}: {:?}",
+                    k.name(),
+                    out.command.torque
+                );
+            }
+        }
+    }
+
+    #[test]
     fn gains_are_tunable_through_the_enum() {
         let mut g = AnyGains::default_for(ControllerKind::NnNftsmc);
         g.set("position.k1", &[3.0]).unwrap();
