@@ -128,7 +128,7 @@ impl CascadeGains {
                 rule: "0 < min_lift <= 1",
             });
         }
-        self.attitude_filter.validate()
+        (self.attitude_filter.validate()).map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS))
     }
 }
 
@@ -142,7 +142,8 @@ impl Tunable for CascadeGains {
             "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
             "min_lift" => gains::set_scalar(&mut self.min_lift, "min_lift", value),
             _ => match key.strip_prefix("attitude_filter.") {
-                Some(k) => self.attitude_filter.set(k, value),
+                Some(k) => (self.attitude_filter.set(k, value))
+                    .map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS)),
                 None => Err(gains::unknown()),
             },
         }
@@ -192,11 +193,13 @@ macro_rules! gain_keys {
 }
 pub(crate) use gain_keys;
 
-/// Sets `key` in a cascade's gains: `position.…` and `attitude.…` go to the loops, the rest to `cascade`.
+/// Sets `key` in a cascade's gains: `position.…` and `attitude.…` go to the loops, the rest to `cascade`;
+/// `keys` is the cascade's key table, which names the errors of the loops (`position.k1`, not `k1`).
 ///
 /// # Errors
 /// As [`Tunable::set`].
 pub(crate) fn set_cascade_key(
+    keys: &'static [&'static str],
     key: &str,
     value: &[Real],
     position: &mut impl Tunable,
@@ -204,12 +207,27 @@ pub(crate) fn set_cascade_key(
     cascade: &mut CascadeGains,
 ) -> Result<()> {
     if let Some(k) = key.strip_prefix("position.") {
-        position.set(k, value)
+        (position.set(k, value)).map_err(|e| e.within("position.", keys))
     } else if let Some(k) = key.strip_prefix("attitude.") {
-        attitude.set(k, value)
+        (attitude.set(k, value)).map_err(|e| e.within("attitude.", keys))
     } else {
         cascade.set(key, value)
     }
+}
+
+/// Checks a cascade's gains from its loops' checks, naming their errors as `keys` spells them.
+///
+/// # Errors
+/// The position loop's, then the attitude loop's, then [`CascadeGains::validate`]'s.
+pub(crate) fn validate_cascade(
+    keys: &'static [&'static str],
+    position: Result<()>,
+    attitude: Result<()>,
+    cascade: &CascadeGains,
+) -> Result<()> {
+    position.map_err(|e| e.within("position.", keys))?;
+    attitude.map_err(|e| e.within("attitude.", keys))?;
+    cascade.validate()
 }
 
 /// Reads `key` of a cascade's gains (see [`set_cascade_key`]).
@@ -627,7 +645,7 @@ mod tests {
         assert_eq!(mk(CascadeGains { min_lift: 0.0, ..d }), "min_lift");
         let mut f = d;
         f.attitude_filter.b1 = -1.0;
-        assert_eq!(mk(f), "b1");
+        assert_eq!(mk(f), "attitude_filter.b1");
         let mut g = d;
         g.set("attitude_filter.r", &[80.0]).unwrap();
         let mut out = [0.0; 3];

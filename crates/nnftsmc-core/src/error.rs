@@ -68,6 +68,34 @@ impl Error {
             | Error::Unknown { name } => name,
         }
     }
+
+    /// The same error with its parameter named as `keys` spells it under `prefix`: nested gains name their
+    /// own fields (`r`), the gains that hold them qualify the name on the way out (`observer.r`, then
+    /// `position.observer.r`), so that the error names the key the user set. Unchanged when `keys` has no
+    /// `prefix` + name.
+    pub fn within(self, prefix: &str, keys: &'static [&'static str]) -> Self {
+        let name = self.parameter();
+        let full = keys.iter().copied().find(|k| {
+            k.len() == prefix.len() + name.len() && k.starts_with(prefix) && k.ends_with(name)
+        });
+        match full {
+            Some(full) => self.renamed(full),
+            None => self,
+        }
+    }
+
+    /// The same error about the parameter `name`.
+    fn renamed(self, name: &'static str) -> Self {
+        match self {
+            Error::NotFinite { .. } => Error::NotFinite { name },
+            Error::NotPositive { value, .. } => Error::NotPositive { name, value },
+            Error::Negative { value, .. } => Error::Negative { name, value },
+            Error::OutOfRange { value, rule, .. } => Error::OutOfRange { name, value, rule },
+            Error::Inconsistent { rule, .. } => Error::Inconsistent { name, rule },
+            Error::Capacity { max, .. } => Error::Capacity { name, max },
+            Error::Unknown { .. } => self,
+        }
+    }
 }
 
 impl fmt::Display for Error {

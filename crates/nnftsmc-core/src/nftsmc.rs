@@ -12,11 +12,13 @@
 //! cascade with it in both loops (controller name `"nftsmc"`).
 
 use crate::cascade::{
-    gain_keys, get_cascade_key, set_cascade_key, Cascade, CascadeGains, LoopInput, LoopLaw,
+    gain_keys, get_cascade_key, set_cascade_key, validate_cascade, Cascade, CascadeGains,
+    LoopInput, LoopLaw,
 };
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
 use crate::gains::{self, Tunable};
+use crate::nn_nftsmc::{NnLoopGains, NnNftsmcGains};
 use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
 use crate::surface::{self, Surface, SurfaceGains};
@@ -144,7 +146,7 @@ impl LoopLaw for NftsmcLaw {
 /// Gains of the known-bound NFTSMC cascade.
 ///
 /// The seed's Table 1 (its gains) is lost in the source. The surfaces and `K1` are those of
-/// [`crate::nn_nftsmc::NnNftsmcGains::default`] (so the ablation differs only in the switching term); `K2` is
+/// [`NnNftsmcGains::default`] (so the ablation differs only in the switching term); `K2` is
 /// not tuned but set from the bounds of sims 1–3, as the law requires: position `K2 = 2 m/s²` (0.5 m/s²
 /// disturbance plus the 15 % mass error on `g`, ≈ 1.3 m/s²), attitude `K2 = 30 rad/s²` (sim 1's 0.1 N m
 /// torque over `J0` ≈ 26 rad/s²).
@@ -163,32 +165,22 @@ pub struct NftsmcGains {
 }
 
 impl Default for NftsmcGains {
+    /// The surfaces, `K1` and cascade limits of [`NnNftsmcGains::default`] (read from it, so the ablation
+    /// follows the tuned set); `K2` from the scenarios' bounds (see the type's docs).
     fn default() -> Self {
-        let cascade = CascadeGains::default();
+        let nn = NnNftsmcGains::default();
+        let with_k2 = |l: &NnLoopGains, k2| NftsmcLoopGains {
+            surface: l.surface,
+            k1: l.k1,
+            k2: Vec3::repeat(k2),
+            boundary_layer: l.boundary_layer,
+        };
         Self {
-            position: NftsmcLoopGains {
-                surface: SurfaceGains {
-                    alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(2.0),
-                    ..SurfaceGains::default()
-                },
-                k1: Vec3::repeat(8.0),
-                k2: Vec3::repeat(2.0),
-                boundary_layer: Vec3::zeros(),
-            },
-            attitude: NftsmcLoopGains {
-                surface: SurfaceGains {
-                    alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(0.5),
-                    ..SurfaceGains::default()
-                },
-                k1: Vec3::repeat(100.0),
-                k2: Vec3::repeat(30.0),
-                boundary_layer: Vec3::zeros(),
-            },
-            max_tilt: cascade.max_tilt,
-            min_lift: cascade.min_lift,
-            attitude_filter: cascade.attitude_filter,
+            position: with_k2(&nn.position, 2.0),
+            attitude: with_k2(&nn.attitude, 30.0),
+            max_tilt: nn.max_tilt,
+            min_lift: nn.min_lift,
+            attitude_filter: nn.attitude_filter,
         }
     }
 }
@@ -215,9 +207,12 @@ impl NftsmcGains {
     /// # Errors
     /// See [`NftsmcLoopGains::validate`] and [`CascadeGains::validate`].
     pub fn validate(&self) -> Result<()> {
-        self.position.validate()?;
-        self.attitude.validate()?;
-        self.cascade().validate()
+        validate_cascade(
+            NFTSMC_KEYS,
+            self.position.validate(),
+            self.attitude.validate(),
+            &self.cascade(),
+        )
     }
 }
 
@@ -229,6 +224,7 @@ impl Tunable for NftsmcGains {
     fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
         let mut cascade = self.cascade();
         set_cascade_key(
+            NFTSMC_KEYS,
             key,
             value,
             &mut self.position,

@@ -19,7 +19,8 @@
 //! `"nn-nftsmc"`).
 
 use crate::cascade::{
-    gain_keys, get_cascade_key, set_cascade_key, Cascade, CascadeGains, LoopInput, LoopLaw,
+    gain_keys, get_cascade_key, set_cascade_key, validate_cascade, Cascade, CascadeGains,
+    LoopInput, LoopLaw,
 };
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
@@ -62,9 +63,10 @@ impl NnLoopGains {
         self.surface.validate()?;
         error::positive3("k1", &self.k1)?;
         error::non_negative3("boundary_layer", &self.boundary_layer)?;
-        self.observer.validate()?;
-        self.rbf.validate()?;
-        self.eta.validate()
+        let keys = NN_LOOP_KEYS;
+        (self.observer.validate()).map_err(|e| e.within("observer.", keys))?;
+        (self.rbf.validate()).map_err(|e| e.within("rbf.", keys))?;
+        (self.eta.validate()).map_err(|e| e.within("eta.", keys))
     }
 }
 
@@ -113,12 +115,13 @@ impl Tunable for NnLoopGains {
                 value,
             ),
             _ => {
+                let keys = NN_LOOP_KEYS;
                 if let Some(k) = key.strip_prefix("observer.") {
-                    self.observer.set(k, value)
+                    (self.observer.set(k, value)).map_err(|e| e.within("observer.", keys))
                 } else if let Some(k) = key.strip_prefix("rbf.") {
-                    self.rbf.set(k, value)
+                    (self.rbf.set(k, value)).map_err(|e| e.within("rbf.", keys))
                 } else if let Some(k) = key.strip_prefix("eta.") {
-                    self.eta.set(k, value)
+                    (self.eta.set(k, value)).map_err(|e| e.within("eta.", keys))
                 } else {
                     self.surface.set(key, value)
                 }
@@ -359,9 +362,12 @@ impl NnNftsmcGains {
     /// # Errors
     /// See [`NnLoopGains::validate`] and [`CascadeGains::validate`].
     pub fn validate(&self) -> Result<()> {
-        self.position.validate()?;
-        self.attitude.validate()?;
-        self.cascade().validate()
+        validate_cascade(
+            NN_NFTSMC_KEYS,
+            self.position.validate(),
+            self.attitude.validate(),
+            &self.cascade(),
+        )
     }
 }
 
@@ -373,6 +379,7 @@ impl Tunable for NnNftsmcGains {
     fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
         let mut cascade = self.cascade();
         set_cascade_key(
+            NN_NFTSMC_KEYS,
             key,
             value,
             &mut self.position,

@@ -49,9 +49,8 @@ fn invalid_gains_name_the_key() {
     for (key, value) in cases {
         let mut g = GftsmcGains::default();
         g.set(key, value).unwrap();
-        let expected = key.strip_prefix("attitude_filter.").unwrap_or(key);
-        assert_eq!(g.validate().unwrap_err().parameter(), expected, "{key}");
-        assert_eq!(gftsmc(&g).unwrap_err().parameter(), expected, "{key}");
+        assert_eq!(g.validate().unwrap_err().parameter(), key, "{key}");
+        assert_eq!(gftsmc(&g).unwrap_err().parameter(), key, "{key}");
     }
 }
 

@@ -33,50 +33,92 @@ fn defaults_build_and_name_themselves() {
 
 #[test]
 fn bad_surface_exponents_are_named() {
-    assert_eq!(name(nn(|g| g.position.surface.gamma2 = 1.0)), "gamma2");
-    assert_eq!(name(nn(|g| g.attitude.surface.gamma2 = 2.0)), "gamma2");
-    assert_eq!(name(nn(|g| g.position.surface.gamma2 = 0.5)), "gamma2");
-    assert_eq!(name(nn(|g| g.position.surface.gamma1 = 1.5)), "gamma1");
+    assert_eq!(
+        name(nn(|g| g.position.surface.gamma2 = 1.0)),
+        "position.gamma2"
+    );
+    assert_eq!(
+        name(nn(|g| g.attitude.surface.gamma2 = 2.0)),
+        "attitude.gamma2"
+    );
+    assert_eq!(
+        name(nn(|g| g.position.surface.gamma2 = 0.5)),
+        "position.gamma2"
+    );
+    assert_eq!(
+        name(nn(|g| g.position.surface.gamma1 = 1.5)),
+        "position.gamma1"
+    );
     assert_eq!(
         name(nn(|g| g.attitude.surface.gamma1 = 5.0 / 3.0)),
-        "gamma1"
+        "attitude.gamma1"
     );
-    assert_eq!(name(kb(|g| g.position.surface.gamma2 = 2.5)), "gamma2");
-    assert_eq!(name(kb(|g| g.attitude.surface.gamma1 = 1.2)), "gamma1");
+    assert_eq!(
+        name(kb(|g| g.position.surface.gamma2 = 2.5)),
+        "position.gamma2"
+    );
+    assert_eq!(
+        name(kb(|g| g.attitude.surface.gamma1 = 1.2)),
+        "attitude.gamma1"
+    );
     assert!(matches!(
         nn(|g| g.position.surface.gamma2 = 1.0),
-        Err(Error::OutOfRange { name: "gamma2", .. })
+        Err(Error::OutOfRange {
+            name: "position.gamma2",
+            ..
+        })
     ));
 }
 
 #[test]
 fn bad_gains_and_nan_are_named() {
-    assert_eq!(name(nn(|g| g.position.k1.y = -1.0)), "k1");
-    assert_eq!(name(kb(|g| g.attitude.k1.x = -2.0)), "k1");
-    assert_eq!(name(kb(|g| g.position.k2.z = -0.1)), "k2");
-    assert_eq!(name(nn(|g| g.position.surface.alpha.x = 0.0)), "alpha");
+    assert_eq!(name(nn(|g| g.position.k1.y = -1.0)), "position.k1");
+    assert_eq!(name(kb(|g| g.attitude.k1.x = -2.0)), "attitude.k1");
+    assert_eq!(name(kb(|g| g.position.k2.z = -0.1)), "position.k2");
+    assert_eq!(
+        name(nn(|g| g.position.surface.alpha.x = 0.0)),
+        "position.alpha"
+    );
     assert!(matches!(
         nn(|g| g.attitude.surface.beta.z = Real::NAN),
-        Err(Error::NotFinite { name: "beta" })
+        Err(Error::NotFinite {
+            name: "attitude.beta"
+        })
     ));
     assert!(matches!(
         nn(|g| g.position.surface.gamma2 = Real::NAN),
-        Err(Error::NotFinite { name: "gamma2" })
+        Err(Error::NotFinite {
+            name: "position.gamma2"
+        })
     ));
     assert!(matches!(
         kb(|g| g.position.k1.x = Real::NAN),
-        Err(Error::NotFinite { name: "k1" })
+        Err(Error::NotFinite {
+            name: "position.k1"
+        })
     ));
-    assert_eq!(name(nn(|g| g.attitude.observer.r = 0.0)), "r");
-    assert_eq!(name(nn(|g| g.position.rbf.width = -1.0)), "width");
-    assert_eq!(name(nn(|g| g.position.eta.rate = Real::NAN)), "rate");
+    assert_eq!(
+        name(nn(|g| g.attitude.observer.r = 0.0)),
+        "attitude.observer.r"
+    );
+    assert_eq!(
+        name(nn(|g| g.position.rbf.width = -1.0)),
+        "position.rbf.width"
+    );
+    assert_eq!(
+        name(nn(|g| g.position.eta.rate = Real::NAN)),
+        "position.eta.rate"
+    );
     assert_eq!(
         name(nn(|g| g.position.boundary_layer.x = -1.0)),
-        "boundary_layer"
+        "position.boundary_layer"
     );
     assert_eq!(name(nn(|g| g.max_tilt = 2.0)), "max_tilt");
     assert_eq!(name(kb(|g| g.min_lift = 1.5)), "min_lift");
-    assert_eq!(name(nn(|g| g.attitude_filter.a2 = -1.0)), "a2");
+    assert_eq!(
+        name(nn(|g| g.attitude_filter.a2 = -1.0)),
+        "attitude_filter.a2"
+    );
     let bad = QuadrotorParams {
         mass: -1.0,
         ..QuadrotorParams::default()
@@ -124,17 +166,22 @@ fn tunable_sets_gets_and_rejects_unknown_keys() {
     );
     assert!(matches!(
         g.set("position.k1", &[Real::NAN]),
-        Err(Error::NotFinite { name: "k1" })
+        Err(Error::NotFinite {
+            name: "position.k1"
+        })
     ));
     assert!(matches!(
         g.set("position.gamma2", &[1.0, 2.0]),
-        Err(Error::Capacity { name: "gamma2", .. })
+        Err(Error::Capacity {
+            name: "position.gamma2",
+            ..
+        })
     ));
     // a range error is the constructor's
     g.set("position.gamma2", &[2.5]).unwrap();
     assert_eq!(
         name(NnNftsmc::new(&QuadrotorParams::default(), &g)),
-        "gamma2"
+        "position.gamma2"
     );
 }
 

@@ -83,33 +83,35 @@ fn non_finite_references_disturbances_and_signals_are_named() {
 #[test]
 fn nftsm_gain_rules_are_enforced_by_name_for_every_nftsm_controller() {
     let nominal = QuadrotorParams::default();
-    let cases: [(&str, Real, &str); 9] = [
-        ("position.gamma2", 1.0, "gamma2"),
-        ("attitude.gamma2", 2.0, "gamma2"),
-        ("position.gamma2", 0.5, "gamma2"),
-        ("attitude.gamma1", 5.0 / 3.0, "gamma1"),
-        ("position.gamma1", 1.2, "gamma1"),
-        ("position.alpha", 0.0, "alpha"),
-        ("attitude.beta", -1.0, "beta"),
-        ("position.k1", 0.0, "k1"),
-        ("attitude.k1", -3.0, "k1"),
+    let cases: [(&str, Real); 9] = [
+        ("position.gamma2", 1.0),
+        ("attitude.gamma2", 2.0),
+        ("position.gamma2", 0.5),
+        ("attitude.gamma1", 5.0 / 3.0),
+        ("position.gamma1", 1.2),
+        ("position.alpha", 0.0),
+        ("attitude.beta", -1.0),
+        ("position.k1", 0.0),
+        ("attitude.k1", -3.0),
     ];
     for kind in [ControllerKind::NnNftsmc, ControllerKind::Nftsmc] {
-        for (key, value, name) in cases {
+        for (key, value) in cases {
             let mut g = AnyGains::default_for(kind);
             g.set(key, &[value]).unwrap();
             let err = AnyController::new(&nominal, &g).map(|_| ()).unwrap_err();
-            assert_eq!(err.parameter(), name, "{} {key} = {value}", kind.name());
+            assert_eq!(err.parameter(), key, "{} {key} = {value}", kind.name());
         }
         // non-finite values are refused when set, naming the gain
         let mut g = AnyGains::default_for(kind);
         assert_eq!(
             g.set("position.gamma2", &[Real::NAN]).unwrap_err(),
-            Error::NotFinite { name: "gamma2" }
+            Error::NotFinite {
+                name: "position.gamma2"
+            }
         );
         assert_eq!(
             g.set("attitude.k1", &[1.0, 2.0]).unwrap_err().parameter(),
-            "k1"
+            "attitude.k1"
         );
     }
 }
@@ -238,5 +240,43 @@ fn unknown_names_are_typed_errors() {
             "{}",
             kind.name()
         );
+    }
+}
+
+/// Every gain of every controller: a bad value is refused naming the key the user set — a non-finite value
+/// when it is set, a non-positive one when the controller is built (where the rule says the gain is
+/// positive) — never a nested field's bare name (`r` for `position.observer.r`).
+#[test]
+fn every_gain_error_names_the_full_key() {
+    let nominal = QuadrotorParams::default();
+    for &kind in ControllerKind::ALL {
+        let keys = AnyGains::default_for(kind).keys();
+        let mut refused = 0;
+        for &key in keys {
+            let mut g = AnyGains::default_for(kind);
+            assert_eq!(
+                g.set(key, &[Real::NAN]).unwrap_err().parameter(),
+                key,
+                "{} {key} = NaN",
+                kind.name()
+            );
+            for bad in [-1.0, 0.0] {
+                let mut g = AnyGains::default_for(kind);
+                g.set(key, &[bad]).unwrap();
+                if let Err(e) = AnyController::new(&nominal, &g) {
+                    refused += 1;
+                    assert!(
+                        keys.contains(&e.parameter()),
+                        "{} {key} = {bad}: {e} names no key",
+                        kind.name()
+                    );
+                    // a rule between gains may name the other one (q < p names q); a range rule names this one
+                    if !matches!(e, Error::Inconsistent { .. }) {
+                        assert_eq!(e.parameter(), key, "{} {key} = {bad}", kind.name());
+                    }
+                }
+            }
+        }
+        assert!(refused > keys.len(), "{}: {refused} refusals", kind.name());
     }
 }

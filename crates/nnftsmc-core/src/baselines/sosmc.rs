@@ -47,7 +47,7 @@
 //! Surfaces in the diagnostics: position `s = (s_θ, s_φ, s_z)` (the pairs in the order of `x`, `y`), attitude
 //! `s = (s_φ, s_θ, s_ψ)`; `switching` holds the super-twisting terms `−k1 sig^(1/2)(s) + w`.
 
-use crate::cascade::NominalModel;
+use crate::cascade::{CascadeGains, NominalModel};
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
 use crate::gains::{self, Tunable};
@@ -166,29 +166,12 @@ impl SosmcGains {
         }
         error::positive("horizontal.k1", self.horizontal.k1)?;
         error::positive("horizontal.k2", self.horizontal.k2)?;
-        error::finite("max_tilt", self.max_tilt)?;
-        if !(self.max_tilt > 0.0 && self.max_tilt < math::PI / 2.0) {
-            return Err(Error::OutOfRange {
-                name: "max_tilt",
-                value: self.max_tilt,
-                rule: "0 < max_tilt < pi/2",
-            });
+        CascadeGains {
+            max_tilt: self.max_tilt,
+            min_lift: self.min_lift,
+            attitude_filter: self.attitude_filter,
         }
-        error::finite("min_lift", self.min_lift)?;
-        if !(self.min_lift > 0.0 && self.min_lift <= 1.0) {
-            return Err(Error::OutOfRange {
-                name: "min_lift",
-                value: self.min_lift,
-                rule: "0 < min_lift <= 1",
-            });
-        }
-        let f = &self.attitude_filter;
-        error::positive("attitude_filter.r", f.r)?;
-        error::positive("attitude_filter.a1", f.a1)?;
-        error::positive("attitude_filter.a2", f.a2)?;
-        error::positive("attitude_filter.b1", f.b1)?;
-        error::positive("attitude_filter.b2", f.b2)?;
-        Ok(())
+        .validate()
     }
 
     fn field(&mut self, key: &str) -> Option<(&mut Real, &'static str)> {
