@@ -90,7 +90,7 @@ def test_errors_name_the_run_or_the_option() -> None:
     with pytest.raises(nnftsmc.ParameterError) as e:
         nnftsmc.simulate_batch([3, 3], gains=[None, {"position.k1": -1.0}], duration=0.1)
     # the gains convert; the controller's validation rejects them when run 1 is built
-    assert e.value.parameter == "jobs[1]" and "k1" in str(e.value)
+    assert e.value.parameter == "jobs[1]" and "position.k1" in str(e.value)
     with pytest.raises(nnftsmc.ParameterError):
         nnftsmc.simulate_batch(3, "lqr")
     with pytest.raises(nnftsmc.ParameterError) as e:

@@ -228,7 +228,7 @@ def test_a_failing_job_raises_what_it_raises_alone():
     with pytest.raises(type(alone.value)) as in_batch:
         sweep.run_jobs([good, bad, good])
     assert str(in_batch.value) == str(alone.value)
-    assert in_batch.value.parameter == alone.value.parameter == "k1"
+    assert in_batch.value.parameter == alone.value.parameter == "position.k1"
     with pytest.raises(ValueError, match="controller"):
         sweep.run_jobs([good, {**good, "controller": "nope"}])
     with pytest.raises(ValueError, match="threads"):

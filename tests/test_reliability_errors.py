@@ -30,21 +30,27 @@ def raises_naming(parameter: str, fn, *args, **kwargs) -> nnftsmc.ParameterError
 
 @pytest.mark.parametrize("controller", ["nn-nftsmc", "nftsmc"])
 @pytest.mark.parametrize(
-    "key, value, parameter",
+    "key, value",
     [
-        ("position.gamma2", 1.0, "gamma2"),
-        ("attitude.gamma2", 2.0, "gamma2"),
-        ("position.gamma1", 1.5, "gamma1"),
-        ("attitude.gamma1", 5.0 / 3.0, "gamma1"),
-        ("position.alpha", 0.0, "alpha"),
-        ("attitude.beta", [1.0, -1.0, 1.0], "beta"),
-        ("position.k1", -2.0, "k1"),
+        ("position.gamma2", 1.0),
+        ("attitude.gamma2", 2.0),
+        ("position.gamma1", 1.5),
+        ("attitude.gamma1", 5.0 / 3.0),
+        ("position.alpha", 0.0),
+        ("attitude.beta", [1.0, -1.0, 1.0]),
+        ("position.k1", -2.0),
+        ("attitude.observer.r", 0.0),
+        ("position.rbf.width", -1.0),
+        ("attitude_filter.b1", -1.0),
     ],
 )
-def test_nftsm_gain_rules(controller: str, key: str, value, parameter: str) -> None:
-    e = raises_naming(parameter, nnftsmc.Controller, controller, gains={key: value})
-    assert "gamma" not in parameter or "<" in str(e) or ">" in str(e)  # the rule is in the message
-    raises_naming(parameter, nnftsmc.simulate, 3, controller, duration=0.01, gains={key: value})
+def test_nftsm_gain_rules(controller: str, key: str, value) -> None:
+    if controller == "nftsmc" and (".observer." in key or ".rbf." in key):
+        pytest.skip("the known-bound law has no observer and no network")
+    # the error names the key as it was set, not the nested field (`observer.r`, not `r`)
+    e = raises_naming(key, nnftsmc.Controller, controller, gains={key: value})
+    assert "gamma" not in key or "<" in str(e) or ">" in str(e)  # the rule is in the message
+    raises_naming(key, nnftsmc.simulate, 3, controller, duration=0.01, gains={key: value})
 
 
 def test_non_positive_mass_and_inertia_never_reach_a_run() -> None:

@@ -7,6 +7,7 @@ import numpy.typing as npt
 
 __version__: str
 MAX_SEGMENTS: int
+TRAJECTORY_COLUMNS: Tuple[str, ...]
 
 _Vec = Union[Sequence[float], npt.NDArray[np.float64]]
 _Gains = Mapping[str, Union[float, Sequence[float]]]

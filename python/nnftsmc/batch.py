@@ -142,33 +142,7 @@ def simulate_batch(
 #: Columns of ``BatchResult.trajectories`` (the core's ``batch::COLUMNS``): time [s]; position [m],
 #: velocity [m/s], attitude ``(φ, θ, ψ)`` [rad] and its rates [rad/s]; the scenario's reference position [m]
 #: and yaw [rad]; thrust [N] and torques [N m]; the commanded attitude [rad]; 1 where the actuators saturated.
-TRAJECTORY_COLUMNS: Tuple[str, ...] = (
-    "t",
-    "x",
-    "y",
-    "z",
-    "vx",
-    "vy",
-    "vz",
-    "roll",
-    "pitch",
-    "yaw",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-    "x_ref",
-    "y_ref",
-    "z_ref",
-    "yaw_ref",
-    "thrust",
-    "torque_roll",
-    "torque_pitch",
-    "torque_yaw",
-    "roll_cmd",
-    "pitch_cmd",
-    "yaw_cmd",
-    "saturated",
-)
+TRAJECTORY_COLUMNS: Tuple[str, ...] = tuple(_nnftsmc.TRAJECTORY_COLUMNS)
 
 
 class BatchResult:
@@ -203,7 +177,7 @@ class BatchResult:
         self.metrics: Dict[str, np.ndarray] = dict(raw["metrics"])
         self.trajectories: Optional[np.ndarray] = raw.get("trajectories")
         #: the core's names of the trajectory columns (``TRAJECTORY_COLUMNS``)
-        self.columns: Tuple[str, ...] = tuple(raw.get("columns", TRAJECTORY_COLUMNS))
+        self.columns: Tuple[str, ...] = TRAJECTORY_COLUMNS
         arrays = [self.completed, self.diverged_at, self.steps, *self.metrics.values()]
         if self.trajectories is not None:
             arrays.append(self.trajectories)

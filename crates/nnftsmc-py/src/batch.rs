@@ -7,7 +7,7 @@ use crate::params::PyQuadrotorParams;
 use crate::plant::model;
 use crate::scenario;
 use crate::simulate::{config, positive_count};
-use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, COLUMNS, WIDTH};
+use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, WIDTH};
 use nnftsmc_core::params::QuadrotorParams;
 use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::registry::AnyGains;
@@ -259,7 +259,6 @@ pub(crate) fn simulate_batch<'py>(
             "trajectories",
             PyArray1::from_vec(py, data).reshape([n, rows_per_run, WIDTH])?,
         )?;
-        out.set_item("columns", PyList::new(py, COLUMNS)?)?;
     }
     Ok(out)
 }

@@ -14,6 +14,7 @@ mod scenario;
 mod simulate;
 
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
 /// The compiled core of the `nnftsmc` package.
 #[pymodule]
@@ -24,6 +25,10 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
         m.py().get_type::<errors::ParameterError>(),
     )?;
     m.add("MAX_SEGMENTS", nnftsmc_core::trajectory::MAX_SEGMENTS)?;
+    m.add(
+        "TRAJECTORY_COLUMNS",
+        PyTuple::new(m.py(), nnftsmc_core::batch::COLUMNS)?,
+    )?;
     m.add_class::<params::PyQuadrotorParams>()?;
     m.add_class::<plant::PyPlant>()?;
     m.add_class::<controller::PyController>()?;
