@@ -119,8 +119,8 @@ class SimulationResult:
     ``"tilt"``, say when and why). ``metrics`` (SPEC §5) is a dict: from the core, over every step —
     ``rmse``, ``iae``, ``ise``, ``itae``, ``max_error``, ``steady_state_rms``, ``attitude_rmse`` (``(3,)``),
     ``rmse_norm``, ``steady_state_rms_norm``, ``steady_state_start``, ``settling_time``, ``settling_band``,
-    ``duration``, ``saturation_fraction`` (floats), ``effort`` and ``chattering`` (``(4,)`` over
-    ``COMMAND_CHANNELS``); and from the recorded samples — ``overshoot`` ``(3,)`` (largest overshoot of a
+    ``duration``, ``saturation_fraction`` (floats), ``effort``, ``chattering`` and ``peak_input`` (largest
+    ``|u_i|``) (``(4,)`` over ``COMMAND_CHANNELS``); and from the recorded samples — ``overshoot`` ``(3,)`` (largest overshoot of a
     set-point step as a fraction of the step; NaN for scenarios that are not set-point sequences) and
     ``high_frequency_share`` ``(4,)`` (share of the command's power over the steady-state window, mean
     removed, above ``HIGH_FREQUENCY_CUTOFF``; NaN unless every step was recorded).

@@ -41,6 +41,8 @@ pub struct Metrics {
     pub effort: Channels,
     /// Chattering: total variation `Σ|u_k − u_{k−1}|` per second, per channel.
     pub chattering: Channels,
+    /// Largest `|u_i|` per channel (the command, before any actuator limit).
+    pub peak_input: Channels,
     /// Fraction of steps on which the actuators saturated.
     pub saturation_fraction: Real,
 }
@@ -64,6 +66,7 @@ pub struct MetricsAccumulator {
     last_outside: Real,
     effort: Channels,
     variation: Channels,
+    peak: Channels,
     last_u: Option<Channels>,
 }
 
@@ -87,6 +90,7 @@ impl MetricsAccumulator {
             last_outside: 0.0,
             effort: [0.0; 4],
             variation: [0.0; 4],
+            peak: [0.0; 4],
             last_u: None,
         }
     }
@@ -121,8 +125,9 @@ impl MetricsAccumulator {
         if saturated {
             self.n_saturated += 1;
         }
-        for (effort, &ui) in self.effort.iter_mut().zip(u) {
+        for ((effort, peak), &ui) in self.effort.iter_mut().zip(&mut self.peak).zip(u) {
             *effort += ui * ui * dt;
+            *peak = peak.max(math::abs(ui));
         }
         if let Some(prev) = self.last_u {
             for ((variation, &ui), &pi) in self.variation.iter_mut().zip(u).zip(&prev) {
@@ -159,6 +164,7 @@ impl MetricsAccumulator {
             settling_band: self.settling_band,
             effort: self.effort,
             chattering: self.variation.map(|v| v * per_second),
+            peak_input: self.peak,
             saturation_fraction: self.n_saturated as Real / n,
         }
     }
@@ -176,9 +182,9 @@ mod tests {
         for k in 0..1000 {
             let t = k as Real * dt;
             let u = if k % 2 == 0 {
-                [1.0, 0.0, 0.0, 0.0]
+                [1.0, 0.0, -0.5, 0.0]
             } else {
-                [2.0, 0.0, 0.0, 0.0]
+                [2.0, 0.0, 0.25, 0.0]
             };
             m.push(t, dt, &e, &Vec3::zeros(), &u, k < 100);
         }
@@ -199,6 +205,8 @@ mod tests {
         assert!((r.saturation_fraction - 0.1).abs() < tol);
         assert!((r.chattering[0] - 999.0 / 10.0).abs() < 100.0 * tol);
         assert!((r.effort[0] - (500.0 * 1.0 + 500.0 * 4.0) * dt).abs() < tol);
+        // the largest magnitude, whatever its sign
+        assert_eq!(r.peak_input, [2.0, 0.0, 0.5, 0.0]);
     }
 
     #[test]

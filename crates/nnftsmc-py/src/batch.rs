@@ -28,7 +28,7 @@ const VEC3: [&str; 7] = [
     "steady_state_rms",
     "attitude_rmse",
 ];
-const CHANNELS: [&str; 2] = ["effort", "chattering"];
+const CHANNELS: [&str; 3] = ["effort", "chattering", "peak_input"];
 const SCALARS: [&str; 7] = [
     "duration",
     "rmse_norm",
@@ -237,12 +237,10 @@ pub(crate) fn simulate_batch<'py>(
     for (k, name) in CHANNELS.iter().enumerate() {
         let flat: Vec<Real> = summaries
             .iter()
-            .flat_map(|s| {
-                if k == 0 {
-                    s.metrics.effort
-                } else {
-                    s.metrics.chattering
-                }
+            .flat_map(|s| match k {
+                0 => s.metrics.effort,
+                1 => s.metrics.chattering,
+                _ => s.metrics.peak_input,
             })
             .collect();
         metrics.set_item(*name, PyArray1::from_vec(py, flat).reshape([n, 4])?)?;

@@ -194,6 +194,7 @@ fn metrics_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict
     d.set_item("settling_band", m.settling_band)?;
     d.set_item("effort", c(&m.effort))?;
     d.set_item("chattering", c(&m.chattering))?;
+    d.set_item("peak_input", c(&m.peak_input))?;
     d.set_item("saturation_fraction", m.saturation_fraction)?;
     Ok(d)
 }

@@ -265,6 +265,7 @@ _CORE_METRICS = (
     "settling_band",
     "effort",
     "chattering",
+    "peak_input",
     "saturation_fraction",
 )
 
