@@ -162,13 +162,15 @@ def test_cli_reproduce_report_and_golden_paths(tmp_path: Path) -> None:
 
 
 def test_cost() -> None:
-    run = {"status": "completed", "steady": 1e-4, "rmse": 0.1, "tv_u": 10.0, "tv_tau": 1000.0}
-    assert tuning.cost({1: run}) == pytest.approx(-4 - 1 + 0.5 * (1 + 3))
+    run = {"status": "completed", "steady": 1e-4, "rmse": 0.1, "itae": 100.0, "tv_u": 10.0, "tv_tau": 1000.0}
+    assert tuning.cost({1: run}) == pytest.approx(-4 - 1 + 2 + 0.5 * (1 + 3))
     # below the floor, steady errors buy nothing
     assert tuning.cost({1: {**run, "steady": 1e-9}}) == tuning.cost({1: {**run, "steady": tuning.STEADY_FLOOR}})
     assert tuning.cost({1: run, 2: {**run, "rmse": 0.01}}) == pytest.approx(2 * tuning.cost({1: run}) - 1)
     assert tuning.cost({1: run, 2: {"status": "diverged"}}) == math.inf
     assert tuning.cost({1: {**run, "tv_u": 0.0}}) == math.inf
+    # a slow tail costs: ten times the ITAE, one more unit of J
+    assert tuning.cost({1: {**run, "itae": 1000.0}}) == pytest.approx(tuning.cost({1: run}) + 1)
 
 
 def test_evaluate_flies_the_gains() -> None:
@@ -176,6 +178,11 @@ def test_evaluate_flies_the_gains() -> None:
     ev = tuning.evaluate(start, sims=(3,))
     r = nnftsmc.simulate(3, sample_every=1000)
     assert ev.completed and ev.runs[3]["steady"] == r.metrics["steady_state_rms_norm"]
+    assert ev.runs[3]["itae"] == pytest.approx(float(np.sum(r.metrics["itae"])))
+    # and at the objective's second rate, 200 Hz
+    slow = nnftsmc.simulate(3, dt=tuning.SLOW_DT, sample_every=1000)
+    assert ev.runs["3 @ 200 Hz"]["steady"] == slow.metrics["steady_state_rms_norm"]
+    assert set(tuning.evaluate(start, sims=(3,), slow_dt=None).runs) == {3}
     assert ev.cost == pytest.approx(tuning.cost(ev.runs))
     # the rbf learning rate sets both loops
     assert tuning.full_gains({"rbf.learning_rate": 0.5}) == {"position.rbf.learning_rate": 0.5, "attitude.rbf.learning_rate": 0.5}
@@ -192,7 +199,7 @@ def test_search_finds_a_known_optimum(monkeypatch: pytest.MonkeyPatch) -> None:
     space = (tuning.Gain("a", 0.01, 100.0, 1.0), tuning.Gain("b", 0.01, 100.0, 1.0), tuning.Gain("c", 0.5, 2.0, 1.0))
     optimum = {"a": 7.3, "b": 0.05, "c": 50.0}  # c's optimum lies outside its bounds
 
-    def fake(gains, controller="nn-nftsmc", plant="paper", sims=(1, 2, 3), dt=1e-3, params=None, fixed=None):
+    def fake(gains, controller="nn-nftsmc", plant="paper", sims=(1, 2, 3), dt=1e-3, params=None, fixed=None, slow_dt=None):
         j = sum((math.log(gains[k] / optimum[k])) ** 2 * (1 + i) for i, k in enumerate(optimum))
         return tuning.Evaluation(dict(gains), j, {1: {"status": "completed"}})
 
@@ -225,10 +232,10 @@ def test_search_needs_a_finite_start(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_cli_tune_prints_and_writes_the_gains(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     target = {g.key: g.neutral * 2.0 for g in tuning.SEARCH_SPACE}
 
-    def fake(gains, controller="nn-nftsmc", plant="paper", sims=(1, 2, 3), dt=1e-3, params=None, fixed=None):
+    def fake(gains, controller="nn-nftsmc", plant="paper", sims=(1, 2, 3), dt=1e-3, params=None, fixed=None, slow_dt=None):
         j = sum(math.log(gains[k] / target[k]) ** 2 for k in target)
-        return tuning.Evaluation(dict(gains), j, {n: {"status": "completed", "steady": 1e-5, "rmse": 0.1, "tv_u": 1.0,
-                                                      "tv_tau": 1.0} for n in sims})
+        return tuning.Evaluation(dict(gains), j, {n: {"status": "completed", "steady": 1e-5, "rmse": 0.1, "itae": 1.0,
+                                                      "tv_u": 1.0, "tv_tau": 1.0} for n in sims})
 
     monkeypatch.setattr(tuning, "evaluate", fake)
     out = io.StringIO()

@@ -319,9 +319,11 @@ def _tune(args: argparse.Namespace, out: IO[str]) -> int:
     print("| gain | start | best |\n|---|--:|--:|", file=out)
     for g in tuning.SEARCH_SPACE:
         print(f"| {g.key} | {result.start.gains[g.key]:.6g} | {result.best.gains[g.key]:.6g} |", file=out)
-    print("\n| sim | steady ‖e‖ [m] | RMSE ‖e‖ [m] | TV U [N/s] | TV τ [N m/s] |\n|---|--:|--:|--:|--:|", file=out)
+    print("\n| sim | steady ‖e‖ [m] | RMSE ‖e‖ [m] | ITAE [m s²] | TV U [N/s] | TV τ [N m/s] |\n|---|--:|--:|--:|--:|--:|",
+          file=out)
     for n, run in result.best.runs.items():
-        print(f"| {n} | {run['steady']:.3e} | {run['rmse']:.4f} | {run['tv_u']:.3g} | {run['tv_tau']:.3g} |", file=out)
+        print(f"| {n} | {run['steady']:.3e} | {run['rmse']:.4f} | {run['itae']:.4g} | {run['tv_u']:.3g} | {run['tv_tau']:.3g} |",
+              file=out)
     if args.write is not None:
         args.write.write_text(tuning.gains_toml(result.best.gains, fixed=fixed), encoding="utf-8")
         print(f"wrote {args.write}", file=out)

@@ -1,4 +1,4 @@
-"""Gain tuning by a fixed objective and a deterministic search: how the NN-NFTSMC defaults are checked.
+"""Gain tuning by a fixed objective and a deterministic search: where the NN-NFTSMC defaults come from.
 
 The seed's Table 1 (its gains) is lost, so the gains are ours. This module makes "ours" a procedure, not a
 taste: one objective over the paper's three simulations, one search, no randomness. ``nnftsmc tune`` runs it.
@@ -6,30 +6,52 @@ taste: one objective over the paper's three simulations, one search, no randomne
 Objective
 ---------
 For a gain set ``g`` flown on sims 1–3 (:func:`evaluate`), with per simulation ``n`` its steady-state RMS
-``SS_n`` of ``‖e‖`` over the scenario's final window [m], its ``RMSE_n`` of ``‖e‖`` over the whole run [m], and
-its chattering, the total variation per second of the thrust ``TV_U,n`` [N/s] and of the three torques summed
-``TV_τ,n`` [N m/s]:
+``SS_n`` of ``‖e‖`` over the scenario's final window [m], its ``RMSE_n`` of ``‖e‖`` over the whole run [m], its
+``ITAE_n`` (``∫ t (|e_x| + |e_y| + |e_z|) dt`` over the whole run [m s²]), and its chattering, the total
+variation per second of the thrust ``TV_U,n`` [N/s] and of the three torques summed ``TV_τ,n`` [N m/s]:
 
 .. code-block:: text
 
-    J(g) = Σ_n [ w_ss log10 max(SS_n, SS_floor) + w_rmse log10 RMSE_n + w_chat ½ (log10 TV_U,n + log10 TV_τ,n) ]
+    J(g) = Σ_{n, dt} [ w_ss log10 max(SS_n, SS_floor) + w_rmse log10 RMSE_n + w_itae log10 ITAE_n
+                       + w_chat ½ (log10 TV_U,n + log10 TV_τ,n) ]
 
-with ``w_ss = w_rmse = w_chat = 1`` and ``SS_floor = 1e-5 m`` (:data:`WEIGHTS`, :data:`STEADY_FLOOR`). Logs
-make the terms scale-free: a factor 10 in any of them weighs the same, so no unit choice hides in the
-weights. The floor says that steady-state errors below 10 µm (50× below the project's target of 5e-4 m, and
-below what any position sensor resolves) buy nothing, so the search does not trade chattering for them. A run
-that does not complete (diverged: tilt, speed, tracking error, saturation, non-finite) costs ``+∞``, as does
-a gain set the controller rejects.
+over the sims ``n`` and two control periods ``dt``: the paper's 1 ms, and 5 ms (:data:`SLOW_DT`, 200 Hz, the
+rate of RotorPy's examples and of many flight stacks' outer loops), with ``w_ss = w_rmse = w_itae = w_chat = 1``
+and ``SS_floor = 1e-5 m`` (:data:`WEIGHTS`, :data:`STEADY_FLOOR`). Logs make the terms scale-free: a factor 10
+in any of them weighs the same, so no unit choice hides in the weights. The floor says that steady-state
+errors below 10 µm (50× below the project's target of 5e-4 m, and below what any position sensor resolves)
+buy nothing, so the search does not trade chattering for them.
+
+A run fails, and ``J = +∞``, if it does not complete (diverged: tilt, speed, tracking error, saturation,
+non-finite), if the controller rejects the gains, or if it asks for more thrust than the nominal vehicle's
+rotors give (:func:`thrust_limit`, ``4 k ω_max²``: 14.3 N on Set A, 3× hover).
+
+Each of these parts answers a failure of the set the search picked without it:
+
+- the RMSE is dominated by each scenario's initial offset; the ITAE weighs errors by the time they persist.
+  Without it, the search found a set whose position error still crawled through 1 cm 11 s into sim 3 (the
+  reaching phase stalls where ``ė ≈ 0``, every term of ``ṡ`` carrying ``|ė|^(γ2−1)``) while its steady error,
+  RMSE and chattering all looked good;
+- at 1 kHz alone the search found sets whose attitude loop (``K1 ≈ 450``) diverges at 200 Hz, on the paper
+  plant and on RotorPy's vehicle alike;
+- the paper plant has no actuator limits: without the thrust rule the search bought its RMSE and ITAE with
+  94 N (20× hover) and 34 rad/s in the first half second of sims 2 and 3, which no vehicle of the presets can
+  fly.
 
 Search
 ------
 Coordinate search on a multiplicative (log) grid over the gains of :data:`SEARCH_SPACE` (each one number for
 the three channels of its loop), in that fixed order: for each gain, try ``value × f`` and ``value / f``
-(clipped to the gain's bounds) and keep the best if it lowers ``J``; repeat sweeps over all gains until one
-sweep improves nothing (at most :data:`MAX_SWEEPS` sweeps), then refine ``f`` through :data:`FACTORS`
-(2, √2, 2^¼). Ties keep the current value, so the result is a deterministic function of the start point. The
-surface exponents ``γ1 = 2``, ``γ2 = 5/3`` (SPEC §2.1), the observer's shape ``a1 = a2 = 1``, ``b1 = b2 = 2``,
-the network's size, widths and spans and the cascade's limits are not searched.
+(clipped to the gain's bounds) and keep the best if it lowers ``J`` by more than :data:`MIN_IMPROVEMENT`
+(0.05); repeat sweeps over all gains until one sweep improves nothing (at most :data:`MAX_SWEEPS` sweeps),
+then refine ``f`` through :data:`FACTORS` (2, √2, 2^¼). Ties keep the current value, so the result is a
+deterministic function of the start point. The threshold is there because ``J`` is noisy: ``sign(s)``
+switching makes the closed loop sensitive to the last digits, so moving the gains by parts in 10⁹ moves ``J``
+with a standard deviation of 0.009 (24 draws around the defaults: range 0.036), and without a threshold the
+search chases that noise (steps of 6e-4 from converged points were seen); 0.05 is about five standard
+deviations. The surface exponents ``γ1 = 2``, ``γ2 = 5/3`` (SPEC §2.1), the observer's shape
+``a1 = a2 = 1``, ``b1 = b2 = 2``, the network's size, widths and spans and the cascade's limits are not
+searched.
 
 Two starts are used (:data:`STARTS`): the current defaults (does the search move them, i.e. are they a local
 optimum of ``J`` on this grid?) and a neutral point with every gain at a round, untuned value (does the search
@@ -60,8 +82,10 @@ __all__ = [
     "SEARCH_SPACE",
     "WEIGHTS",
     "STEADY_FLOOR",
+    "SLOW_DT",
     "FACTORS",
     "MAX_SWEEPS",
+    "MIN_IMPROVEMENT",
     "STARTS",
     "RIGID_BODY",
     "Evaluation",
@@ -73,10 +97,14 @@ __all__ = [
     "gains_toml",
     "full_gains",
     "budget",
+    "thrust_limit",
 ]
 
 #: Weights of the objective's terms (see the module docs).
-WEIGHTS = {"steady": 1.0, "rmse": 1.0, "chattering": 1.0}
+WEIGHTS = {"steady": 1.0, "rmse": 1.0, "itae": 1.0, "chattering": 1.0}
+
+#: The second control period of the objective [s] (200 Hz; see the module docs), ``None`` for 1 kHz alone.
+SLOW_DT: Optional[float] = 5e-3
 
 #: Steady-state errors below this [m] count as this.
 STEADY_FLOOR = 1e-5
@@ -86,6 +114,9 @@ FACTORS = (2.0, 2.0**0.5, 2.0**0.25)
 
 #: Largest number of sweeps over all gains at one step size.
 MAX_SWEEPS = 12
+
+#: A step must lower ``J`` by more than this to be taken: ``J`` is noisy below it (see the module docs).
+MIN_IMPROVEMENT = 0.05
 
 
 @dataclass(frozen=True)
@@ -159,7 +190,8 @@ def start_point(which: str, controller: str = "nn-nftsmc", space: Sequence[Gain]
 @dataclass(frozen=True)
 class Evaluation:
     """A gain set flown on the tuning scenarios: ``cost`` (``J``, ``inf`` if any run failed) and, per
-    scenario, ``status`` and the metrics the objective uses (``steady``, ``rmse``, ``tv_u``, ``tv_tau``)."""
+    scenario, ``status`` and the metrics the objective uses (``steady``, ``rmse``, ``itae``, ``tv_u``, ``tv_tau``)
+    and checks (``peak_thrust``)."""
 
     gains: Dict[str, float]
     cost: float
@@ -170,17 +202,18 @@ class Evaluation:
         return all(r["status"] == "completed" for r in self.runs.values())
 
 
-def cost(runs: Mapping[int, Mapping[str, object]]) -> float:
+def cost(runs: Mapping[Any, Mapping[str, object]]) -> float:
     """``J`` of the module docs from the per-scenario metrics of :func:`evaluate`."""
     total = 0.0
     for r in runs.values():
         if r["status"] != "completed":
             return math.inf
-        steady, rmse, tv_u, tv_tau = (float(r[k]) for k in ("steady", "rmse", "tv_u", "tv_tau"))  # type: ignore[arg-type]
-        if not all(math.isfinite(v) and v > 0 for v in (rmse, tv_u, tv_tau)) or not math.isfinite(steady):
+        steady, rmse, itae, tv_u, tv_tau = (float(r[k]) for k in ("steady", "rmse", "itae", "tv_u", "tv_tau"))  # type: ignore[arg-type]
+        if not all(math.isfinite(v) and v > 0 for v in (rmse, itae, tv_u, tv_tau)) or not math.isfinite(steady):
             return math.inf
         total += WEIGHTS["steady"] * math.log10(max(steady, STEADY_FLOOR))
         total += WEIGHTS["rmse"] * math.log10(rmse)
+        total += WEIGHTS["itae"] * math.log10(itae)
         total += WEIGHTS["chattering"] * 0.5 * (math.log10(tv_u) + math.log10(tv_tau))
     return total
 
@@ -193,31 +226,48 @@ def evaluate(
     dt: float = 1e-3,
     params: Optional[QuadrotorParams] = None,
     fixed: Optional[Mapping[str, float]] = None,
+    slow_dt: Optional[float] = SLOW_DT,
 ) -> Evaluation:
     """Flies ``gains`` (search keys) and ``fixed`` (controller keys, not searched), over the controller's
-    defaults, on the paper's simulations ``sims``."""
+    defaults, on the paper's simulations ``sims``, at ``dt`` (runs keyed ``n``) and, unless ``slow_dt`` is
+    ``None``, at ``slow_dt`` too (runs keyed ``"n @ 200 Hz"``)."""
     expanded = {**dict(fixed or {}), **_expand(gains)}
-    runs: Dict[int, Dict[str, object]] = {}
-    for n in sims:
+    limit = thrust_limit(params)
+    runs: Dict[Any, Dict[str, object]] = {}
+    flights: List[Tuple[Any, int, float]] = [(n, n, dt) for n in sims]
+    if slow_dt is not None:
+        flights += [(f"{n} @ {1.0 / slow_dt:g} Hz", n, slow_dt) for n in sims]
+    for key, n, step in flights:
         try:
             # metrics use every step whatever is recorded: record almost nothing
-            r = simulate(n, controller, plant, dt, params=params, gains=expanded, sample_every=1_000_000)
+            r = simulate(n, controller, plant, step, params=params, gains=expanded, sample_every=1_000_000)
         except ValueError as e:  # a gain outside the controller's rules
-            runs[n] = {"status": f"rejected: {e}"}
+            runs[key] = {"status": f"rejected: {e}"}
             return Evaluation(dict(gains), math.inf, runs)
         m = r.metrics
-        runs[n] = {
-            "status": r.status,
+        peak = float(m["peak_input"][0])
+        too_much = r.completed and peak > limit
+        runs[key] = {
+            "status": f"asks {peak:.3g} N of thrust, above the rotors' {limit:.3g} N" if too_much else r.status,
             "diverged_at": r.diverged_at,
             "divergence": r.divergence,
             "steady": float(m["steady_state_rms_norm"]),
             "rmse": float(m["rmse_norm"]),
+            "itae": float(sum(m["itae"])),
             "tv_u": float(m["chattering"][0]),
             "tv_tau": float(sum(m["chattering"][1:])),
+            "peak_thrust": peak,
         }
-        if not r.completed:
+        if runs[key]["status"] != "completed":
             break
     return Evaluation(dict(gains), cost(runs), runs)
+
+
+def thrust_limit(params: Optional[QuadrotorParams] = None) -> float:
+    """The largest thrust the nominal vehicle's rotors give, ``4 k ω_max²`` [N] (Set A: 14.3 N, 3× hover): a
+    gain set that asks for more in any run fails (see the module docs)."""
+    p = params if params is not None else QuadrotorParams.preset("A")
+    return 4.0 * p.thrust_coefficient * p.rotor_speed_max**2
 
 
 @dataclass
@@ -257,6 +307,7 @@ def coordinate_search(
     params: Optional[QuadrotorParams] = None,
     on_evaluation: Optional[Callable[[Evaluation, int], None]] = None,
     fixed: Optional[Mapping[str, float]] = None,
+    slow_dt: Optional[float] = SLOW_DT,
 ) -> TuningResult:
     """The search of the module docs from ``start`` (values for every gain of ``space``); ``fixed`` gains
     (controller keys) are set in every evaluation and not searched.
@@ -273,7 +324,7 @@ def coordinate_search(
 
     def run(gains: Mapping[str, float]) -> Evaluation:
         nonlocal count
-        ev = evaluate(gains, controller, plant, sims, dt, params, fixed)
+        ev = evaluate(gains, controller, plant, sims, dt, params, fixed, slow_dt)
         count += 1
         if on_evaluation is not None:
             on_evaluation(ev, count)
@@ -298,7 +349,7 @@ def coordinate_search(
                     if abs(candidate - value) <= 1e-12 * abs(value):
                         continue
                     ev = run({**current.gains, key: candidate})
-                    if ev.cost < best.cost:
+                    if ev.cost < best.cost - (MIN_IMPROVEMENT if best is current else 0.0):
                         best = ev
                 if best is not current:
                     result.history.append((f, key, value, best.gains[key], best.cost))
