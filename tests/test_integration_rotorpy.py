@@ -44,12 +44,12 @@ def circle() -> ThreeDCircularTraj:
     )
 
 
-def fly(controller, *, t_final: float, wind=None, abstraction: str = "cmd_ctbm") -> dict:
+def fly(controller, *, t_final: float, wind=None, abstraction: str = "cmd_ctbm", rate: int = SIM_RATE) -> dict:
     traj = circle()
     vehicle = Multirotor(
         hummingbird, initial_state=initial_state_on(traj, hummingbird), control_abstraction=abstraction
     )
-    env = Environment(vehicle=vehicle, controller=controller, trajectory=traj, wind_profile=wind, sim_rate=SIM_RATE)
+    env = Environment(vehicle=vehicle, controller=controller, trajectory=traj, wind_profile=wind, sim_rate=rate)
     return env.run(t_final=t_final, terminate=False)
 
 
@@ -156,7 +156,7 @@ def gusty_circle() -> dict:
 
 
 def test_nn_nftsmc_tracks_rotorpys_circle_in_wind(gusty_circle):
-    """Measured (RotorPy 3.0.0, 200 Hz): RMS 2.8 mm and max 7.0 mm after 2 s, max 5.1 cm in the first 2 s."""
+    """Measured (RotorPy 3.0.0, 200 Hz): RMS 0.95 mm and max 2.0 mm after 2 s, max 2.9 cm in the first 2 s."""
     r = gusty_circle
     assert r["exit"].name == "TIMEOUT"  # ran the full 10 s: no fly-away, over-speed or over-spin exit
     assert r["time"][-1] == pytest.approx(10.0)
@@ -165,7 +165,7 @@ def test_nn_nftsmc_tracks_rotorpys_circle_in_wind(gusty_circle):
     assert math.sqrt(np.mean(e[after] ** 2)) < 5e-3
     assert e[after].max() < 1.5e-2
     assert e.max() < 0.1
-    # the rotors never hit their limits along the way (measured: 164 to 612 rad/s of 0 to 1500)
+    # the rotors never hit their limits along the way (measured: 151 to 652 rad/s of 0 to 1500)
     speeds = r["state"]["rotor_speeds"]
     assert speeds.min() > hummingbird["rotor_speed_min"] and speeds.max() < hummingbird["rotor_speed_max"]
 
@@ -191,6 +191,20 @@ def test_motor_speed_abstraction_flies_the_same_as_thrust_and_moments():
     )
     assert np.allclose(a["state"]["x"], b["state"]["x"], atol=1e-9)
     assert np.allclose(a["control"]["cmd_motor_speeds"], b["control"]["cmd_motor_speeds"], rtol=1e-9)
+
+
+def test_at_100_hz_a_softer_surface_and_a_slower_observer_fly():
+    """The defaults are tuned for 1 kHz and 200 Hz; at RotorPy's default 100 Hz they diverge (the position
+    observer's ``R dt`` = 0.57 and the stiff attitude surface, ``α = 16``), and ``attitude.alpha = 1`` with
+    ``position.observer.r = 20`` (docs/ECOSYSTEM.md) fly the gusty circle (measured: RMS 2.4 mm, max 4.6 mm
+    after 2 s)."""
+    slow = {"attitude.alpha": 1.0, "position.observer.r": 20.0}
+    stiff = fly(RotorPyController(hummingbird), t_final=10.0, wind=gusts(), rate=100)
+    soft = fly(RotorPyController(hummingbird, gains=slow), t_final=10.0, wind=gusts(), rate=100)
+    after = soft["time"] >= TRANSIENT
+    e = tracking_error(soft)
+    assert soft["exit"].name == "TIMEOUT" and math.sqrt(np.mean(e[after] ** 2)) < 5e-3 and e[after].max() < 1.5e-2
+    assert tracking_error(stiff).max() > 1.0  # what the note warns about
 
 
 def test_a_second_run_with_the_same_controller_starts_afresh():

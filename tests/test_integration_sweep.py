@@ -121,7 +121,8 @@ def _mixed_jobs():
         {"scenario": 3, "controller": "se3", "plant": "rigid-body", "dt": 2e-3, "duration": 2.0,
          "inertia_error": [0.1, 0.0, 0.2]},
         {"scenario": 1, "controller": "pid", "duration": 6.0},  # set-point steps: overshoot from the samples
-        {"scenario": 3, "controller": "nn-nftsmc", "plant": "rigid-body", "duration": 2.0, "mass_error": 0.8},
+        {"scenario": 3, "controller": "nn-nftsmc", "plant": "rigid-body", "duration": 2.0, "mass_error": 0.8,
+         "gains": {"position.k1": 200.0}},  # an outer loop far too fast for the rotors: tilts over at 0.7 s
         {"scenario": short, "controller": "sosmc", "dt": 2e-3, "gains": {"altitude.k1": 3.0},
          "params": nnftsmc.QuadrotorParams.preset("B").to_dict()},
         {"scenario": 3, "controller": "gftsmc", "duration": 2.0, "initial_position": [0.3, -0.2, 0.1]},

@@ -263,8 +263,9 @@ impl<const N: usize> LoopLaw for NnNftsmcLaw<N> {
 
 /// Gains of the NN-NFTSMC cascade.
 ///
-/// The seed's Table 1 (its gains) is lost in the source; the defaults are our tuning on the seed's sims 1–3
-/// on the "paper" plant (figures in `docs/REPRODUCTION.md`). The weights and the observer start from zero,
+/// The seed's Table 1 (its gains) is lost in the source; the defaults are the result of our tuning procedure
+/// on the seed's sims 1–3 on the "paper" plant (see [`NnNftsmcGains::default`] and `docs/REPRODUCTION.md`).
+/// The weights and the observer start from zero,
 /// `η̂` from a small `η̂0` (the seed gives no initial value: with `η̂0 = 0` and nothing to adapt to, the
 /// reaching phase crawls where `ė ≈ 0`, because every term of `ṡ` carries the factor `|ė|^(γ2−1)`); the
 /// robustness options are off.
@@ -283,11 +284,19 @@ pub struct NnNftsmcGains {
 }
 
 impl Default for NnNftsmcGains {
-    /// Tuned on sims 1–3 (see the type's docs). Position: `α = 1, β = 2, K1 = 8`, observer `R = 40`
-    /// (bandwidth ≈ 57 rad/s), `λ = 0.03, η̂0 = 0.02 m/s²`. Attitude: `α = 1, β = 0.5, K1 = 100`, observer
-    /// `R = 50` (≈ 71 rad/s), `λ = 1, η̂0 = 0.5 rad/s²`. Both: `γ1 = 2, γ2 = 5/3`, `a1 = a2 = 1, b1 = b2 = 2`,
-    /// 5 neurons per channel with `Γ = 1`, width 1, spans `(0.5 m, 1 m/s)` and `(0.2 rad, 2 rad/s)`; `sign(s)`.
+    /// The result of the documented tuning procedure (`nnftsmc tune`, Python module `nnftsmc.tuning`: a
+    /// fixed objective over sims 1–3 on the paper plant at 1 kHz and 200 Hz, within the rotors' thrust, a
+    /// deterministic coordinate search on a multiplicative grid from a neutral start; the record is in
+    /// `docs/REPRODUCTION.md`, *Tuning*), written to the last digit so that they are the search's values bit
+    /// for bit. Position: `α = √2, β = √2, K1 = 16`, observer `R = 40√2` (bandwidth ≈ 80 rad/s),
+    /// `λ = 0.003125, η̂0 = 0.0125 m/s²`. Attitude: `α = 16, β = 0.5, K1 = 40`, observer `R = 40`
+    /// (≈ 57 rad/s), `λ = 0.1, η̂0 = 0.1 rad/s²`. Both: `Γ = 4`. Not searched: `γ1 = 2, γ2 = 5/3`,
+    /// `a1 = a2 = 1, b1 = b2 = 2`, 5 neurons per channel, width 1, spans `(0.5 m, 1 m/s)` and
+    /// `(0.2 rad, 2 rad/s)`; `sign(s)`.
     /// Cascade: see [`CascadeGains::default`].
+    // The grid's values to the last digit of f64 (in f32 they round to the nearest f32). `√2` is written
+    // out: the search reached `β` along its path of products as one ulp below `SQRT_2`.
+    #[allow(clippy::excessive_precision, clippy::approx_constant)]
     fn default() -> Self {
         let cascade = CascadeGains::default();
         let observer = |r| TanhGains {
@@ -295,7 +304,7 @@ impl Default for NnNftsmcGains {
             ..TanhGains::default()
         };
         let rbf = |error_span, rate_span| RbfGains {
-            learning_rate: 1.0,
+            learning_rate: 4.0,
             width: 1.0,
             error_span,
             rate_span,
@@ -309,28 +318,28 @@ impl Default for NnNftsmcGains {
         Self {
             position: NnLoopGains {
                 surface: SurfaceGains {
-                    alpha: Vec3::repeat(1.0),
-                    beta: Vec3::repeat(2.0),
+                    alpha: Vec3::repeat(1.4142135623730951),
+                    beta: Vec3::repeat(1.414213562373095),
                     ..SurfaceGains::default()
                 },
-                k1: Vec3::repeat(8.0),
+                k1: Vec3::repeat(16.0),
                 boundary_layer: Vec3::zeros(),
-                observer: observer(40.0),
+                observer: observer(56.568542494923804),
                 rbf: rbf(0.5, 1.0),
-                eta: eta(0.03, 0.02),
+                eta: eta(0.003125, 0.0125),
                 freeze_when_saturated: false,
             },
             attitude: NnLoopGains {
                 surface: SurfaceGains {
-                    alpha: Vec3::repeat(1.0),
+                    alpha: Vec3::repeat(16.0),
                     beta: Vec3::repeat(0.5),
                     ..SurfaceGains::default()
                 },
-                k1: Vec3::repeat(100.0),
+                k1: Vec3::repeat(40.0),
                 boundary_layer: Vec3::zeros(),
-                observer: observer(50.0),
+                observer: observer(40.0),
                 rbf: rbf(0.2, 2.0),
-                eta: eta(1.0, 0.5),
+                eta: eta(0.1, 0.1),
                 freeze_when_saturated: false,
             },
             max_tilt: cascade.max_tilt,

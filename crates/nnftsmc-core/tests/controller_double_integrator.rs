@@ -142,3 +142,66 @@ fn known_bound_nftsmc_without_a_large_enough_bound_does_not_converge_as_well() {
     eprintln!("nftsmc, K2 = 0: final max |e| {:e}", c.final_error);
     assert!(c.final_error > 10.0 * e_band);
 }
+
+/// SPEC §2.6 in the ideal case the seed's argument covers: the position law of the defaults flies a double
+/// integrator that is exactly its model (no disturbance), its input applied as computed. The law acts channel
+/// by channel, so does the argument: each channel's `½ s_i²` must not increase on any step until `|s_i|` first
+/// reaches 3e-3, and `‖s‖` must then stay in the quasi-sliding band. The argument is in continuous time, so
+/// the test steps at 0.1 ms; at the paper's 1 ms the discrete steps can overshoot `s = 0` when the surface is
+/// stiff (`ṡ` carries `2α|e| ė`) and widen the band (printed, not asserted). In the cascade
+/// the position loop's input is realised through the attitude loop, with its lag, which the argument does not
+/// cover either (see `controller_closed_loop.rs`).
+#[test]
+fn half_s_squared_decreases_when_the_law_is_applied_exactly() {
+    let (all_in, rises, band) = descend(1e-3);
+    eprintln!("1 ms: every channel reached by {all_in:.4} s, rises before {rises:?}; then ‖s‖ ≤ {band:.2e}");
+    let (all_in, rises, band) = descend(1e-4);
+    eprintln!("0.1 ms: every channel reached by {all_in:.4} s, rises before {rises:?}; then ‖s‖ ≤ {band:.2e}");
+    assert!(all_in < 1.0, "reached only at {all_in} s");
+    assert_eq!(rises, [0; 3]);
+    assert!(band < 1e-2, "left the band: ‖s‖ = {band}");
+}
+
+/// Flies the double integrator for 2 s at step `h` [s]: when every channel has reached `|s_i| ≤ 3e-3` [s],
+/// how often each `|s_i|` rose before it did, and the largest `‖s‖` after.
+fn descend(h: Real) -> (Real, [usize; 3], Real) {
+    let gains: NnLoopGains = NnNftsmcGains::default().position;
+    let mut law = NnNftsmcLaw::<5>::new(&gains).unwrap();
+    let (mut x, mut v) = (Vec3::new(1.0, -0.5, 0.3), Vec3::zeros());
+    let mut applied = Vec3::zeros();
+    let mut previous = Vec3::repeat(Real::INFINITY);
+    let mut reached: [Option<usize>; 3] = [None; 3];
+    let (mut rises, mut band, mut all_in) = ([0usize; 3], 0.0 as Real, None);
+    for k in 0..(2.0 / h) as usize {
+        let t = k as Real * h;
+        let (xd, vd, ad) = reference(t);
+        let input = LoopInput {
+            error: x - xd,
+            error_rate: v - vd,
+            rate: v,
+            reference_acceleration: ad,
+            model_acceleration: Vec3::zeros(),
+            applied_input: applied,
+        };
+        let out = law.step(&input, if k == 0 { 0.0 } else { h });
+        for i in 0..3 {
+            let s = out.s[i].abs();
+            match reached[i] {
+                None if s <= 3e-3 => reached[i] = Some(k),
+                None => rises[i] += usize::from(s > previous[i]),
+                Some(_) => {}
+            }
+            previous[i] = s;
+        }
+        if reached.iter().all(Option::is_some) {
+            all_in.get_or_insert(k);
+            band = band.max(out.s.norm());
+        }
+        let a = out.output;
+        x += v * h + a * (0.5 * h * h);
+        v += a * h;
+        applied = out.output;
+    }
+    let all_in = all_in.expect("a channel never reached |s| = 3e-3") as Real * h;
+    (all_in, rises, band)
+}
