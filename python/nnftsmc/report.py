@@ -534,6 +534,7 @@ def _lyapunov(opt: Options, params: QuadrotorParams) -> Lyapunov:
     breaks = breakpoints(scenario, end)
     first = breaks[0] if breaks else end
     stats: Dict[str, Dict[str, float]] = {}
+    rises: Dict[str, Tuple[np.ndarray, int]] = {}  # per loop: the reaching steps on which V rose, the reach step
     for loop, series in v.items():
         seg = series[t < first - 1e-9]
         if not len(seg):
@@ -552,8 +553,12 @@ def _lyapunov(opt: Options, params: QuadrotorParams) -> Lyapunov:
                 continue
             back = np.flatnonzero(part <= 0.5 * RECOVER**2)
             recover.append(float(tt[back[0]] - b0) if len(back) else math.inf)
+        above = np.flatnonzero(seg > 0.5 * REACH**2)
+        settled = float(t[above[-1] + 1]) if len(above) and above[-1] + 1 < len(seg) else (0.0 if not len(above) else math.inf)
+        rises[loop] = (np.flatnonzero(np.diff(reaching) > 0.0) + 1, k)
         stats[loop] = {
             "v0": float(seg[0]),
+            "settled": settled,
             "reached": float(t[k]),
             "reached_ok": bool(len(below)),
             "decreasing": down / max(len(reaching) - 1, 1),
@@ -562,6 +567,13 @@ def _lyapunov(opt: Options, params: QuadrotorParams) -> Lyapunov:
             "segment_end": first,
             "recover_max": max(recover) if recover else math.nan,
         }
+    # where the position loop's V rises before the band: how far the attitude loop is from its own surface then
+    if "position" in stats and "attitude" in stats:
+        att_norm = np.sqrt(2.0 * v["attitude"])
+        rise, k = rises["position"]
+        fall = np.setdiff1d(np.arange(1, k + 1), rise)
+        stats["position"]["attitude_s_on_rise"] = float(np.median(att_norm[rise])) if len(rise) else math.nan
+        stats["position"]["attitude_s_on_fall"] = float(np.median(att_norm[fall])) if len(fall) else math.nan
     return Lyapunov(t=t, v=v, stats=stats, breaks=breaks, status=r.status)
 
 
@@ -680,7 +692,7 @@ DEVIATIONS = """\
   measured `[e_i, ė_i]`, normalised by spans `(0.5 m, 1 m/s)` (position) and `(0.2 rad, 2 rad/s)` (attitude),
   5 neurons with centres on the diagonal, width 1.
 - One `η̂` per loop, as in the seed (a per-channel `η̂` is an option).
-- `η̂0 > 0` (position 0.02 m/s², attitude 0.5 rad/s²; the seed gives no initial value): with `η̂0 = 0` and
+- `η̂0 > 0` (tuned, see the tuning section; the seed gives no initial value): with `η̂0 = 0` and
   nothing to adapt to, the reaching phase stalls where `ė ≈ 0`, because every term of `ṡ` carries the factor
   `|ė|^(γ2−1)`.
 - The position observer (TANH-NTD, eq. 28) is fed with the *realised* virtual control (eq. 7 at the measured
@@ -693,9 +705,17 @@ DEVIATIONS = """\
 - `sign(s)` as in the seed (no boundary layer); no leakage, projection or anti-windup in the adaptive laws
   (they are options, off when reproducing the paper). Only the rows marked "(rigid-body gains)" use the
   boundary layer `tanh(s/ε)`, `ε = 0.01` (m, rad): see the rigid-body part of the tuning section.
-- Gains: the seed's Table 1 is empty in the source. Every NN-NFTSMC gain is ours (see the tuning section);
-  the known-bound ablation `nftsmc` uses the same surfaces and `K1`, with `K2` set from the scenarios' bounds
-  (position 2 m/s², attitude 30 rad/s²), not tuned.
+- Gains: the seed's Table 1 is empty in the source. Every NN-NFTSMC gain is ours: the defaults are the result
+  of the tuning procedure (see the tuning section); the known-bound ablation `nftsmc` uses the same surfaces
+  and `K1`, with `K2` set from the scenarios' bounds (position 2 m/s², attitude 30 rad/s²), not tuned.
+- The tuning objective grew three times before its result became the defaults, each time for a failure of the
+  set it had picked: without the ITAE term, a set whose reaching phase stalled (position error still 1 cm at
+  t = 11 s in sim 3, where `ė ≈ 0` takes the control's grip on `ṡ`) while its steady error, RMSE and
+  chattering all looked good; at 1 kHz alone, a set whose stiff attitude loop (`K1 ≈ 450`) diverged at 200 Hz,
+  on the paper plant and on RotorPy's vehicle alike; without the thrust rule, a set that asked for 94 N (20×
+  hover) and 34 rad/s in the first half second of sims 2 and 3. The move threshold (0.05) was set from J's
+  measured noise. The earlier, hand-set defaults (`α = 1`, attitude `K1 = 100`) had J = −13.2 on the first
+  objective.
 
 **Baselines (the seed gives their names, not their equations or gains).**
 
@@ -1014,14 +1034,37 @@ def _lyapunov_section(rep: Reproduction, page: Path) -> str:
             + (f"until ‖s‖ first reaches {REACH:g} (within {max(pos['reached'], att['reached']):.2f} s), "
                if reached else "of the run without reaching the band, ")
             + f"falling by {_orders(pos['v0'], pos['band'])} (position) and {_orders(att['v0'], att['band'])} "
-            "(attitude) orders of magnitude to the band, where it stays: the discrete-time sign-switching band "
-            f"(largest ‖s‖ {_g(pos['band'], 2)} m and {_g(att['band'], 2)} rad), not zero. At each change of reference "
+            f"(attitude) orders of magnitude to the band, inside ‖s‖ ≤ {REACH:g} for good from t = "
+            f"{_g(pos['settled'])} s (position) and {_g(att['settled'])} s (attitude): the discrete-time sign-switching band "
+            f"(largest ‖s‖ {_g(pos['band'], 2)} m and {_g(att['band'], 2)} rad), not zero. "
+            + ("" if mono >= 1.0 else _rises_text(pos, att))
+            + "At each change of reference "
             "segment (dotted) the reference's derivatives jump, `s` jumps with them, and the descent repeats: "
             f"both loops are back under ‖s‖ = 1e-2 within {_g(max(pos['recover_max'], att['recover_max']))} s. "
             "This is numerical evidence for the seed's Lyapunov argument in its ideal case, not a proof.\n"
         )
     parts.extend(_figures(rep, "lyapunov", page))
     return "\n".join(parts)
+
+
+def _rises_text(pos: Dict[str, float], att: Dict[str, float]) -> str:
+    """Why `½ sᵀs` rose on some reaching steps (the seed's argument says it never does)."""
+    rp, ra = 1.0 - pos["decreasing"], 1.0 - att["decreasing"]
+    causes = ["the 1 ms steps, which can overshoot `s = 0`"]
+    if ra > 0:
+        causes.append("for the attitude loop, a reference (the commanded tilt) whose derivatives the tracking "
+                      "differentiator estimates with a lag")
+    if rp > 0:
+        causes.append(
+            "for the position loop, an input (the commanded tilt) realised through the attitude loop with its lag: on "
+            f"the steps where the position loop's `½ sᵀs` rises the attitude loop's ‖s‖ is "
+            f"{_g(pos.get('attitude_s_on_rise', math.nan))} rad (median) against "
+            f"{_g(pos.get('attitude_s_on_fall', math.nan))} rad where it falls")
+    return (f"It rises on {100 * rp:.1f} % (position) and {100 * ra:.1f} % (attitude) of the reaching steps. What the "
+            "seed's continuous-time argument for an exactly applied input leaves out, and what can make it rise: "
+            + "; ".join(causes)
+            + ". Applied exactly to a double integrator at 0.1 ms steps, the same law never lets any channel's "
+            "`½ s_i²` rise (`crates/nnftsmc-core/tests/controller_double_integrator.rs`). ")
 
 
 def _orders(v0: float, band: float) -> str:
@@ -1290,8 +1333,8 @@ def _gain_table(sets: Sequence[Tuple[str, Any]], keys: Sequence[str], sims: Sequ
         lines.append("| `" + k + "` | " + " | ".join(_g(ev.gains[k], 3) for _, ev in sets) + " |")
     lines.append("| **J** | " + " | ".join(f"**{ev.cost:.3f}**" for _, ev in sets) + " |")
     for n in sims:
-        for label, key, digits in (("steady ‖e‖ [m]", "steady", 2), ("RMSE ‖e‖ [m]", "rmse", 3), ("TV U [N/s]", "tv_u", 3),
-                                   ("TV τ [N m/s]", "tv_tau", 3)):
+        for label, key, digits in (("steady ‖e‖ [m]", "steady", 2), ("RMSE ‖e‖ [m]", "rmse", 3),
+                                   ("ITAE [m s²]", "itae", 3), ("TV U [N/s]", "tv_u", 3), ("TV τ [N m/s]", "tv_tau", 3)):
             cells = []
             for _, ev in sets:
                 run = ev.runs.get(n, {})
@@ -1328,15 +1371,22 @@ def _tuning_section(rep: Reproduction) -> str:
     parts = [
         "## Tuning the NN-NFTSMC\n",
         "The seed's Table 1 is lost, so every NN-NFTSMC gain is ours. The procedure (`nnftsmc tune`, module "
-        "`nnftsmc.tuning`) is a fixed objective over sims 1–3 on the paper plant,\n",
-        "    J = Σ_n [ log10 max(SS_n, 1e-5 m) + log10 RMSE_n + ½ (log10 TV_U,n + log10 TV_τ,n) ]\n",
-        "(SS: steady-state RMS and RMSE: whole-run RMS of ‖e‖ [m]; TV: total variation per second of the thrust "
-        "[N/s] and of the torques [N m/s]; a run that diverges costs +∞; lower is better). The logs make the terms "
-        "scale-free, so a factor 10 in any of them weighs the same; the floor says that steady errors below 10 µm "
-        "buy nothing. The search is a deterministic coordinate search on a multiplicative grid over "
+        "`nnftsmc.tuning`) is a fixed objective over sims 1–3 on the paper plant, each flown at the paper's 1 kHz and "
+        "at 200 Hz (the rate of RotorPy's examples and of many flight stacks' outer loops),\n",
+        "    J = Σ_(n, rate) [ log10 max(SS_n, 1e-5 m) + log10 RMSE_n + log10 ITAE_n + ½ (log10 TV_U,n + log10 TV_τ,n) ]\n",
+        "(SS: steady-state RMS and RMSE: whole-run RMS of ‖e‖ [m]; ITAE: ∫ t (|e_x| + |e_y| + |e_z|) dt [m s²]; TV: "
+        "total variation per second of the thrust [N/s] and of the torques [N m/s]; lower is better). A run that "
+        "diverges, or asks for more thrust than the nominal vehicle's rotors give (4 k ω_max², "
+        f"{tuning.thrust_limit(QuadrotorParams.preset(rep.options.preset)):.3g} N), costs +∞. The logs make the terms scale-free, so a factor 10 in any of them weighs the same; the "
+        "floor says that steady errors below 10 µm buy nothing. The ITAE term makes slow tails cost (the RMSE is "
+        "dominated by the initial offsets); the 200 Hz runs keep the defaults usable at the rates users fly; the paper "
+        "plant has no actuator limits, so the thrust rule keeps the search from buying tracking with thrust no vehicle "
+        "of the presets has (why each is there: *Deviations*). The tables below show the 1 kHz runs. The search is a deterministic coordinate search on a multiplicative grid over "
         f"{len(tuning.SEARCH_SPACE)} gains (" + ", ".join(f"`{g.key}`" for g in tuning.SEARCH_SPACE) + "; each one "
         "number for the three channels of its loop, `rbf.learning_rate` for both loops): each gain in turn is "
-        "multiplied and divided by f and the better kept if J falls; sweeps repeat until one improves nothing "
+        f"multiplied and divided by f and the better kept if J falls by more than {tuning.MIN_IMPROVEMENT:g} (J is noisy: "
+        "`sign(s)` switching makes the loop sensitive to the last digits, and gains moved by parts in 10⁹ move J with "
+        "a standard deviation of 0.009); sweeps repeat until one improves nothing "
         f"(at most {tuning.MAX_SWEEPS}), then f is refined through 2, √2, 2^¼. The exponents γ1 = 2, γ2 = 5/3, the "
         "observer's shape, the network's size and spans and the cascade's limits are not searched. It runs from two "
         "starts: the current defaults, and a neutral point with round, untuned values.\n",
@@ -1371,10 +1421,15 @@ def _tuning_section(rep: Reproduction) -> str:
             text += ("The search from the neutral start recovers them (every gain within one finest grid step). "
                      if recovered else "The search from the neutral start does not recover them: J has several local "
                      "optima, and the gains it finds differ. ")
-        text += (f"The best set found (from the {best_name}, J = {best.cost:.3f} against {d.cost:.3f} for the defaults) "
-                 "is not adopted by this report: the defaults live in the Rust core and every table above flies them; "
-                 "`nnftsmc tune --write FILE.toml` writes the set as a gains file for `nnftsmc reproduce --gains FILE.toml`. "
-                 + _chattering_note(rep, sets) + "\n")
+        if best.cost >= d.cost - 1e-9:
+            text += (f"The defaults are the best set found (J = {d.cost:.3f}): they are this procedure's result, adopted "
+                     "as `NnNftsmcGains::default()` in the Rust core, and every table above flies them. ")
+        else:
+            text += (f"The best set found (from the {best_name}, J = {best.cost:.3f} against {d.cost:.3f} for the "
+                     "defaults) is better than the defaults, which this report does not change: they live in the Rust "
+                     "core (`NnNftsmcGains::default()`) and every table above flies them; `nnftsmc tune --write FILE.toml` "
+                     "writes the set as a gains file for `nnftsmc reproduce --gains FILE.toml`. ")
+        text += _chattering_note(rep, sets) + "\n"
         parts.append(text)
     else:
         parts.append(f"(The searches were skipped, `--no-tune`: the defaults' J = {rep.defaults_cost.cost:.3f}.)\n")
