@@ -35,6 +35,19 @@ fn reference(t: Real) -> (Vec3, Vec3, Vec3) {
     )
 }
 
+/// What the law sees at `t` with the integrator at `(x, v)`: the model is exact (`G = I`, `F = 0`).
+fn loop_input(t: Real, x: Vec3, v: Vec3, applied: Vec3) -> LoopInput {
+    let (xd, vd, ad) = reference(t);
+    LoopInput {
+        error: x - xd,
+        error_rate: v - vd,
+        rate: v,
+        reference_acceleration: ad,
+        model_acceleration: Vec3::zeros(),
+        applied_input: applied,
+    }
+}
+
 struct Convergence {
     /// Last time `‖s‖∞` was outside its band [s].
     s_time: Real,
@@ -51,15 +64,7 @@ fn fly(law: &mut impl LoopLaw, s_band: Real, e_band: Real) -> Convergence {
     let n = (DURATION / DT) as usize;
     for k in 0..n {
         let t = k as Real * DT;
-        let (xd, vd, ad) = reference(t);
-        let input = LoopInput {
-            error: x - xd,
-            error_rate: v - vd,
-            rate: v,
-            reference_acceleration: ad,
-            model_acceleration: Vec3::zeros(),
-            applied_input: applied,
-        };
+        let input = loop_input(t, x, v, applied);
         let out = law.step(&input, if k == 0 { 0.0 } else { DT });
         assert!(
             out.output.iter().all(|u| u.is_finite()),
@@ -174,15 +179,7 @@ fn descend(h: Real) -> (Real, [usize; 3], Real) {
     let (mut rises, mut band, mut all_in) = ([0usize; 3], 0.0 as Real, None);
     for k in 0..(2.0 / h) as usize {
         let t = k as Real * h;
-        let (xd, vd, ad) = reference(t);
-        let input = LoopInput {
-            error: x - xd,
-            error_rate: v - vd,
-            rate: v,
-            reference_acceleration: ad,
-            model_acceleration: Vec3::zeros(),
-            applied_input: applied,
-        };
+        let input = loop_input(t, x, v, applied);
         let out = law.step(&input, if k == 0 { 0.0 } else { h });
         for i in 0..3 {
             let s = out.s[i].abs();

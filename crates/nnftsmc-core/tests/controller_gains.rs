@@ -33,34 +33,24 @@ fn defaults_build_and_name_themselves() {
 
 #[test]
 fn bad_surface_exponents_are_named() {
-    assert_eq!(
-        name(nn(|g| g.position.surface.gamma2 = 1.0)),
-        "position.gamma2"
-    );
-    assert_eq!(
-        name(nn(|g| g.attitude.surface.gamma2 = 2.0)),
-        "attitude.gamma2"
-    );
-    assert_eq!(
-        name(nn(|g| g.position.surface.gamma2 = 0.5)),
-        "position.gamma2"
-    );
-    assert_eq!(
-        name(nn(|g| g.position.surface.gamma1 = 1.5)),
-        "position.gamma1"
-    );
-    assert_eq!(
-        name(nn(|g| g.attitude.surface.gamma1 = 5.0 / 3.0)),
-        "attitude.gamma1"
-    );
-    assert_eq!(
-        name(kb(|g| g.position.surface.gamma2 = 2.5)),
-        "position.gamma2"
-    );
-    assert_eq!(
-        name(kb(|g| g.attitude.surface.gamma1 = 1.2)),
-        "attitude.gamma1"
-    );
+    type Edit<G> = fn(&mut G);
+    let nn_cases: [(Edit<NnNftsmcGains>, &str); 5] = [
+        (|g| g.position.surface.gamma2 = 1.0, "position.gamma2"),
+        (|g| g.attitude.surface.gamma2 = 2.0, "attitude.gamma2"),
+        (|g| g.position.surface.gamma2 = 0.5, "position.gamma2"),
+        (|g| g.position.surface.gamma1 = 1.5, "position.gamma1"),
+        (|g| g.attitude.surface.gamma1 = 5.0 / 3.0, "attitude.gamma1"),
+    ];
+    for (edit, key) in nn_cases {
+        assert_eq!(name(nn(edit)), key);
+    }
+    let kb_cases: [(Edit<NftsmcGains>, &str); 2] = [
+        (|g| g.position.surface.gamma2 = 2.5, "position.gamma2"),
+        (|g| g.attitude.surface.gamma1 = 1.2, "attitude.gamma1"),
+    ];
+    for (edit, key) in kb_cases {
+        assert_eq!(name(kb(edit)), key);
+    }
     assert!(matches!(
         nn(|g| g.position.surface.gamma2 = 1.0),
         Err(Error::OutOfRange {
