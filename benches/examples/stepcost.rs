@@ -8,11 +8,13 @@
 //! Modes: `controller` (NN-NFTSMC `update`, replaying the benches' sim-3 window), `paper`, `rigid-body` (one
 //! RK4 step of the plant), `loop` (the closed-loop step, paper plant); the count is the number of steps.
 //! `sim3`: whole runs of sim 3 through `sim::run` (NN-NFTSMC, paper plant); the count is the number of runs.
+//! `batch`: the same runs through `batch::run_parallel`, on the thread count given third (default 1).
 //! Run with 0 to measure the set-up alone.
 
 use nnftsmc_benches::{closed_loop_step, window, DT};
+use nnftsmc_core::batch::{self, Job};
 use nnftsmc_core::plant::{AnyPlant, PlantModel};
-use nnftsmc_core::registry::{AnyController, ControllerKind};
+use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
 use nnftsmc_core::sim::{self, SimConfig};
 use nnftsmc_core::{scenario, Controller, Plant, QuadrotorParams, Real};
 use std::hint::black_box;
@@ -28,6 +30,34 @@ fn main() {
         "rigid-body" => (PlantModel::RigidBody, ControllerKind::Se3),
         _ => (PlantModel::Paper, ControllerKind::NnNftsmc),
     };
+    if mode == "batch" {
+        let threads: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
+        let nominal = QuadrotorParams::default();
+        let sc = scenario::paper(3).unwrap();
+        let gains = AnyGains::default_for(ControllerKind::NnNftsmc);
+        let config = SimConfig::default();
+        let job = Job {
+            nominal: &nominal,
+            plant: PlantModel::Paper,
+            gains: &gains,
+            scenario: &sc,
+            config: &config,
+        };
+        let jobs = vec![job; n];
+        // outputs to overwrite: any summary will do, so take one of a one-step run
+        let one_step = SimConfig {
+            duration: Some(config.dt),
+            ..config
+        };
+        let placeholder = Job {
+            config: &one_step,
+            ..job
+        };
+        let mut out = vec![placeholder.run(|_| {}).unwrap(); n];
+        batch::run_parallel(black_box(&jobs), &mut out, None, threads).unwrap();
+        black_box(out);
+        return;
+    }
     if mode == "sim3" {
         let nominal = QuadrotorParams::default();
         let sc = scenario::paper(3).unwrap();
