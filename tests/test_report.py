@@ -173,6 +173,18 @@ def test_cost() -> None:
     assert tuning.cost({1: {**run, "itae": 1000.0}}) == pytest.approx(tuning.cost({1: run}) + 1)
 
 
+def test_a_run_that_asks_more_thrust_than_the_rotors_give_fails() -> None:
+    # Set A's rotors: 4 k ω_max² = 4 · 2.9842e-5 · 346.15² = 14.303 N, 3× the hover thrust
+    assert tuning.thrust_limit() == pytest.approx(14.303, abs=1e-3)
+    start = tuning.start_point("defaults")
+    ok = tuning.evaluate(start, sims=(3,), slow_dt=None)
+    assert ok.completed and ok.runs[3]["peak_thrust"] <= tuning.thrust_limit()
+    # a position loop four times as stiff completes sim 3, asking for ~40 N: the rule, not divergence, fails it
+    hard = tuning.evaluate({**start, "position.k1": 4 * start["position.k1"]}, sims=(3,), slow_dt=None)
+    assert hard.cost == math.inf and "thrust" in str(hard.runs[3]["status"])
+    assert hard.runs[3]["peak_thrust"] > 2 * tuning.thrust_limit()
+
+
 def test_evaluate_flies_the_gains() -> None:
     start = tuning.start_point("defaults")
     ev = tuning.evaluate(start, sims=(3,))
