@@ -48,6 +48,34 @@ fn loop_input(t: Real, x: Vec3, v: Vec3, applied: Vec3) -> LoopInput {
     }
 }
 
+/// The double integrator, kept in `f64` whatever `Real` is: in `f32` the step `x += v dt` (1e-4 m at 0.1 m/s)
+/// on positions of 2 m rounds by the same amount every step, a drift of ~1e-4 m/s that is the harness's,
+/// not the law's. The law sees the state rounded to `Real`, as from a sensor.
+struct Integrator {
+    x: nalgebra::Vector3<f64>,
+    v: nalgebra::Vector3<f64>,
+}
+
+impl Integrator {
+    fn at(x: Vec3) -> Self {
+        Self {
+            x: x.cast(),
+            v: nalgebra::Vector3::zeros(),
+        }
+    }
+
+    fn state(&self) -> (Vec3, Vec3) {
+        (self.x.cast(), self.v.cast())
+    }
+
+    /// Exact for the acceleration `a` held over the step `h`.
+    fn step(&mut self, a: Vec3, h: Real) {
+        let (a, h) = (a.cast::<f64>(), f64::from(h));
+        self.x += self.v * h + a * (0.5 * h * h);
+        self.v += a * h;
+    }
+}
+
 struct Convergence {
     /// Last time `‖s‖∞` was outside its band [s].
     s_time: Real,
@@ -58,12 +86,13 @@ struct Convergence {
 }
 
 fn fly(law: &mut impl LoopLaw, s_band: Real, e_band: Real) -> Convergence {
-    let (mut x, mut v) = (Vec3::new(1.0, -0.5, 0.3), Vec3::zeros());
+    let mut plant = Integrator::at(Vec3::new(1.0, -0.5, 0.3));
     let mut applied = Vec3::zeros();
     let (mut s_time, mut e_time, mut final_error): (Real, Real, Real) = (0.0, 0.0, 0.0);
     let n = (DURATION / DT) as usize;
     for k in 0..n {
         let t = k as Real * DT;
+        let (x, v) = plant.state();
         let input = loop_input(t, x, v, applied);
         let out = law.step(&input, if k == 0 { 0.0 } else { DT });
         assert!(
@@ -80,10 +109,8 @@ fn fly(law: &mut impl LoopLaw, s_band: Real, e_band: Real) -> Convergence {
         if t > DURATION - 5.0 {
             final_error = final_error.max(e);
         }
-        // exact for the acceleration held over the step, the disturbance taken at mid-step
-        let a = out.output + disturbance(t + 0.5 * DT);
-        x += v * DT + a * (0.5 * DT * DT);
-        v += a * DT;
+        // the disturbance taken at mid-step
+        plant.step(out.output + disturbance(t + 0.5 * DT), DT);
         applied = out.output;
     }
     Convergence {
@@ -172,13 +199,14 @@ fn half_s_squared_decreases_when_the_law_is_applied_exactly() {
 fn descend(h: Real) -> (Real, [usize; 3], Real) {
     let gains: NnLoopGains = NnNftsmcGains::default().position;
     let mut law = NnNftsmcLaw::<5>::new(&gains).unwrap();
-    let (mut x, mut v) = (Vec3::new(1.0, -0.5, 0.3), Vec3::zeros());
+    let mut plant = Integrator::at(Vec3::new(1.0, -0.5, 0.3));
     let mut applied = Vec3::zeros();
     let mut previous = Vec3::repeat(Real::INFINITY);
     let mut reached: [Option<usize>; 3] = [None; 3];
     let (mut rises, mut band, mut all_in) = ([0usize; 3], 0.0 as Real, None);
     for k in 0..(2.0 / h) as usize {
         let t = k as Real * h;
+        let (x, v) = plant.state();
         let input = loop_input(t, x, v, applied);
         let out = law.step(&input, if k == 0 { 0.0 } else { h });
         for i in 0..3 {
@@ -194,9 +222,7 @@ fn descend(h: Real) -> (Real, [usize; 3], Real) {
             all_in.get_or_insert(k);
             band = band.max(out.s.norm());
         }
-        let a = out.output;
-        x += v * h + a * (0.5 * h * h);
-        v += a * h;
+        plant.step(out.output, h);
         applied = out.output;
     }
     let all_in = all_in.expect("a channel never reached |s| = 3e-3") as Real * h;
