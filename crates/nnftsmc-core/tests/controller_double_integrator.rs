@@ -70,7 +70,7 @@ impl Integrator {
 
     /// Exact for the acceleration `a` held over the step `h`.
     fn step(&mut self, a: Vec3, h: Real) {
-        let (a, h) = (a.cast::<f64>(), f64::from(h));
+        let (a, h): (nalgebra::Vector3<f64>, f64) = (a.cast(), nalgebra::convert(h));
         self.x += self.v * h + a * (0.5 * h * h);
         self.v += a * h;
     }
