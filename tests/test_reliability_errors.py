@@ -28,25 +28,26 @@ def raises_naming(parameter: str, fn, *args, **kwargs) -> nnftsmc.ParameterError
     return info.value
 
 
-@pytest.mark.parametrize("controller", ["nn-nftsmc", "nftsmc"])
+_NFTSM_BAD_GAINS = [
+    ("position.gamma2", 1.0),
+    ("attitude.gamma2", 2.0),
+    ("position.gamma1", 1.5),
+    ("attitude.gamma1", 5.0 / 3.0),
+    ("position.alpha", 0.0),
+    ("attitude.beta", [1.0, -1.0, 1.0]),
+    ("position.k1", -2.0),
+    ("attitude_filter.b1", -1.0),
+]
+# keys of the observer and the network: NN-NFTSMC only (the known-bound law has neither)
+_NN_BAD_GAINS = [("attitude.observer.r", 0.0), ("position.rbf.width", -1.0)]
+
+
 @pytest.mark.parametrize(
-    "key, value",
-    [
-        ("position.gamma2", 1.0),
-        ("attitude.gamma2", 2.0),
-        ("position.gamma1", 1.5),
-        ("attitude.gamma1", 5.0 / 3.0),
-        ("position.alpha", 0.0),
-        ("attitude.beta", [1.0, -1.0, 1.0]),
-        ("position.k1", -2.0),
-        ("attitude.observer.r", 0.0),
-        ("position.rbf.width", -1.0),
-        ("attitude_filter.b1", -1.0),
-    ],
+    "controller, key, value",
+    [(c, k, v) for c in ("nn-nftsmc", "nftsmc") for k, v in _NFTSM_BAD_GAINS]
+    + [("nn-nftsmc", k, v) for k, v in _NN_BAD_GAINS],
 )
 def test_nftsm_gain_rules(controller: str, key: str, value) -> None:
-    if controller == "nftsmc" and (".observer." in key or ".rbf." in key):
-        pytest.skip("the known-bound law has no observer and no network")
     # the error names the key as it was set, not the nested field (`observer.r`, not `r`)
     e = raises_naming(key, nnftsmc.Controller, controller, gains={key: value})
     assert "gamma" not in key or "<" in str(e) or ">" in str(e)  # the rule is in the message
