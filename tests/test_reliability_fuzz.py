@@ -186,12 +186,14 @@ def test_controller(name, params, gains, t, state, reference) -> None:
                                                            "max_saturation_time", "max_tlit"]), values)),
     settling_band=st.one_of(st.none(), scalars),
     setpoint_filter=st.one_of(st.none(), mapping(st.sampled_from(["r", "a1", "a2", "b1", "b2", "q"]), values)),
+    noise=st.one_of(st.none(), mapping(st.sampled_from(["position", "velocity", "attitude", "attitude_rate",
+                                                        "seed", "acceleration"]), st.one_of(values, st.integers(-2, 2**70)))),
     sample_every=st.one_of(st.integers(-2, 50), st.just(2**70), scalars),
 )
 def test_simulate(scenario, controller, plant, dt, duration, gains, envelope, settling_band, setpoint_filter,
-                  sample_every) -> None:
+                  noise, sample_every) -> None:
     r = call(nnftsmc.simulate, scenario, controller, plant, dt, duration=duration, gains=gains,
-             envelope=envelope, settling_band=settling_band, setpoint_filter=setpoint_filter,
+             envelope=envelope, settling_band=settling_band, setpoint_filter=setpoint_filter, noise=noise,
              sample_every=sample_every)
     if not failed(r):
         # never a silent NaN: a run that went non-finite stops with a status, its data up to then finite

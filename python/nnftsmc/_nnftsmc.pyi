@@ -125,6 +125,7 @@ def simulate(
     envelope: Optional[Mapping[str, float]] = None,
     settling_band: Optional[float] = None,
     setpoint_filter: Optional[Mapping[str, float]] = None,
+    noise: Optional[Mapping[str, float]] = None,
     sample_every: int = 1,
 ) -> Dict[str, Any]: ...
 def simulate_batch(
@@ -139,6 +140,7 @@ def simulate_batch(
     envelope: Optional[Mapping[str, float]] = None,
     settling_band: Optional[float] = None,
     setpoint_filter: Optional[Mapping[str, float]] = None,
+    noise: Optional[Mapping[str, float]] = None,
     keep_trajectories: bool = False,
     sample_every: int = 1,
     threads: int = 0,

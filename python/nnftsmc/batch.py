@@ -57,6 +57,7 @@ def simulate_batch(
     envelope: Optional[Mapping[str, float]] = None,
     settling_band: Optional[float] = None,
     setpoint_filter: Optional[Mapping[str, float]] = None,
+    noise: Optional[Mapping[str, float]] = None,
     keep: str = "metrics",
     sample_every: int = 1,
     threads: int = 0,
@@ -68,7 +69,10 @@ def simulate_batch(
     are repeated; with no list there is one run). A scenario is anything :func:`nnftsmc.simulate` accepts
     (a :class:`~nnftsmc.scenarios.Scenario`, 1, 2, 3 or a TOML path); for parameter draws, vary the
     scenario's ``mass_error`` and ``inertia_error`` (``scenario.replace(mass_error=...)``) or the nominal
-    ``params``. ``dt`` and the keyword options after ``gains`` are shared by all runs.
+    ``params``. ``dt`` and the keyword options after ``gains`` are shared by all runs, with one exception:
+    with ``noise``, run ``i`` draws its sensor noise from seed ``noise["seed"] + i`` (default seed 0), so the
+    runs of a Monte Carlo study see independent, reproducible noise; run ``i`` equals :func:`nnftsmc.simulate`
+    with that seed.
 
     - ``keep="metrics"`` (default): only the status and metrics of each run are kept (a few hundred bytes a
       run); ``keep="trajectories"`` also keeps every ``sample_every``-th sample of each run in
@@ -125,6 +129,7 @@ def simulate_batch(
         envelope=dict(envelope) if envelope is not None else None,
         settling_band=settling_band,
         setpoint_filter=dict(setpoint_filter) if setpoint_filter is not None else None,
+        noise=dict(noise) if isinstance(noise, Mapping) else noise,
         keep_trajectories=keep == "trajectories",
         sample_every=sample_every,
         threads=threads,

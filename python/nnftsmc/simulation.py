@@ -60,6 +60,7 @@ def simulate(
     envelope: Optional[Mapping[str, float]] = None,
     settling_band: Optional[float] = None,
     setpoint_filter: Optional[Mapping[str, float]] = None,
+    noise: Optional[Mapping[str, float]] = None,
     sample_every: int = 1,
 ) -> "SimulationResult":
     """Flies ``scenario`` with the named controller (see :func:`nnftsmc.controllers`) on the named plant
@@ -77,6 +78,10 @@ def simulate(
       ``max_saturation_time`` [s].
     - ``settling_band`` [m] of the settling-time metric (default 0.02); ``setpoint_filter``: gains ``r, a1,
       a2, b1, b2`` of the tanh tracking differentiator that smooths set-point scenarios.
+    - ``noise``: sensor noise on what the controller measures, ``{position, velocity, attitude,
+      attitude_rate}`` (Gaussian white, standard deviations per control step in m, m/s, rad, rad/s; each ≥ 0,
+      default 0) and ``seed`` (an integer, default 0: the same seed gives the same draws on every platform).
+      The plant, the envelope, the metrics and the recorded arrays use the true state.
     - ``sample_every``: record every k-th step only (metrics always use every step).
 
     Raises ``ValueError`` naming the parameter for any invalid input.
@@ -93,6 +98,7 @@ def simulate(
         envelope=dict(envelope) if envelope is not None else None,
         settling_band=settling_band,
         setpoint_filter=dict(setpoint_filter) if setpoint_filter is not None else None,
+        noise=dict(noise) if isinstance(noise, Mapping) else noise,
         sample_every=sample_every,
     )
     return SimulationResult(raw, scenario=sc, controller=controller, plant=plant, dt=dt, sample_every=sample_every)

@@ -12,7 +12,7 @@ use nnftsmc_core::params::QuadrotorParams;
 use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::registry::AnyGains;
 use nnftsmc_core::scenario::Scenario;
-use nnftsmc_core::sim::{Status, Summary};
+use nnftsmc_core::sim::{SimConfig, Status, Summary};
 use nnftsmc_core::Real;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -68,7 +68,8 @@ fn scalar_metrics(s: &Summary) -> [Real; 7] {
 
 /// Runs `n` jobs, each a row of `jobs` (`(n, 4)` integers): indices into `scenarios` (dicts, the layout of
 /// `check_scenario`), `controllers` (`(name, gains or None)` pairs), `params` (nominal `QuadrotorParams`,
-/// `None` for Set A) and `plants` (names). The keyword options are `simulate`'s, shared by every job;
+/// `None` for Set A) and `plants` (names). The keyword options are `simulate`'s, shared by every job (but run
+/// `i` draws its sensor noise from `noise["seed"] + i`);
 /// `keep_trajectories` keeps every `sample_every`-th sample of each run as a row of `columns`; `threads` is
 /// the number of threads (0: all cores).
 ///
@@ -78,7 +79,7 @@ fn scalar_metrics(s: &Summary) -> [Real; 7] {
 /// (rows after a run's end are NaN) and `columns`.
 #[pyfunction]
 #[pyo3(signature = (scenarios, controllers, params, plants, jobs, dt = 1e-3, *, duration = None,
-    envelope = None, settling_band = None, setpoint_filter = None, keep_trajectories = false,
+    envelope = None, settling_band = None, setpoint_filter = None, noise = None, keep_trajectories = false,
     sample_every = 1, threads = 0))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_batch<'py>(
@@ -93,11 +94,19 @@ pub(crate) fn simulate_batch<'py>(
     envelope: Option<&Bound<'py, PyAny>>,
     settling_band: Option<Real>,
     setpoint_filter: Option<&Bound<'py, PyAny>>,
+    noise: Option<&Bound<'py, PyAny>>,
     keep_trajectories: bool,
     #[pyo3(from_py_with = positive_count)] sample_every: usize,
     threads: i64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let config = config(dt, duration, envelope, settling_band, setpoint_filter)?;
+    let config = config(
+        dt,
+        duration,
+        envelope,
+        settling_band,
+        setpoint_filter,
+        noise,
+    )?;
     let every = sample_every;
     let threads = usize::try_from(threads).map_err(|_| {
         invalid(
@@ -143,6 +152,14 @@ pub(crate) fn simulate_batch<'py>(
                 )
             })
     };
+    // run i draws its noise from seed + i: independent, reproducible draws across the batch
+    let configs: Vec<SimConfig> = (0..table.nrows())
+        .map(|r| {
+            let mut c = config;
+            c.noise.seed = config.noise.seed.wrapping_add(r as u64);
+            c
+        })
+        .collect();
     let jobs: Vec<Job<'_>> = (0..table.nrows())
         .map(|r| {
             Ok(Job {
@@ -150,7 +167,7 @@ pub(crate) fn simulate_batch<'py>(
                 gains: &gains[index(r, 1, gains.len(), "controller")?],
                 nominal: &params[index(r, 2, params.len(), "params")?],
                 plant: plants[index(r, 3, plants.len(), "plant")?],
-                config: &config,
+                config: &configs[r],
             })
         })
         .collect::<PyResult<_>>()?;

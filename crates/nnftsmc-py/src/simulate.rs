@@ -8,6 +8,7 @@ use crate::params::{nominal, PyQuadrotorParams};
 use crate::plant::model;
 use crate::scenario;
 use nnftsmc_core::metrics::Metrics;
+use nnftsmc_core::noise::SensorNoise;
 use nnftsmc_core::observer::TanhGains;
 use nnftsmc_core::plant::AnyPlant;
 use nnftsmc_core::registry::AnyController;
@@ -110,6 +111,7 @@ pub(crate) fn config(
     envelope: Option<&Bound<'_, PyAny>>,
     settling_band: Option<Real>,
     setpoint_filter: Option<&Bound<'_, PyAny>>,
+    noise: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<SimConfig> {
     let dt = error::positive("dt", dt).py()?;
     let duration = duration
@@ -123,8 +125,39 @@ pub(crate) fn config(
         envelope: self::envelope(envelope)?,
         setpoint_filter: tanh_gains(setpoint_filter, defaults.setpoint_filter)?,
         settling_band: settling_band.unwrap_or(defaults.settling_band),
-        noise: defaults.noise,
+        noise: self::noise(noise)?,
     })
+}
+
+/// Sensor noise from `{position, velocity, attitude, attitude_rate, seed}` (standard deviations per sample in
+/// m, m/s, rad, rad/s, each ≥ 0, default 0; `seed` an integer, default 0); none when absent.
+fn noise(obj: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
+    let mut n = SensorNoise::none();
+    if let Some(obj) = obj {
+        let keys = ["position", "velocity", "attitude", "attitude_rate", "seed"];
+        let d = dict(obj, "noise", &keys)?;
+        for (key, value) in d.iter() {
+            let key: String = key.extract()?;
+            if key == "seed" {
+                n.seed = value.extract::<u64>().map_err(|_| {
+                    invalid(
+                        "noise.seed",
+                        format_args!("noise.seed: expected an integer in [0, 2**64), got {value}"),
+                    )
+                })?;
+                continue;
+            }
+            let v = convert::real(&value, &format!("noise.{key}"))?;
+            match key.as_str() {
+                "position" => n.position = v,
+                "velocity" => n.velocity = v,
+                "attitude" => n.attitude = v,
+                _ => n.attitude_rate = v,
+            }
+        }
+    }
+    n.validate().map_err(|e| value_error(e, None))?;
+    Ok(n)
 }
 
 fn envelope(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Envelope> {
@@ -242,7 +275,7 @@ pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 #[pyfunction]
 #[pyo3(signature = (scenario, controller = "nn-nftsmc", plant = "paper", dt = 1e-3, *, params = None,
     gains = None, duration = None, envelope = None, settling_band = None, setpoint_filter = None,
-    sample_every = 1))]
+    noise = None, sample_every = 1))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -256,12 +289,20 @@ pub(crate) fn simulate<'py>(
     envelope: Option<&Bound<'py, PyAny>>,
     settling_band: Option<Real>,
     setpoint_filter: Option<&Bound<'py, PyAny>>,
+    noise: Option<&Bound<'py, PyAny>>,
     #[pyo3(from_py_with = positive_count)] sample_every: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let scenario = scenario::from_py(scenario)?;
     let kind = controller::kind(controller)?;
     let model = model(plant)?;
-    let config = self::config(dt, duration, envelope, settling_band, setpoint_filter)?;
+    let config = self::config(
+        dt,
+        duration,
+        envelope,
+        settling_band,
+        setpoint_filter,
+        noise,
+    )?;
     let every = sample_every;
     let (dt, duration) = (config.dt, config.duration);
     let nominal = nominal(params);
