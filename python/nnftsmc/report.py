@@ -553,8 +553,14 @@ def _lyapunov(opt: Options, params: QuadrotorParams) -> Lyapunov:
                 continue
             back = np.flatnonzero(part <= 0.5 * RECOVER**2)
             recover.append(float(tt[back[0]] - b0) if len(back) else math.inf)
+        # from when on V stays in the band: just after its last step above (∞ if it ends above)
         above = np.flatnonzero(seg > 0.5 * REACH**2)
-        settled = float(t[above[-1] + 1]) if len(above) and above[-1] + 1 < len(seg) else (0.0 if not len(above) else math.inf)
+        if not len(above):
+            settled = 0.0
+        elif above[-1] + 1 < len(seg):
+            settled = float(t[above[-1] + 1])
+        else:
+            settled = math.inf
         rises[loop] = (np.flatnonzero(np.diff(reaching) > 0.0) + 1, k)
         stats[loop] = {
             "v0": float(seg[0]),
@@ -714,7 +720,7 @@ DEVIATIONS = """\
   chattering all looked good; at 1 kHz alone, a set whose stiff attitude loop (`K1 ≈ 450`) diverged at 200 Hz,
   on the paper plant and on RotorPy's vehicle alike; without the thrust rule, a set that asked for 94 N (20×
   hover) and 34 rad/s in the first half second of sims 2 and 3. The move threshold (0.05) was set from J's
-  measured noise. The earlier, hand-set defaults (`α = 1`, attitude `K1 = 100`) had J = −13.2 on the first
+  measured noise: gains moved by parts in 10⁹ move J with a standard deviation of 0.009 (24 draws). The earlier, hand-set defaults (`α = 1`, attitude `K1 = 100`) had J = −13.2 on the first
   objective.
 
 **Baselines (the seed gives their names, not their equations or gains).**
@@ -1385,8 +1391,8 @@ def _tuning_section(rep: Reproduction) -> str:
         f"{len(tuning.SEARCH_SPACE)} gains (" + ", ".join(f"`{g.key}`" for g in tuning.SEARCH_SPACE) + "; each one "
         "number for the three channels of its loop, `rbf.learning_rate` for both loops): each gain in turn is "
         f"multiplied and divided by f and the better kept if J falls by more than {tuning.MIN_IMPROVEMENT:g} (J is noisy: "
-        "`sign(s)` switching makes the loop sensitive to the last digits, and gains moved by parts in 10⁹ move J with "
-        "a standard deviation of 0.009); sweeps repeat until one improves nothing "
+        "`sign(s)` switching makes the loop sensitive to the last digits; see *Deviations*); sweeps repeat until one "
+        "improves nothing "
         f"(at most {tuning.MAX_SWEEPS}), then f is refined through 2, √2, 2^¼. The exponents γ1 = 2, γ2 = 5/3, the "
         "observer's shape, the network's size and spans and the cascade's limits are not searched. It runs from two "
         "starts: the current defaults, and a neutral point with round, untuned values.\n",

@@ -152,6 +152,8 @@ fn half_s_squared_decreases_in_the_ideal_case() {
     for (k, name) in [(0, "position"), (1, "attitude")] {
         let series: Vec<Real> = v.iter().map(|p| p[k]).collect();
         let d = descent(&series, reach, config.dt);
+        // V in the band: the second half of the first segment
+        let band = series[6_300..].iter().cloned().fold(0.0, Real::max);
         eprintln!(
             "{name}: ½sᵀs from {:.2e} down to ‖s‖ = {reach:e} at {:.3} s, not increasing on {:.2} % of \
              those steps; inside for good from {:.3} s; in the band up to {:.2e}",
@@ -159,10 +161,9 @@ fn half_s_squared_decreases_in_the_ideal_case() {
             d.reached,
             100.0 * d.decreasing,
             d.settled,
-            series[6_300..].iter().cloned().fold(0.0, Real::max)
+            band
         );
         assert!(d.settled < 1.0, "{name}: settled only at {} s", d.settled);
-        let band = series[6_300..].iter().cloned().fold(0.0, Real::max);
         assert!(
             series[0] > 1e5 * band,
             "{name}: V0 = {}, in the band up to {band}",
