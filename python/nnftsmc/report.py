@@ -720,8 +720,8 @@ DEVIATIONS = """\
   chattering all looked good; at 1 kHz alone, a set whose stiff attitude loop (`K1 ≈ 450`) diverged at 200 Hz,
   on the paper plant and on RotorPy's vehicle alike; without the thrust rule, a set that asked for 94 N (20×
   hover) and 34 rad/s in the first half second of sims 2 and 3. The move threshold (0.05) was set from J's
-  measured noise: gains moved by parts in 10⁹ move J with a standard deviation of 0.009 (24 draws). The earlier, hand-set defaults (`α = 1`, attitude `K1 = 100`) had J = −13.2 on the first
-  objective.
+  measured noise: gains moved by parts in 10⁹ move J with a standard deviation of 0.009 (24 draws). The
+  earlier, hand-set defaults (`α = 1`, attitude `K1 = 100`) had J = −13.2 on the first objective.
 
 **Baselines (the seed gives their names, not their equations or gains).**
 
