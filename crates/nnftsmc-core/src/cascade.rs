@@ -33,6 +33,25 @@
 //! commanded `v` instead makes the position observer also compensate attitude tracking errors, which rescues
 //! a poorly tuned attitude loop, but with the default gains gave 5–13× larger steady-state errors in sims 1–3.)
 //!
+//! **Actuator limits** (SPEC §2.7, off in the paper's gains, on in the flight gains of
+//! [`crate::flight`]): with [`CascadeGains::actuator_limits`] the cascade knows what the nominal vehicle can
+//! realise ([`crate::mixer::Authority`]) and never asks for more:
+//!
+//! - the position loop's demand is bounded before eq. 9–10: the lift `vz + g` is capped at what the thrust
+//!   range leaves after [`CascadeGains::thrust_headroom`] (kept for attitude control), and the horizontal part
+//!   at both the tilt limit and what that thrust can still give sideways (`√(a_max² − lift²)`), vertical
+//!   first — so the attitude loop is never asked to tilt further than the thrust allows;
+//! - the command `(U, τ)` goes through the allocation with priorities ([`Mixer::allocate`], the nominal
+//!   vehicle's frame and rotor limits) and what it realises is what leaves the law;
+//! - anti-windup: both loops' observers are told the *realised* command (never the requested one), and both
+//!   laws are told they saturated ([`LoopLaw::set_saturated`]: adaptation frozen where the gains say so)
+//!   whenever the demand was cut, the allocation could not realise it, or the plant reported saturation.
+//!
+//! With [`CascadeGains::motor_lag`] the observers are told the command as the rotors deliver it: through a
+//! first-order lag `τ_m` (the nominal motor time constant; thrust and torque follow the squared speeds, taken
+//! as first order with the same `τ_m`, recorded), averaged over the step just ended. Without it, the command
+//! is taken as realised at once.
+//!
 //! Diagnostics: `position.output` is the `v` the position law asked for, `virtual_control` the `v` after the
 //! limits; `attitude.output` is `J0⁻¹ τ`; `attitude_command` is eq. 10's `(φ_d, θ_d)` before the
 //! differentiator, with `ψ_d`.
@@ -43,6 +62,7 @@
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
 use crate::gains::{self, Tunable};
+use crate::mixer::Mixer;
 use crate::observer::{TanhGains, TrackingDifferentiator};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
@@ -79,7 +99,8 @@ pub trait LoopLaw {
     fn set_saturated(&mut self, _saturated: bool) {}
 }
 
-/// The cascade's own gains: the geometry's limits and the attitude-command differentiator.
+/// The cascade's own gains: the geometry's limits, the attitude-command differentiator and the actuator
+/// awareness of SPEC §2.7. Every cascade controller's gains hold one (`NnNftsmcGains::cascade`, …).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeGains {
     /// Largest tilt of the commanded thrust vector [rad], in `(0, π/2)`.
@@ -88,11 +109,20 @@ pub struct CascadeGains {
     pub min_lift: Real,
     /// Tanh tracking differentiator giving `φ̇_d, φ̈_d, θ̇_d, θ̈_d` from the commanded angles.
     pub attitude_filter: TanhGains,
+    /// Bound every command by the nominal vehicle's authority and tell the observers what was realised (module
+    /// docs; off = the paper's law, which assumes any thrust and torque can be applied).
+    pub actuator_limits: bool,
+    /// With `actuator_limits`: the share of the highest collective thrust kept free for attitude control when
+    /// the position loop's demand is bounded, in `[0, 1)`.
+    pub thrust_headroom: Real,
+    /// Tell the observers the command through the rotors' lag `τ_m` (module docs; off = realised at once).
+    pub motor_lag: bool,
 }
 
 impl Default for CascadeGains {
     /// Tilt 35°, lift floor 0.2 g, differentiator `R = 60, a1 = a2 = 1, b1 = 2, b2 = 2` (bandwidth ≈ 85
-    /// rad/s, damping ≈ 0.7).
+    /// rad/s, damping ≈ 0.7); no actuator limits and no motor lag (the paper's law), headroom 0.2 for when
+    /// the limits are switched on.
     fn default() -> Self {
         Self {
             max_tilt: 35.0 * math::PI / 180.0,
@@ -101,6 +131,9 @@ impl Default for CascadeGains {
                 r: 60.0,
                 ..TanhGains::default()
             },
+            actuator_limits: false,
+            thrust_headroom: 0.2,
+            motor_lag: false,
         }
     }
 }
@@ -109,8 +142,8 @@ impl CascadeGains {
     /// Checks the limits and the filter.
     ///
     /// # Errors
-    /// [`Error`] naming `max_tilt` (outside `(0, π/2)`), `min_lift` (outside `(0, 1]`), or a filter gain
-    /// (`r`, `a1`, `a2`, `b1`, `b2`).
+    /// [`Error`] naming `max_tilt` (outside `(0, π/2)`), `min_lift` (outside `(0, 1]`), `thrust_headroom`
+    /// (outside `[0, 1)`), or a filter gain (`attitude_filter.r`, `.a1`, `.a2`, `.b1`, `.b2`).
     pub fn validate(&self) -> Result<()> {
         error::finite("max_tilt", self.max_tilt)?;
         if !(self.max_tilt > 0.0 && self.max_tilt < math::PI / 2.0) {
@@ -128,6 +161,14 @@ impl CascadeGains {
                 rule: "0 < min_lift <= 1",
             });
         }
+        error::finite("thrust_headroom", self.thrust_headroom)?;
+        if !(self.thrust_headroom >= 0.0 && self.thrust_headroom < 1.0) {
+            return Err(Error::OutOfRange {
+                name: "thrust_headroom",
+                value: self.thrust_headroom,
+                rule: "0 <= thrust_headroom < 1",
+            });
+        }
         (self.attitude_filter.validate()).map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS))
     }
 }
@@ -141,6 +182,13 @@ impl Tunable for CascadeGains {
         match key {
             "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
             "min_lift" => gains::set_scalar(&mut self.min_lift, "min_lift", value),
+            "actuator_limits" => {
+                gains::set_flag(&mut self.actuator_limits, "actuator_limits", value)
+            }
+            "thrust_headroom" => {
+                gains::set_scalar(&mut self.thrust_headroom, "thrust_headroom", value)
+            }
+            "motor_lag" => gains::set_flag(&mut self.motor_lag, "motor_lag", value),
             _ => match key.strip_prefix("attitude_filter.") {
                 Some(k) => (self.attitude_filter.set(k, value))
                     .map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS)),
@@ -150,9 +198,13 @@ impl Tunable for CascadeGains {
     }
 
     fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        let flag = |on: bool| Real::from(u8::from(on));
         match key {
             "max_tilt" => gains::get_scalar(self.max_tilt, out),
             "min_lift" => gains::get_scalar(self.min_lift, out),
+            "actuator_limits" => gains::get_scalar(flag(self.actuator_limits), out),
+            "thrust_headroom" => gains::get_scalar(self.thrust_headroom, out),
+            "motor_lag" => gains::get_scalar(flag(self.motor_lag), out),
             _ => self
                 .attitude_filter
                 .get(key.strip_prefix("attitude_filter.")?, out),
@@ -161,7 +213,7 @@ impl Tunable for CascadeGains {
 }
 
 /// The keys of [`CascadeGains`].
-pub const CASCADE_KEYS: [&str; 7] = [
+pub const CASCADE_KEYS: [&str; 10] = [
     "max_tilt",
     "min_lift",
     "attitude_filter.r",
@@ -169,6 +221,9 @@ pub const CASCADE_KEYS: [&str; 7] = [
     "attitude_filter.a2",
     "attitude_filter.b1",
     "attitude_filter.b2",
+    "actuator_limits",
+    "thrust_headroom",
+    "motor_lag",
 ];
 
 /// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
@@ -188,6 +243,9 @@ macro_rules! gain_keys {
             $crate::cascade::CASCADE_KEYS[4],
             $crate::cascade::CASCADE_KEYS[5],
             $crate::cascade::CASCADE_KEYS[6],
+            $crate::cascade::CASCADE_KEYS[7],
+            $crate::cascade::CASCADE_KEYS[8],
+            $crate::cascade::CASCADE_KEYS[9],
         ];
     };
 }
@@ -286,7 +344,7 @@ pub(crate) struct NominalModel {
     drag_per_mass: Vec3,
     angular_drag_quadratic: Vec3,
     angular_drag_linear: Vec3,
-    inv_inertia: Vec3,
+    pub(crate) inv_inertia: Vec3,
     pub(crate) gravity: Real,
 }
 
@@ -322,6 +380,16 @@ impl NominalModel {
     }
 }
 
+/// What the cascade knows of the nominal vehicle's actuators when [`CascadeGains::actuator_limits`] is on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Actuators {
+    mixer: Mixer,
+    /// Cap on the specific thrust `‖v + g e3‖` [m/s²]: the thrust range less the headroom, over `m0`.
+    max_acceleration: Real,
+    /// Floor on it from the lowest rotor speed [m/s²].
+    min_acceleration: Real,
+}
+
 /// A position → attitude cascade with law `P` in the position loop and `A` in the attitude loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cascade<P, A> {
@@ -332,16 +400,28 @@ pub struct Cascade<P, A> {
     model: NominalModel,
     tan_max_tilt: Real,
     filter: TrackingDifferentiator,
+    actuators: Option<Actuators>,
+    /// `τ_m` [s] when the observers see the motor lag.
+    motor_time_constant: Option<Real>,
     last_time: Option<Real>,
-    last_thrust: Real,
+    /// The command sent on the last call (after the allocation when the limits are on).
+    sent: Command,
+    /// The rotors' lagged response to `sent` (motor-lag model).
+    lagged: Command,
+    /// The attitude loop's `G u` sent on the last call.
     applied_attitude: Vec3,
+    /// The plant said the actuators saturated on its last step.
+    plant_saturated: bool,
+    /// The cascade cut the demand or the allocation could not realise it on the last call.
+    limited: bool,
 }
 
 impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
     /// A cascade called `name` flying the `nominal` model with the given loop laws.
     ///
     /// # Errors
-    /// [`Error`] from [`QuadrotorParams::validate`] or [`CascadeGains::validate`].
+    /// [`Error`] from [`QuadrotorParams::validate`] or [`CascadeGains::validate`]; with the actuator limits
+    /// on, from [`Mixer::authority`] (rotors that cannot carry the nominal weight, named `rotor_speed_max`).
     pub fn from_laws(
         name: &'static str,
         nominal: &QuadrotorParams,
@@ -351,6 +431,18 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
     ) -> Result<Self> {
         gains.validate()?;
         let model = NominalModel::new(nominal)?;
+        let actuators = if gains.actuator_limits {
+            let mixer = Mixer::new(nominal)?;
+            let authority = mixer.authority(nominal.hover_thrust())?;
+            Some(Actuators {
+                mixer,
+                max_acceleration: authority.thrust_max * (1.0 - gains.thrust_headroom)
+                    / nominal.mass,
+                min_acceleration: authority.thrust_min / nominal.mass,
+            })
+        } else {
+            None
+        };
         Ok(Self {
             name,
             position,
@@ -359,9 +451,14 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             model,
             tan_max_tilt: math::tan(gains.max_tilt),
             filter: TrackingDifferentiator::new(gains.attitude_filter)?,
+            actuators,
+            motor_time_constant: gains.motor_lag.then_some(nominal.motor_time_constant),
             last_time: None,
-            last_thrust: 0.0,
+            sent: Command::default(),
+            lagged: Command::default(),
             applied_attitude: Vec3::zeros(),
+            plant_saturated: false,
+            limited: false,
         })
     }
 
@@ -380,23 +477,39 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
         &self.gains
     }
 
-    /// Limits `v` (floor on `vz + g`, tilt) and returns it with the thrust and `(φ_d, θ_d)` of eq. 9–10.
+    /// Whether the last command was cut to the actuators' authority (demand bounded or allocation saturated).
+    pub fn limited(&self) -> bool {
+        self.limited
+    }
+
+    /// Limits `v` (floor on `vz + g`, tilt; with the actuator limits also the thrust cap, vertical first) and
+    /// returns it with the thrust, `(φ_d, θ_d)` of eq. 9–10 and whether it had to be cut.
     #[inline]
     fn thrust_and_attitude(
         &self,
         v: &Vec3,
         sin_yaw: Real,
         cos_yaw: Real,
-    ) -> (Vec3, Real, Real, Real) {
+    ) -> (Vec3, Real, Real, Real, bool) {
         let g = self.model.gravity;
-        let lift = (v.z + g).max(self.gains.min_lift * g);
+        let mut lift = (v.z + g).max(self.gains.min_lift * g);
         let (mut vx, mut vy) = (v.x, v.y);
         let horizontal = math::sqrt(vx * vx + vy * vy);
-        let max_horizontal = lift * self.tan_max_tilt;
+        let mut max_horizontal = lift * self.tan_max_tilt;
+        let mut cut = false;
+        if let Some(a) = &self.actuators {
+            let wanted = v.z + g;
+            lift = lift.max(a.min_acceleration).min(a.max_acceleration);
+            cut = lift != wanted;
+            max_horizontal = max_horizontal.min(math::sqrt(
+                (a.max_acceleration * a.max_acceleration - lift * lift).max(0.0),
+            ));
+        }
         if horizontal > max_horizontal {
             let scale = max_horizontal / horizontal;
             vx *= scale;
             vy *= scale;
+            cut = true;
         }
         let norm = math::sqrt(vx * vx + vy * vy + lift * lift);
         let theta = math::atan((vx * cos_yaw + vy * sin_yaw) / lift);
@@ -406,6 +519,7 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             self.model.mass * norm,
             phi,
             theta,
+            cut,
         )
     }
 
@@ -422,6 +536,28 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             cf * ct * a - self.model.gravity,
         )
     }
+
+    /// The command the rotors delivered over the `dt` just ended: the one sent, or with the motor-lag model
+    /// the mean over the step of the first-order response `ẋ = (sent − x)/τ_m`, whose state it advances.
+    #[inline]
+    fn delivered(&mut self, dt: Real) -> Command {
+        let Some(tau) = self.motor_time_constant else {
+            return self.sent;
+        };
+        // Exact over the step with the command held: x(dt) = c − (c − x0) e^(−dt/τ), and its mean over the
+        // step c − (c − x0) (τ/dt)(1 − e^(−dt/τ)).
+        let decay = math::exp(-dt / tau);
+        let mean_weight = tau / dt * (1.0 - decay);
+        let (c, x0) = (self.sent, self.lagged);
+        self.lagged = Command {
+            thrust: c.thrust - (c.thrust - x0.thrust) * decay,
+            torque: c.torque - (c.torque - x0.torque) * decay,
+        };
+        Command {
+            thrust: c.thrust - (c.thrust - x0.thrust) * mean_weight,
+            torque: c.torque - (c.torque - x0.torque) * mean_weight,
+        }
+    }
 }
 
 impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
@@ -434,14 +570,31 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
             Some(t0) if t > t0 => t - t0,
             _ => 0.0,
         };
+        let first = self.last_time.is_none();
         self.last_time = Some(t);
+        if self.actuators.is_some() {
+            let saturated = self.plant_saturated || self.limited;
+            self.position.set_saturated(saturated);
+            self.attitude.set_saturated(saturated);
+        }
+
+        // What the rotors delivered over the step just ended, for the observers.
+        let (applied_position, applied_attitude) = if dt > 0.0 {
+            let delivered = self.delivered(dt);
+            let attitude = if self.actuators.is_some() || self.motor_time_constant.is_some() {
+                delivered.torque.component_mul(&self.model.inv_inertia)
+            } else {
+                self.applied_attitude
+            };
+            (
+                self.realised_virtual_control(&state.attitude, delivered.thrust),
+                attitude,
+            )
+        } else {
+            (Vec3::zeros(), self.applied_attitude)
+        };
 
         // Position loop (G = I): its input is the virtual control v of eq. 7.
-        let applied_position = if dt > 0.0 {
-            self.realised_virtual_control(&state.attitude, self.last_thrust)
-        } else {
-            Vec3::zeros()
-        };
         let position_input = LoopInput {
             error: state.position - reference.position,
             error_rate: state.velocity - reference.velocity,
@@ -452,9 +605,8 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         };
         let position = self.position.step(&position_input, dt);
         let (sin_yaw, cos_yaw) = math::sin_cos(reference.yaw);
-        let (v, thrust, phi_d, theta_d) =
+        let (v, thrust, phi_d, theta_d, cut) =
             self.thrust_and_attitude(&position.output, sin_yaw, cos_yaw);
-        self.last_thrust = thrust;
 
         // Attitude loop (G = J0⁻¹) on the filtered commanded angles and the reference yaw.
         let (angle, rate, acceleration) = self.filter.step(&Vec3::new(phi_d, theta_d, 0.0), dt);
@@ -472,16 +624,28 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
             rate: state.attitude_rate,
             reference_acceleration: desired_acceleration,
             model_acceleration: self.model.attitude_drift(&state.attitude_rate),
-            applied_input: self.applied_attitude,
+            applied_input: applied_attitude,
         };
         let attitude = self.attitude.step(&attitude_input, dt);
         self.applied_attitude = attitude.output;
 
+        let mut command = Command {
+            thrust,
+            torque: self.model.inertia.component_mul(&attitude.output),
+        };
+        if let Some(a) = &self.actuators {
+            let allocation = a.mixer.allocate(&command);
+            command = allocation.realised;
+            self.limited = cut || allocation.saturated;
+        }
+        if first {
+            // The rotors are taken to be delivering the first command already.
+            self.lagged = command;
+        }
+        self.sent = command;
+
         ControlOutput {
-            command: Command {
-                thrust,
-                torque: self.model.inertia.component_mul(&attitude.output),
-            },
+            command,
             diagnostics: Diagnostics {
                 position,
                 attitude,
@@ -496,13 +660,20 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         self.attitude.reset();
         self.filter.reset();
         self.last_time = None;
-        self.last_thrust = 0.0;
+        self.sent = Command::default();
+        self.lagged = Command::default();
         self.applied_attitude = Vec3::zeros();
+        self.plant_saturated = false;
+        self.limited = false;
     }
 
     fn set_saturated(&mut self, saturated: bool) {
-        self.position.set_saturated(saturated);
-        self.attitude.set_saturated(saturated);
+        if self.actuators.is_some() {
+            self.plant_saturated = saturated;
+        } else {
+            self.position.set_saturated(saturated);
+            self.attitude.set_saturated(saturated);
+        }
     }
 }
 

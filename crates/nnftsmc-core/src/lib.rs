@@ -89,6 +89,6 @@ pub mod trajectory;
 pub use controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 pub use error::{Error, Result};
 pub use gains::Tunable;
-pub use params::{Preset, QuadrotorParams};
+pub use params::{Frame, Preset, QuadrotorParams};
 pub use plant::{Plant, StepInfo};
 pub use state::{Command, Disturbance, DisturbanceKind, Reference, State};

@@ -21,6 +21,12 @@ pub const PI: Real = core::f64::consts::PI;
 /// π for [`Real`].
 #[cfg(feature = "f32")]
 pub const PI: Real = core::f32::consts::PI;
+/// `1/√2` for [`Real`].
+#[cfg(not(feature = "f32"))]
+pub const FRAC_1_SQRT_2: Real = core::f64::consts::FRAC_1_SQRT_2;
+/// `1/√2` for [`Real`].
+#[cfg(feature = "f32")]
+pub const FRAC_1_SQRT_2: Real = core::f32::consts::FRAC_1_SQRT_2;
 
 /// Square root.
 #[inline]

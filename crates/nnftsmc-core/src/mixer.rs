@@ -1,19 +1,21 @@
-//! Rotor mixer of a plus-configuration quadrotor, Bouabdallah convention (SPEC §1.3): rotor speeds ↔ total
-//! thrust and body torques.
+//! Rotor mixer of a four-rotor vehicle, plus or X frame (SPEC §1.3, §2.7): rotor speeds ↔ total thrust and
+//! body torques, the plain inverse, and the saturation-aware allocation a flight stack uses.
 //!
 //! # Conventions
 //!
-//! Body frame FLU: `x` forward, `y` left, `z` up (thrust along `+z`). Rotors are numbered and placed
+//! Body frame FLU: `x` forward, `y` left, `z` up (thrust along `+z`). Rotors sit at the distance `l`
+//! ([`QuadrotorParams::arm_length`]) from the centre, numbered counter-clockwise seen from above, with
+//! alternating spin; the X frame is the plus frame turned by 45° (RotorPy's and most flight stacks' layout):
 //!
-//! | rotor | position | spin (seen from above) | reaction torque on the body |
-//! |---|---|---|---|
-//! | 1 | front, `(+l, 0, 0)` | counter-clockwise (`+z`) | `−d ω1²` about `z` |
-//! | 2 | right, `(0, −l, 0)` | clockwise (`−z`) | `+d ω2²` |
-//! | 3 | rear, `(−l, 0, 0)` | counter-clockwise | `−d ω3²` |
-//! | 4 | left, `(0, +l, 0)` | clockwise | `+d ω4²` |
+//! | rotor | plus frame | X frame | spin (seen from above) | reaction torque on the body |
+//! |---|---|---|---|---|
+//! | 1 | front, `(+l, 0, 0)` | front-left, `(+a, +a, 0)` | counter-clockwise (`+z`) | `−d ω1²` about `z` |
+//! | 2 | right, `(0, −l, 0)` | front-right, `(+a, −a, 0)` | clockwise (`−z`) | `+d ω2²` |
+//! | 3 | rear, `(−l, 0, 0)` | rear-right, `(−a, −a, 0)` | counter-clockwise | `−d ω3²` |
+//! | 4 | left, `(0, +l, 0)` | rear-left, `(−a, +a, 0)` | clockwise | `+d ω4²` |
 //!
-//! Each rotor's thrust is `b ωi²` along body `+z`; summing thrusts, their moments `r_i × (0, 0, b ωi²)` and the
-//! reaction torques gives
+//! with `a = l/√2`. Each rotor's thrust is `b ωi²` along body `+z`; summing thrusts, their moments
+//! `r_i × (0, 0, b ωi²)` and the reaction torques gives, for the plus frame (the Bouabdallah convention),
 //!
 //! ```text
 //! U  = b (ω1² + ω2² + ω3² + ω4²)
@@ -22,27 +24,66 @@
 //! τψ = d (−ω1² + ω2² − ω3² + ω4²)
 //! ```
 //!
-//! and the rotors' net angular momentum along body `z` is `Jr Ω_r` with `Ω_r = ω1 − ω2 + ω3 − ω4`
+//! and for the X frame `τφ = a b (ω1² − ω2² − ω3² + ω4²)`, `τθ = a b (−ω1² − ω2² + ω3² + ω4²)` (same `U`, `τψ`).
+//! The rotors' net angular momentum along body `z` is `Jr Ω_r` with `Ω_r = ω1 − ω2 + ω3 − ω4`
 //! ([`Mixer::residual_speed`]), the gyroscopic term of both plants. Speeds are in rad/s, always `≥ 0`.
+//!
+//! # Allocation with priorities (SPEC §2.7)
+//!
+//! [`Mixer::inverse`] is the plain inverse with each rotor clipped to its range: a torque that asks one rotor
+//! for more than it has is realised as some other torque *and* a thrust change. [`Mixer::allocate`] is what
+//! flight stacks do instead (PX4's sequential desaturation, "air mode"), on squared speeds `σ_i = ωi²` within
+//! `[ω_min², ω_max²]`:
+//!
+//! 1. roll and pitch with the requested thrust; if their spread across the rotors is larger than the range,
+//!    they are scaled down together (the direction of the torque is kept);
+//! 2. the collective thrust is shifted, up or down, just enough to bring every rotor back into its range;
+//! 3. yaw last, clamped into the room the rotors have left (no collective shift for yaw).
+//!
+//! [`Allocation::realised`] is the `(U, τ)` the rotor speeds produce, and [`Allocation::saturated`] says
+//! whether it differs from the request. [`Authority`] is the envelope behind it, from the parameters.
 
-use crate::error::Result;
-use crate::params::QuadrotorParams;
+use crate::error::{Error, Result};
+use crate::params::{Frame, QuadrotorParams};
 use crate::state::Command;
 use crate::{math, Real, Vec3};
 
-/// Maps rotor speeds to `(U, τ)` and back (SPEC §1.3). Built once from validated parameters.
+/// Per-rotor signs of each torque in the squared speeds: `σ_i = U/(4b) + Σ_k sign_k,i τ_k / gain_k`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Signs {
+    roll: [Real; 4],
+    pitch: [Real; 4],
+    yaw: [Real; 4],
+}
+
+const PLUS: Signs = Signs {
+    roll: [0.0, -1.0, 0.0, 1.0],
+    pitch: [-1.0, 0.0, 1.0, 0.0],
+    yaw: [-1.0, 1.0, -1.0, 1.0],
+};
+
+const X: Signs = Signs {
+    roll: [1.0, -1.0, -1.0, 1.0],
+    pitch: [-1.0, -1.0, 1.0, 1.0],
+    yaw: [-1.0, 1.0, -1.0, 1.0],
+};
+
+/// Maps rotor speeds to `(U, τ)` and back (SPEC §1.3, §2.7). Built once from validated parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mixer {
+    frame: Frame,
+    signs: Signs,
     /// `b` [N s²].
     thrust_coefficient: Real,
-    /// `l b` [N m s²].
+    /// Roll and pitch torque per unit of `Σ sign_i σ_i`: `l b` (plus) or `l b / √2` (X) [N m s²].
     arm_thrust: Real,
     /// `d` [N m s²].
     drag_coefficient: Real,
-    /// `1 / (4b)`, `1 / (2lb)`, `1 / (4d)` for the inverse.
-    inv_4b: Real,
-    inv_2lb: Real,
-    inv_4d: Real,
+    /// Squared speed per unit of `U`, of roll/pitch torque and of yaw torque on each rotor it moves:
+    /// `1/(4b)`; `1/(2lb)` (plus) or `1/(4ab)` (X); `1/(4d)`.
+    per_thrust: Real,
+    per_tilt_torque: Real,
+    per_yaw_torque: Real,
     speed_min: Real,
     speed_max: Real,
 }
@@ -52,13 +93,41 @@ pub struct Mixer {
 pub struct Allocation {
     /// Rotor speeds `(ω1, ω2, ω3, ω4)` [rad/s], inside `[rotor_speed_min, rotor_speed_max]`.
     pub speeds: [Real; 4],
-    /// True when any speed had to be clipped (a negative square, or a speed outside the limits): the rotors
-    /// then do not realise the command exactly.
+    /// The `(U, τ)` these speeds produce ([`Mixer::forward`]).
+    pub realised: Command,
+    /// True when the rotors do not realise the command exactly: a square clipped (plain inverse), or roll and
+    /// pitch scaled, the thrust shifted or yaw clamped (allocation with priorities).
     pub saturated: bool,
 }
 
+/// What the rotors can give (SPEC §2.7), from the parameters: the collective thrust range, and the torque
+/// about each axis alone at the hover thrust (each at the cost of the others and of the thrust range).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Authority {
+    /// Lowest collective thrust `4 b ω_min²` [N].
+    pub thrust_min: Real,
+    /// Highest collective thrust `4 b ω_max²` [N].
+    pub thrust_max: Real,
+    /// Largest `(τφ, τθ, τψ)` [N m] about each axis alone with the collective thrust at the hover thrust `m g`:
+    /// every rotor's square can move by `Δ = min(ω_h² − ω_min², ω_max² − ω_h²)`, giving `2 l b Δ` (plus) or
+    /// `2√2 l b Δ` (X) in roll and pitch, and `4 d Δ` in yaw.
+    pub torque: Vec3,
+}
+
+impl Authority {
+    /// The authority of the vehicle `params` describe.
+    ///
+    /// # Errors
+    /// [`Error`] from [`QuadrotorParams::validate`], or naming `rotor_speed_max` when the rotors cannot lift
+    /// the vehicle (`4 b ω_max² ≤ m g`) and `rotor_speed_min` when they cannot let it descend (`4 b ω_min² ≥
+    /// m g`): no torque is left at hover either way.
+    pub fn new(params: &QuadrotorParams) -> Result<Self> {
+        Mixer::new(params)?.authority(params.hover_thrust())
+    }
+}
+
 impl Mixer {
-    /// A mixer for `params` (`b`, `d`, `l` and the rotor speed limits).
+    /// A mixer for `params` (frame, `b`, `d`, `l` and the rotor speed limits).
     ///
     /// # Errors
     /// [`crate::Error`] from [`QuadrotorParams::validate`], naming the offending field.
@@ -66,56 +135,82 @@ impl Mixer {
         params.validate()?;
         let b = params.thrust_coefficient;
         let d = params.drag_coefficient;
-        let lb = params.arm_length * b;
+        let l = params.arm_length;
+        let (signs, arm_thrust, per_tilt_torque) = match params.frame {
+            Frame::Plus => (PLUS, l * b, 1.0 / (2.0 * l * b)),
+            // a = l/√2 on each of four rotors: 1/(4 a b) = 1/(2√2 l b).
+            Frame::X => {
+                let a = l * math::FRAC_1_SQRT_2;
+                (X, a * b, 1.0 / (4.0 * a * b))
+            }
+        };
         Ok(Self {
+            frame: params.frame,
+            signs,
             thrust_coefficient: b,
-            arm_thrust: lb,
+            arm_thrust,
             drag_coefficient: d,
-            inv_4b: 1.0 / (4.0 * b),
-            inv_2lb: 1.0 / (2.0 * lb),
-            inv_4d: 1.0 / (4.0 * d),
+            per_thrust: 1.0 / (4.0 * b),
+            per_tilt_torque,
+            per_yaw_torque: 1.0 / (4.0 * d),
             speed_min: params.rotor_speed_min,
             speed_max: params.rotor_speed_max,
         })
     }
 
+    /// The rotor layout.
+    pub fn frame(&self) -> Frame {
+        self.frame
+    }
+
     /// Total thrust `U` [N] and torques `(τφ, τθ, τψ)` [N m] produced by rotor speeds `(ω1, ω2, ω3, ω4)`
-    /// [rad/s] (SPEC §1.3, forward map).
+    /// [rad/s] (forward map, module docs).
     #[inline]
     pub fn forward(&self, speeds: &[Real; 4]) -> Command {
         let [w1, w2, w3, w4] = *speeds;
         // Math note: near hover the torques are small differences of large squares; `a² − b² = (a − b)(a + b)`
         // keeps their relative precision at a few ε instead of ε ω²/|a² − b²| (it matters in f32).
         let diff_sq = |a: Real, b: Real| (a - b) * (a + b);
+        let (roll, pitch) = match self.frame {
+            Frame::Plus => (diff_sq(w4, w2), diff_sq(w3, w1)),
+            Frame::X => (
+                diff_sq(w1, w2) + diff_sq(w4, w3),
+                diff_sq(w3, w2) + diff_sq(w4, w1),
+            ),
+        };
         Command {
             thrust: self.thrust_coefficient * (w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4),
             torque: Vec3::new(
-                self.arm_thrust * diff_sq(w4, w2),
-                self.arm_thrust * diff_sq(w3, w1),
+                self.arm_thrust * roll,
+                self.arm_thrust * pitch,
                 self.drag_coefficient * (diff_sq(w2, w1) + diff_sq(w4, w3)),
             ),
         }
     }
 
     /// The exact inverse of [`Mixer::forward`] on squared speeds, `(ω1², ω2², ω3², ω4²)` [rad²/s²], before any
-    /// clipping (entries may be negative: the command is then not realisable):
+    /// clipping (entries may be negative: the command is then not realisable). Plus frame:
     ///
     /// ```text
     /// ω1² = U/(4b) − τθ/(2lb) − τψ/(4d)      ω2² = U/(4b) − τφ/(2lb) + τψ/(4d)
     /// ω3² = U/(4b) + τθ/(2lb) − τψ/(4d)      ω4² = U/(4b) + τφ/(2lb) + τψ/(4d)
     /// ```
+    ///
+    /// X frame: `ωi² = U/(4b) + (±τφ ± τθ)/(4ab) ± τψ/(4d)` with the signs of the module's table.
     #[inline]
     pub fn unclipped_speed_squares(&self, command: &Command) -> [Real; 4] {
-        let u = command.thrust * self.inv_4b;
-        let roll = command.torque.x * self.inv_2lb;
-        let pitch = command.torque.y * self.inv_2lb;
-        let yaw = command.torque.z * self.inv_4d;
-        [
-            u - pitch - yaw,
-            u - roll + yaw,
-            u + pitch - yaw,
-            u + roll + yaw,
-        ]
+        let u = command.thrust * self.per_thrust;
+        let tilt = self.tilt_squares(&command.torque);
+        let yaw = command.torque.z * self.per_yaw_torque;
+        core::array::from_fn(|i| u + tilt[i] + self.signs.yaw[i] * yaw)
+    }
+
+    /// The roll and pitch part of each rotor's squared speed.
+    #[inline]
+    fn tilt_squares(&self, torque: &Vec3) -> [Real; 4] {
+        let roll = torque.x * self.per_tilt_torque;
+        let pitch = torque.y * self.per_tilt_torque;
+        core::array::from_fn(|i| self.signs.roll[i] * roll + self.signs.pitch[i] * pitch)
     }
 
     /// Rotor speeds [rad/s] for `command` with negative squares clipped to 0 but no speed limits: the ideal
@@ -132,7 +227,7 @@ impl Mixer {
     pub fn inverse(&self, command: &Command) -> Allocation {
         let mut saturated = false;
         // A rotor commanded to stop comes back as a square a few ulps below zero: round-off, not saturation.
-        let round_off = 64.0 * Real::EPSILON * self.speed_max * self.speed_max;
+        let round_off = self.round_off();
         let speeds = self.unclipped_speed_squares(command).map(|s2| {
             // NaN squares (a non-finite command) fall through both tests and stay NaN, for the caller's
             // finiteness check to see.
@@ -154,7 +249,113 @@ impl Mixer {
                 w
             }
         });
-        Allocation { speeds, saturated }
+        Allocation {
+            speeds,
+            realised: self.forward(&speeds),
+            saturated,
+        }
+    }
+
+    /// Squared speeds this close to a limit are at it: round-off, not saturation.
+    #[inline]
+    fn round_off(&self) -> Real {
+        64.0 * Real::EPSILON * self.speed_max * self.speed_max
+    }
+
+    /// Allocation with priorities (module docs, SPEC §2.7): roll/pitch first, scaled down together only if
+    /// their spread exceeds the rotors' range; the collective thrust shifted to bring every rotor into its
+    /// range; yaw last, into the room left. Never fails; a non-finite command gives NaN speeds (for the
+    /// caller's finiteness check) and `saturated`.
+    #[inline]
+    pub fn allocate(&self, command: &Command) -> Allocation {
+        let (lo, hi) = (
+            self.speed_min * self.speed_min,
+            self.speed_max * self.speed_max,
+        );
+        let finite = command.thrust.is_finite() && command.torque.iter().all(|v| v.is_finite());
+        if !finite {
+            let speeds = [Real::NAN; 4];
+            return Allocation {
+                speeds,
+                realised: self.forward(&speeds),
+                saturated: true,
+            };
+        }
+        let tol = self.round_off();
+        let mut saturated = false;
+        // 1. roll and pitch, scaled down together when no thrust could fit their spread.
+        let mut tilt = self.tilt_squares(&command.torque);
+        let (tmin, tmax) = min_max(&tilt);
+        let spread = tmax - tmin;
+        if spread > hi - lo + tol {
+            let scale = (hi - lo) / spread;
+            tilt = tilt.map(|t| t * scale);
+            saturated = true;
+        }
+        let (tmin, tmax) = min_max(&tilt);
+        // 2. the collective thrust, shifted into [lo − min tilt, hi − max tilt].
+        let wanted = command.thrust * self.per_thrust;
+        let collective = wanted.max(lo - tmin).min(hi - tmax);
+        saturated |= math::abs(collective - wanted) > tol;
+        // 3. yaw, clamped into the room each rotor has left.
+        let base: [Real; 4] = core::array::from_fn(|i| collective + tilt[i]);
+        let wanted_yaw = command.torque.z * self.per_yaw_torque;
+        let (mut up, mut down) = (Real::INFINITY, Real::INFINITY);
+        for (b, sign) in base.iter().zip(self.signs.yaw) {
+            // sign · y must stay within [lo − b, hi − b].
+            let (room_up, room_down) = if sign > 0.0 {
+                (hi - b, b - lo)
+            } else {
+                (b - lo, hi - b)
+            };
+            up = up.min(room_up.max(0.0));
+            down = down.min(room_down.max(0.0));
+        }
+        let yaw = wanted_yaw.max(-down).min(up);
+        saturated |= math::abs(yaw - wanted_yaw) > tol;
+        let speeds: [Real; 4] = core::array::from_fn(|i| {
+            math::sqrt((base[i] + self.signs.yaw[i] * yaw).max(lo).min(hi))
+        });
+        Allocation {
+            speeds,
+            realised: self.forward(&speeds),
+            saturated,
+        }
+    }
+
+    /// What these rotors give at the collective thrust `thrust` [N] (see [`Authority`]).
+    ///
+    /// # Errors
+    /// Naming `rotor_speed_max` (or `rotor_speed_min`) when `thrust` is not strictly inside the thrust range.
+    pub fn authority(&self, thrust: Real) -> Result<Authority> {
+        let (lo, hi) = (
+            self.speed_min * self.speed_min,
+            self.speed_max * self.speed_max,
+        );
+        let b4 = 4.0 * self.thrust_coefficient;
+        let (thrust_min, thrust_max) = (b4 * lo, b4 * hi);
+        if thrust_max <= thrust {
+            return Err(Error::OutOfRange {
+                name: "rotor_speed_max",
+                value: self.speed_max,
+                rule: "the rotors must lift more than the weight: 4 b rotor_speed_max^2 > m g",
+            });
+        }
+        if thrust_min >= thrust {
+            return Err(Error::OutOfRange {
+                name: "rotor_speed_min",
+                value: self.speed_min,
+                rule: "the rotors must be able to lift less than the weight: 4 b rotor_speed_min^2 < m g",
+            });
+        }
+        let hover = thrust * self.per_thrust;
+        let delta = (hover - lo).min(hi - hover);
+        let tilt = delta / self.per_tilt_torque;
+        Ok(Authority {
+            thrust_min,
+            thrust_max,
+            torque: Vec3::new(tilt, tilt, delta / self.per_yaw_torque),
+        })
     }
 
     /// `Ω_r = ω1 − ω2 + ω3 − ω4` [rad/s]: the rotors' net speed about body `z` (counter-clockwise rotors
@@ -173,6 +374,13 @@ impl Mixer {
     pub fn speed_max(&self) -> Real {
         self.speed_max
     }
+}
+
+fn min_max(v: &[Real; 4]) -> (Real, Real) {
+    v.iter()
+        .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        })
 }
 
 #[cfg(test)]
@@ -266,6 +474,135 @@ mod tests {
         let a = Mixer::new(&q).unwrap().inverse(&Command::default());
         assert!(a.saturated);
         assert_eq!(a.speeds, [50.0; 4]);
+    }
+
+    fn x_mixer() -> (QuadrotorParams, Mixer) {
+        let mut p = QuadrotorParams::default();
+        p.frame = Frame::X;
+        (p, Mixer::new(&p).unwrap())
+    }
+
+    #[test]
+    fn x_frame_forward_matches_rotor_geometry() {
+        let (p, m) = x_mixer();
+        let a = p.arm_length * math::FRAC_1_SQRT_2;
+        let speeds = [300.0, 250.0, 280.0, 310.0];
+        let positions = [
+            Vec3::new(a, a, 0.0),
+            Vec3::new(a, -a, 0.0),
+            Vec3::new(-a, -a, 0.0),
+            Vec3::new(-a, a, 0.0),
+        ];
+        let spin = [1.0, -1.0, 1.0, -1.0];
+        let mut torque = Vec3::zeros();
+        for i in 0..4 {
+            let f = p.thrust_coefficient * speeds[i] * speeds[i];
+            torque += positions[i].cross(&Vec3::new(0.0, 0.0, f));
+            torque.z -= spin[i] * p.drag_coefficient * speeds[i] * speeds[i];
+        }
+        let c = m.forward(&speeds);
+        assert!((c.torque - torque).norm() <= REL * torque.norm());
+        let back = m.unclipped_speed_squares(&c);
+        for (s2, w) in back.iter().zip(speeds) {
+            assert!((s2 - w * w).abs() <= 16.0 * REL * w * w);
+        }
+    }
+
+    #[test]
+    fn allocation_inside_limits_is_the_inverse() {
+        for (_, m) in [mixer(), x_mixer()] {
+            let c = Command {
+                thrust: 5.0,
+                torque: Vec3::new(0.05, -0.03, 1e-3),
+            };
+            let a = m.allocate(&c);
+            let plain = m.inverse(&c);
+            assert!(!a.saturated && !plain.saturated);
+            for (x, y) in a.speeds.iter().zip(plain.speeds) {
+                assert!((x - y).abs() <= 1e3 * REL * y);
+            }
+            assert!((a.realised.torque - c.torque).amax() <= 1e3 * REL);
+        }
+    }
+
+    #[test]
+    fn allocation_keeps_roll_and_pitch_before_thrust_and_yaw() {
+        let (p, m) = mixer();
+        let authority = m.authority(p.hover_thrust()).unwrap();
+        // A roll torque the hover thrust cannot carry: the plain inverse clips rotor 2 and so changes the
+        // torque; the allocation realises it exactly by raising the collective thrust.
+        let roll = 1.5 * authority.torque.x;
+        let c = Command {
+            thrust: p.hover_thrust(),
+            torque: Vec3::new(roll, 0.0, 0.0),
+        };
+        let plain = m.inverse(&c);
+        assert!(plain.saturated && (plain.realised.torque.x - roll).abs() > 0.1 * roll);
+        let a = m.allocate(&c);
+        assert!(a.saturated, "the thrust had to move");
+        assert!((a.realised.torque.x - roll).abs() <= 1e-6 * roll, "{a:?}");
+        assert!(a.realised.thrust > p.hover_thrust());
+        // More roll than any thrust can give: scaled to the full range, sign kept, rotors within limits.
+        let huge = Command {
+            thrust: p.hover_thrust(),
+            torque: Vec3::new(-10.0, 0.0, 0.5),
+        };
+        let a = m.allocate(&huge);
+        let full = p.arm_length * p.thrust_coefficient * p.rotor_speed_max * p.rotor_speed_max;
+        assert!((a.realised.torque.x + full).abs() <= 1e-6 * full, "{a:?}");
+        let yaw_scale = p.drag_coefficient * p.rotor_speed_max * p.rotor_speed_max;
+        assert!(
+            a.realised.torque.z.abs() <= 64.0 * REL * yaw_scale,
+            "no room is left for yaw"
+        );
+        for w in a.speeds {
+            assert!((0.0..=p.rotor_speed_max).contains(&w));
+        }
+        // Yaw beyond the room at hover is clamped, thrust and roll/pitch untouched.
+        let c = Command {
+            thrust: p.hover_thrust(),
+            torque: Vec3::new(0.0, 0.0, 10.0 * authority.torque.z),
+        };
+        let a = m.allocate(&c);
+        assert!(a.saturated);
+        assert!((a.realised.thrust - p.hover_thrust()).abs() <= 64.0 * REL * p.hover_thrust());
+        assert!((a.realised.torque.z - authority.torque.z).abs() <= 1e-6 * authority.torque.z);
+        // Non-finite commands stay visible.
+        let bad = m.allocate(&Command {
+            thrust: Real::NAN,
+            torque: Vec3::zeros(),
+        });
+        assert!(bad.saturated && bad.speeds[0].is_nan());
+    }
+
+    #[test]
+    fn authority_follows_the_parameters_and_refuses_vehicles_that_cannot_hover() {
+        let (p, m) = mixer();
+        let a = m.authority(p.hover_thrust()).unwrap();
+        let w2 = p.hover_rotor_speed() * p.hover_rotor_speed();
+        // Set A: ω_max² = 3 ω_h², ω_min = 0: every rotor moves by Δ = ω_h².
+        assert!(
+            (a.torque.x - 2.0 * p.arm_length * p.thrust_coefficient * w2).abs()
+                <= 16.0 * REL * a.torque.x
+        );
+        assert!((a.torque.z - 4.0 * p.drag_coefficient * w2).abs() <= 16.0 * REL * a.torque.z);
+        assert!((a.thrust_max - 3.0 * p.hover_thrust()).abs() <= 16.0 * REL * a.thrust_max);
+        let (_, x) = x_mixer();
+        let ax = x.authority(p.hover_thrust()).unwrap();
+        assert!((ax.torque.x - math::sqrt(2.0) * a.torque.x).abs() <= 16.0 * REL * ax.torque.x);
+        let mut weak = p;
+        weak.rotor_speed_max = 0.9 * p.hover_rotor_speed();
+        assert_eq!(
+            Authority::new(&weak).unwrap_err().parameter(),
+            "rotor_speed_max"
+        );
+        let mut idle = p;
+        idle.rotor_speed_min = 1.1 * p.hover_rotor_speed();
+        idle.rotor_speed_max = 2.0 * p.hover_rotor_speed();
+        assert_eq!(
+            Authority::new(&idle).unwrap_err().parameter(),
+            "rotor_speed_min"
+        );
     }
 
     #[test]

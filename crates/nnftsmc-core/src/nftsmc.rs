@@ -19,7 +19,6 @@ use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
 use crate::gains::{self, Tunable};
 use crate::nn_nftsmc::{NnLoopGains, NnNftsmcGains};
-use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
 use crate::surface::{self, Surface, SurfaceGains};
 use crate::{Real, Vec3};
@@ -156,12 +155,8 @@ pub struct NftsmcGains {
     pub position: NftsmcLoopGains,
     /// Attitude loop, channels `(φ, θ, ψ)`, units rad.
     pub attitude: NftsmcLoopGains,
-    /// Largest commanded tilt [rad] (see [`CascadeGains::max_tilt`]).
-    pub max_tilt: Real,
-    /// Floor on `vz + g` as a fraction of `g` (see [`CascadeGains::min_lift`]).
-    pub min_lift: Real,
-    /// Tracking differentiator on the commanded angles.
-    pub attitude_filter: TanhGains,
+    /// The cascade's part (see [`CascadeGains`]).
+    pub cascade: CascadeGains,
 }
 
 impl Default for NftsmcGains {
@@ -178,30 +173,12 @@ impl Default for NftsmcGains {
         Self {
             position: with_k2(&nn.position, 2.0),
             attitude: with_k2(&nn.attitude, 30.0),
-            max_tilt: nn.max_tilt,
-            min_lift: nn.min_lift,
-            attitude_filter: nn.attitude_filter,
+            cascade: nn.cascade,
         }
     }
 }
 
 impl NftsmcGains {
-    /// The cascade's part.
-    pub fn cascade(&self) -> CascadeGains {
-        CascadeGains {
-            max_tilt: self.max_tilt,
-            min_lift: self.min_lift,
-            attitude_filter: self.attitude_filter,
-        }
-    }
-
-    /// Sets the cascade's part.
-    pub fn set_cascade(&mut self, cascade: &CascadeGains) {
-        self.max_tilt = cascade.max_tilt;
-        self.min_lift = cascade.min_lift;
-        self.attitude_filter = cascade.attitude_filter;
-    }
-
     /// Checks every gain once.
     ///
     /// # Errors
@@ -211,7 +188,7 @@ impl NftsmcGains {
             NFTSMC_KEYS,
             self.position.validate(),
             self.attitude.validate(),
-            &self.cascade(),
+            &self.cascade,
         )
     }
 }
@@ -222,21 +199,18 @@ impl Tunable for NftsmcGains {
     }
 
     fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        let mut cascade = self.cascade();
         set_cascade_key(
             NFTSMC_KEYS,
             key,
             value,
             &mut self.position,
             &mut self.attitude,
-            &mut cascade,
-        )?;
-        self.set_cascade(&cascade);
-        Ok(())
+            &mut self.cascade,
+        )
     }
 
     fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade())
+        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade)
     }
 }
 
@@ -253,7 +227,7 @@ impl Cascade<NftsmcLaw, NftsmcLaw> {
         Cascade::from_laws(
             "nftsmc",
             nominal,
-            &gains.cascade(),
+            &gains.cascade,
             NftsmcLaw::new(&gains.position)?,
             NftsmcLaw::new(&gains.attitude)?,
         )

@@ -275,12 +275,8 @@ pub struct NnNftsmcGains {
     pub position: NnLoopGains,
     /// Attitude loop, channels `(φ, θ, ψ)`, units rad.
     pub attitude: NnLoopGains,
-    /// Largest commanded tilt [rad] (see [`CascadeGains::max_tilt`]).
-    pub max_tilt: Real,
-    /// Floor on `vz + g` as a fraction of `g` (see [`CascadeGains::min_lift`]).
-    pub min_lift: Real,
-    /// Tracking differentiator on the commanded angles.
-    pub attitude_filter: TanhGains,
+    /// The cascade's part: tilt and lift limits, the commanded-angle differentiator, actuator awareness.
+    pub cascade: CascadeGains,
 }
 
 impl Default for NnNftsmcGains {
@@ -298,7 +294,6 @@ impl Default for NnNftsmcGains {
     // out: the search reached `β` along its path of products as one ulp below `SQRT_2`.
     #[allow(clippy::excessive_precision, clippy::approx_constant)]
     fn default() -> Self {
-        let cascade = CascadeGains::default();
         let observer = |r| TanhGains {
             r,
             ..TanhGains::default()
@@ -342,30 +337,12 @@ impl Default for NnNftsmcGains {
                 eta: eta(0.1, 0.1),
                 freeze_when_saturated: false,
             },
-            max_tilt: cascade.max_tilt,
-            min_lift: cascade.min_lift,
-            attitude_filter: cascade.attitude_filter,
+            cascade: CascadeGains::default(),
         }
     }
 }
 
 impl NnNftsmcGains {
-    /// The cascade's part.
-    pub fn cascade(&self) -> CascadeGains {
-        CascadeGains {
-            max_tilt: self.max_tilt,
-            min_lift: self.min_lift,
-            attitude_filter: self.attitude_filter,
-        }
-    }
-
-    /// Sets the cascade's part.
-    pub fn set_cascade(&mut self, cascade: &CascadeGains) {
-        self.max_tilt = cascade.max_tilt;
-        self.min_lift = cascade.min_lift;
-        self.attitude_filter = cascade.attitude_filter;
-    }
-
     /// Checks every gain once.
     ///
     /// # Errors
@@ -375,7 +352,7 @@ impl NnNftsmcGains {
             NN_NFTSMC_KEYS,
             self.position.validate(),
             self.attitude.validate(),
-            &self.cascade(),
+            &self.cascade,
         )
     }
 }
@@ -386,21 +363,18 @@ impl Tunable for NnNftsmcGains {
     }
 
     fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        let mut cascade = self.cascade();
         set_cascade_key(
             NN_NFTSMC_KEYS,
             key,
             value,
             &mut self.position,
             &mut self.attitude,
-            &mut cascade,
-        )?;
-        self.set_cascade(&cascade);
-        Ok(())
+            &mut self.cascade,
+        )
     }
 
     fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade())
+        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade)
     }
 }
 
@@ -420,7 +394,7 @@ impl<const N: usize> Cascade<NnNftsmcLaw<N>, NnNftsmcLaw<N>> {
         Cascade::from_laws(
             "nn-nftsmc",
             nominal,
-            &gains.cascade(),
+            &gains.cascade,
             NnNftsmcLaw::new(&gains.position)?,
             NnNftsmcLaw::new(&gains.attitude)?,
         )

@@ -19,7 +19,39 @@ pub enum Preset {
     C,
 }
 
-/// Physical parameters of a plus-configuration quadrotor.
+/// Where the four rotors sit (see [`crate::mixer`] for the numbering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Frame {
+    /// Rotors on the body axes, front/right/rear/left (the seed's and Bouabdallah's layout).
+    #[default]
+    Plus,
+    /// Rotors on the diagonals, front-left/front-right/rear-right/rear-left (RotorPy's, most flight stacks').
+    X,
+}
+
+impl Frame {
+    /// `"plus"` or `"x"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Frame::Plus => "plus",
+            Frame::X => "x",
+        }
+    }
+
+    /// The frame called `name` (`"plus"` or `"x"`).
+    ///
+    /// # Errors
+    /// [`Error::Unknown`] with `name: "frame"`.
+    pub fn from_name(name: &str) -> Result<Self> {
+        match name {
+            "plus" | "+" => Ok(Frame::Plus),
+            "x" | "X" => Ok(Frame::X),
+            _ => Err(Error::Unknown { name: "frame" }),
+        }
+    }
+}
+
+/// Physical parameters of a four-rotor vehicle (plus or X frame).
 ///
 /// Plain data: construct it with [`QuadrotorParams::preset`] and change fields as needed; everything that
 /// consumes parameters (plants, controllers) calls [`QuadrotorParams::validate`] once.
@@ -31,6 +63,8 @@ pub struct QuadrotorParams {
     pub inertia: Vec3,
     /// Arm length `l` (rotor to centre) [m].
     pub arm_length: Real,
+    /// Rotor layout (plus by default; the mixer and the allocation follow it).
+    pub frame: Frame,
     /// Rotor inertia `Jr` [kg m²] (gyroscopic term).
     pub rotor_inertia: Real,
     /// Thrust coefficient `b`: rotor thrust `b ω²` [N s²].
@@ -100,6 +134,7 @@ impl QuadrotorParams {
             mass,
             inertia: Vec3::new(ixy, ixy, iz),
             arm_length: l,
+            frame: Frame::Plus,
             rotor_inertia: jr,
             thrust_coefficient: b,
             drag_coefficient: 3.2320e-7,

@@ -103,10 +103,10 @@ fn bad_gains_and_nan_are_named() {
         name(nn(|g| g.position.boundary_layer.x = -1.0)),
         "position.boundary_layer"
     );
-    assert_eq!(name(nn(|g| g.max_tilt = 2.0)), "max_tilt");
-    assert_eq!(name(kb(|g| g.min_lift = 1.5)), "min_lift");
+    assert_eq!(name(nn(|g| g.cascade.max_tilt = 2.0)), "max_tilt");
+    assert_eq!(name(kb(|g| g.cascade.min_lift = 1.5)), "min_lift");
     assert_eq!(
-        name(nn(|g| g.attitude_filter.a2 = -1.0)),
+        name(nn(|g| g.cascade.attitude_filter.a2 = -1.0)),
         "attitude_filter.a2"
     );
     let bad = QuadrotorParams {
@@ -133,7 +133,10 @@ fn tunable_sets_gets_and_rejects_unknown_keys() {
     assert!(g.position.eta.per_channel);
     g.set("attitude.freeze_when_saturated", &[1.0]).unwrap();
     assert!(g.attitude.freeze_when_saturated);
-    assert_eq!((g.max_tilt, g.attitude_filter.b1), (0.5, 3.0));
+    assert_eq!(
+        (g.cascade.max_tilt, g.cascade.attitude_filter.b1),
+        (0.5, 3.0)
+    );
 
     for bad in [
         "position.k3",
@@ -191,7 +194,13 @@ fn round_trip(g: &mut impl Tunable) {
         let probe: [Real; 3] = [1.25, 1.5, 1.75];
         g.set(key, &probe[..n]).unwrap();
         g.get(key, &mut again).unwrap();
-        let expected = if key.ends_with("per_channel") || key.ends_with("freeze_when_saturated") {
+        let flag = [
+            "per_channel",
+            "freeze_when_saturated",
+            "actuator_limits",
+            "motor_lag",
+        ];
+        let expected = if flag.iter().any(|f| key.ends_with(f)) {
             [1.0; 3]
         } else {
             probe

@@ -31,7 +31,6 @@ use crate::cascade::{gain_keys, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Error, Result};
 use crate::gains::{self, Tunable};
-use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
 use crate::{math, Real, Vec3};
 
@@ -194,12 +193,8 @@ pub struct GftsmcGains {
     pub position: GftsmcLoopGains,
     /// Attitude loop, channels `(φ, θ, ψ)`, unit rad.
     pub attitude: GftsmcLoopGains,
-    /// Largest commanded tilt [rad] (see [`CascadeGains::max_tilt`]).
-    pub max_tilt: Real,
-    /// Floor on `vz + g` as a fraction of `g` (see [`CascadeGains::min_lift`]).
-    pub min_lift: Real,
-    /// Tracking differentiator on the commanded angles (see [`CascadeGains::attitude_filter`]).
-    pub attitude_filter: TanhGains,
+    /// The cascade's part (see [`CascadeGains`]).
+    pub cascade: CascadeGains,
 }
 
 impl Default for GftsmcGains {
@@ -219,7 +214,6 @@ impl Default for GftsmcGains {
     /// - exponents `q/p = q0/p0 = 3/5`; guard `ε = 10⁻³` (m, rad): with `ε = 10⁻⁷` the errors are the same
     ///   and the torque chattering is ten times larger.
     fn default() -> Self {
-        let cascade = CascadeGains::default();
         Self {
             position: GftsmcLoopGains {
                 a: Vec3::repeat(1.6),
@@ -243,23 +237,12 @@ impl Default for GftsmcGains {
                 p0: 5.0,
                 singularity_threshold: Vec3::repeat(1e-3),
             },
-            max_tilt: cascade.max_tilt,
-            min_lift: cascade.min_lift,
-            attitude_filter: cascade.attitude_filter,
+            cascade: CascadeGains::default(),
         }
     }
 }
 
 impl GftsmcGains {
-    /// The cascade's part.
-    pub fn cascade(&self) -> CascadeGains {
-        CascadeGains {
-            max_tilt: self.max_tilt,
-            min_lift: self.min_lift,
-            attitude_filter: self.attitude_filter,
-        }
-    }
-
     /// Checks every gain once.
     ///
     /// # Errors
@@ -269,7 +252,7 @@ impl GftsmcGains {
     pub fn validate(&self) -> Result<()> {
         self.position.validate(&POSITION)?;
         self.attitude.validate(&ATTITUDE)?;
-        self.cascade().validate()
+        self.cascade.validate()
     }
 }
 
@@ -285,12 +268,7 @@ impl Tunable for GftsmcGains {
         if let Some(field) = key.strip_prefix("attitude.") {
             return self.attitude.set(&ATTITUDE, field, value);
         }
-        let mut cascade = self.cascade();
-        cascade.set(key, value)?;
-        self.max_tilt = cascade.max_tilt;
-        self.min_lift = cascade.min_lift;
-        self.attitude_filter = cascade.attitude_filter;
-        Ok(())
+        self.cascade.set(key, value)
     }
 
     fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
@@ -300,7 +278,7 @@ impl Tunable for GftsmcGains {
         if let Some(field) = key.strip_prefix("attitude.") {
             return self.attitude.get(field, out);
         }
-        self.cascade().get(key, out)
+        self.cascade.get(key, out)
     }
 }
 
@@ -385,7 +363,7 @@ impl Cascade<GftsmcLaw, GftsmcLaw> {
         Cascade::from_laws(
             "gftsmc",
             nominal,
-            &gains.cascade(),
+            &gains.cascade,
             GftsmcLaw::new(&gains.position),
             GftsmcLaw::new(&gains.attitude),
         )

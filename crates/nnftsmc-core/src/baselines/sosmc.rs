@@ -166,10 +166,12 @@ impl SosmcGains {
         }
         error::positive("horizontal.k1", self.horizontal.k1)?;
         error::positive("horizontal.k2", self.horizontal.k2)?;
+        // The cascade's checks of the three limits SOSMC shares with it (it has no actuator awareness).
         CascadeGains {
             max_tilt: self.max_tilt,
             min_lift: self.min_lift,
             attitude_filter: self.attitude_filter,
+            ..CascadeGains::default()
         }
         .validate()
     }

@@ -16,8 +16,11 @@
 //! - `T` and `M = (τφ, τθ, τψ)` come from the *current* rotor speeds through [`Mixer::forward`], and
 //!   `Ω_r = ω1 − ω2 + ω3 − ω4` ([`Mixer::residual_speed`]); [`RigidBodyPlant::with_gyroscopic`] turns the
 //!   gyroscopic term off.
-//! - The controller's `(U, τ)` becomes rotor commands through [`Mixer::inverse`]: clipped to the rotor limits,
-//!   reported as [`StepInfo::saturated`]. [`RigidBodyPlant::with_motor_lag`]`(false)` makes the rotors jump to
+//! - The controller's `(U, τ)` becomes rotor commands through [`Mixer::allocate`], the allocation with
+//!   priorities a flight stack runs (roll/pitch first, the collective thrust shifted to make room, yaw last;
+//!   SPEC §2.7), or with [`RigidBodyPlant::with_priority_allocation`]`(false)` through the plain inverse
+//!   [`Mixer::inverse`] (each rotor clipped to its limits); a command the rotors do not realise exactly is
+//!   reported as [`StepInfo::saturated`]. The frame (plus or X) is the parameters'. [`RigidBodyPlant::with_motor_lag`]`(false)` makes the rotors jump to
 //!   the clipped command at the start of each step.
 //! - Friction is the Euler plant's, on body rates.
 //! - Disturbance: [`DisturbanceKind::Force`] is a world-frame force [N] and a body-frame moment [N m];
@@ -105,6 +108,7 @@ pub struct RigidBodyPlant {
     coefficients: Coefficients,
     gyroscopic: bool,
     motor_lag: bool,
+    priority_allocation: bool,
     x: Vector17,
     time: Real,
 }
@@ -123,6 +127,7 @@ impl RigidBodyPlant {
             coefficients: Coefficients::new(&params),
             gyroscopic: true,
             motor_lag: true,
+            priority_allocation: true,
             x: Vector17::zeros(),
             time: 0.0,
         };
@@ -134,6 +139,18 @@ impl RigidBodyPlant {
     pub fn with_motor_lag(mut self, on: bool) -> Self {
         self.motor_lag = on;
         self
+    }
+
+    /// With `false`, commands go through the plain inverse (each rotor clipped) instead of the allocation with
+    /// priorities.
+    pub fn with_priority_allocation(mut self, on: bool) -> Self {
+        self.priority_allocation = on;
+        self
+    }
+
+    /// Whether commands go through the allocation with priorities ([`Mixer::allocate`]).
+    pub fn priority_allocation(&self) -> bool {
+        self.priority_allocation
     }
 
     /// Turns the gyroscopic term `Jr Ω_r ω × e3` on or off.
@@ -288,7 +305,11 @@ impl Plant for RigidBodyPlant {
 
     fn step(&mut self, command: &Command, disturbance: &Disturbance, dt: Real) -> StepInfo {
         debug_assert!(dt > 0.0 && dt.is_finite(), "dt = {dt}");
-        let allocation = self.mixer.inverse(command);
+        let allocation = if self.priority_allocation {
+            self.mixer.allocate(command)
+        } else {
+            self.mixer.inverse(command)
+        };
         let c = &self.coefficients;
         let held = match disturbance.kind {
             DisturbanceKind::Force => Held {
