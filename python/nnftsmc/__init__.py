@@ -5,6 +5,8 @@ A Rust core (plants, controllers, the closed loop, metrics) with the paper's sce
 - :class:`QuadrotorParams` — physical parameters (``QuadrotorParams.preset("A" | "B" | "C")``);
 - :class:`Plant` — the "paper" (Euler-angle) or "rigid-body" plant, stepped by hand;
 - :class:`Controller` — any control law of :func:`controllers`, one step at a time, for another simulator;
+- :func:`flight_gains` — gains designed for a vehicle and a loop rate (actuator limits, anti-windup), which
+  :func:`simulate` uses by default on the rigid-body plant;
 - :func:`simulate` — one closed-loop run in Rust → :class:`SimulationResult` (numpy arrays, metrics);
 - :func:`simulate_batch` — many runs at once on every core (Monte Carlo draws, sweeps) → :class:`BatchResult`;
 - :mod:`nnftsmc.scenarios` — the paper's simulations 1–3 and TOML scenario files;
@@ -25,6 +27,8 @@ from ._nnftsmc import (
     __version__,
     controllers,
     default_gains,
+    flight_controllers,
+    flight_gains,
     plants,
 )
 from .batch import BatchResult, simulate_batch
@@ -41,6 +45,8 @@ __all__ = [
     "__version__",
     "controllers",
     "default_gains",
+    "flight_controllers",
+    "flight_gains",
     "plants",
     "scenarios",
     "simulate",

@@ -160,7 +160,8 @@ class BatchResult:
     - ``trajectories`` ``(n, rows, len(TRAJECTORY_COLUMNS))`` when kept (else ``None``): run ``i``'s samples
       ``0, sample_every, 2 sample_every, …`` as rows, NaN after its end (a run that diverged);
       :meth:`trajectory` gives one run's columns by name;
-    - ``scenarios``, ``controllers``, ``plants``: what each run flew.
+    - ``scenarios``, ``controllers``, ``plants``: what each run flew; ``gain_set``: per run ``"flight"`` (the
+      flight gains of the rigid-body plant) or ``"default"``.
     """
 
     def __init__(
@@ -180,6 +181,8 @@ class BatchResult:
         self.status: List[str] = ["completed" if c else "diverged" for c in self.completed]
         self.steps: np.ndarray = st["steps"]
         self.metrics: Dict[str, np.ndarray] = dict(raw["metrics"])
+        #: per run, where its gains started: ``"flight"`` or ``"default"`` (as :attr:`SimulationResult.gain_set`)
+        self.gain_set: List[str] = list(raw["gain_set"])
         self.trajectories: Optional[np.ndarray] = raw.get("trajectories")
         #: the core's names of the trajectory columns (``TRAJECTORY_COLUMNS``)
         self.columns: Tuple[str, ...] = TRAJECTORY_COLUMNS

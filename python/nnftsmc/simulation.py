@@ -71,8 +71,11 @@ def simulate(
 
     - ``params``: the nominal :class:`QuadrotorParams` (Set A by default). The controller knows these; the
       plant flies them with the scenario's ``mass_error`` and ``inertia_error``.
-    - ``gains``: ``{key: number | [3 numbers]}`` over the controller's defaults
-      (:func:`nnftsmc.default_gains` lists the keys).
+    - ``gains``: ``{key: number | [3 numbers]}`` over the controller's starting gains: on the rigid-body plant,
+      for the controllers :func:`nnftsmc.flight_gains` covers, its flight gains for ``params`` at the rate
+      ``1/dt``; everywhere else its paper-tuned defaults (:func:`nnftsmc.default_gains`, which also lists the
+      keys). Pass ``gains=nnftsmc.default_gains(name)`` to fly the defaults on the rigid body.
+      ``result.gains`` and ``result.gain_set`` (``"flight"`` or ``"default"``) say what flew.
     - ``duration``: overrides the scenario's [s].
     - ``envelope``: divergence limits ``max_tilt`` [rad], ``max_speed`` [m/s], ``max_tracking_error`` [m],
       ``max_saturation_time`` [s].
@@ -192,6 +195,9 @@ class SimulationResult:
         self.dt = dt
         self.sample_every = sample_every
         self.metrics: Dict[str, Any] = dict(raw["metrics"])
+        #: every gain the controller flew with, and where they started (``"flight"`` or ``"default"``)
+        self.gains: Dict[str, Any] = dict(raw["gains"])
+        self.gain_set: str = raw["gain_set"]
         self.metrics["overshoot"] = self._overshoot()
         self.metrics["high_frequency_share"] = self._high_frequency_share()
 

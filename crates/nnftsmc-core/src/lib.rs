@@ -66,6 +66,7 @@ pub mod batch;
 pub mod cascade;
 pub mod controller;
 pub mod error;
+pub mod flight;
 pub mod gains;
 pub mod math;
 pub mod metrics;

@@ -43,6 +43,11 @@ pub fn sin(x: Real) -> Real {
 pub fn cos(x: Real) -> Real {
     M::cos(x)
 }
+/// Arc cosine.
+#[inline]
+pub fn acos(x: Real) -> Real {
+    M::acos(x)
+}
 /// `(sin x, cos x)` in one call (cheaper than the two apart).
 #[inline]
 pub fn sin_cos(x: Real) -> (Real, Real) {

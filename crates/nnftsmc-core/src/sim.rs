@@ -298,7 +298,10 @@ where
         controller.set_saturated(info.saturated);
 
         let error = state.position - reference.position;
-        let attitude_error = state.attitude - output.diagnostics.attitude_command;
+        let mut attitude_error = state.attitude - output.diagnostics.attitude_command;
+        if math::abs(attitude_error.z) > math::PI {
+            attitude_error.z = math::wrap_angle(attitude_error.z);
+        }
         let u = [
             output.command.thrust,
             output.command.torque.x,
@@ -366,7 +369,15 @@ impl SetpointSmoother {
 
     fn step(&mut self, raw: &Reference, dt: Real) -> Reference {
         let (position, velocity, acceleration) = self.position.step(&raw.position, dt);
-        let (yaw, yaw_rate, yaw_acceleration) = self.yaw.step(&Vec3::new(raw.yaw, 0.0, 0.0), dt);
+        // A yaw set-point wraps at ±π (SPEC §2.7): the filter turns to the nearest equivalent angle, not the
+        // long way round through 2π; its output may leave (−π, π], which the controllers' wrapped yaw error
+        // does not mind.
+        let current = self.yaw.output().0.x;
+        let mut target = raw.yaw;
+        if math::abs(target - current) > math::PI {
+            target = current + math::wrap_angle(target - current);
+        }
+        let (yaw, yaw_rate, yaw_acceleration) = self.yaw.step(&Vec3::new(target, 0.0, 0.0), dt);
         Reference {
             position,
             velocity,

@@ -75,7 +75,8 @@ fn scalar_metrics(s: &Summary) -> [Real; 7] {
 ///
 /// Returns a dict: `status` (`completed` `(n,)` bool, `diverged_at` `(n,)` [s] (NaN when completed),
 /// `reason` (`n` strings, `""` when completed), `steps` `(n,)`), `metrics` (`(n, 3)`, `(n, 4)` and `(n,)`
-/// arrays, the keys of `simulate`'s core metrics), and, when kept, `trajectories` `(n, rows, len(columns))`
+/// arrays, the keys of `simulate`'s core metrics), `gain_set` (`n` strings: `"flight"` or `"default"`, where
+/// each run's gains started, as in `simulate`), and, when kept, `trajectories` `(n, rows, len(columns))`
 /// (rows after a run's end are NaN) and `columns`.
 #[pyfunction]
 #[pyo3(signature = (scenarios, controllers, params, plants, jobs, dt = 1e-3, *, duration = None,
@@ -118,9 +119,9 @@ pub(crate) fn simulate_batch<'py>(
         .iter()
         .map(scenario::from_py)
         .collect::<PyResult<_>>()?;
-    let gains: Vec<AnyGains> = controllers
+    let kinds: Vec<_> = controllers
         .iter()
-        .map(|(name, g)| controller::gains(controller::kind(name)?, g.as_ref()))
+        .map(|(name, _)| controller::kind(name))
         .collect::<PyResult<_>>()?;
     let params: Vec<QuadrotorParams> = params
         .into_iter()
@@ -160,13 +161,44 @@ pub(crate) fn simulate_batch<'py>(
             c
         })
         .collect();
+    // The gains a job flies depend on its controller, and through the flight rule on its nominal vehicle and
+    // plant (`controller::run_gains`): one set per distinct (controller, params, plant) triple.
+    let mut triples: Vec<(usize, usize, usize)> = Vec::new();
+    let mut gains: Vec<AnyGains> = Vec::new();
+    let mut gain_sets: Vec<&'static str> = Vec::new();
+    let mut which = Vec::with_capacity(table.nrows());
+    for r in 0..table.nrows() {
+        let triple = (
+            index(r, 1, controllers.len(), "controller")?,
+            index(r, 2, params.len(), "params")?,
+            index(r, 3, plants.len(), "plant")?,
+        );
+        let k = match triples.iter().position(|t| *t == triple) {
+            Some(k) => k,
+            None => {
+                let (c, p, m) = triple;
+                let (g, set) = controller::run_gains(
+                    kinds[c],
+                    controllers[c].1.as_ref(),
+                    plants[m],
+                    &params[p],
+                    config.dt,
+                )?;
+                triples.push(triple);
+                gains.push(g);
+                gain_sets.push(set);
+                triples.len() - 1
+            }
+        };
+        which.push(k);
+    }
     let jobs: Vec<Job<'_>> = (0..table.nrows())
         .map(|r| {
             Ok(Job {
                 scenario: &scenarios[index(r, 0, scenarios.len(), "scenario")?],
-                gains: &gains[index(r, 1, gains.len(), "controller")?],
-                nominal: &params[index(r, 2, params.len(), "params")?],
-                plant: plants[index(r, 3, plants.len(), "plant")?],
+                gains: &gains[which[r]],
+                nominal: &params[triples[which[r]].1],
+                plant: plants[triples[which[r]].2],
                 config: &configs[r],
             })
         })
@@ -244,6 +276,8 @@ pub(crate) fn simulate_batch<'py>(
     status.set_item("reason", PyList::new(py, reasons)?)?;
     status.set_item("steps", PyArray1::from_vec(py, steps))?;
     out.set_item("status", status)?;
+    let sets: Vec<&str> = which.iter().map(|&k| gain_sets[k]).collect();
+    out.set_item("gain_set", PyList::new(py, sets)?)?;
 
     let metrics = PyDict::new(py);
     let per_job_vec3: Vec<[[Real; 3]; 7]> = summaries.iter().map(vec3_metrics).collect();

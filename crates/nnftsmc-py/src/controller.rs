@@ -7,6 +7,7 @@ use crate::params::{nominal, PyQuadrotorParams};
 use nnftsmc_core::controller::{ControlOutput, Controller, LoopDiagnostics};
 use nnftsmc_core::error;
 use nnftsmc_core::params::QuadrotorParams;
+use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
 use nnftsmc_core::{Error, Real, Tunable};
 use numpy::PyArray1;
@@ -35,7 +36,31 @@ fn names() -> Vec<&'static str> {
 
 /// `kind`'s default gains with the entries of `gains` (`{key: number | [3 numbers]}`) applied.
 pub(crate) fn gains(kind: ControllerKind, gains: Option<&Bound<'_, PyDict>>) -> PyResult<AnyGains> {
-    let mut g = AnyGains::default_for(kind);
+    gains_over(AnyGains::default_for(kind), gains)
+}
+
+/// Which gains a run starts from before the user's entries: `"flight"` ([`AnyGains::for_vehicle`] for the
+/// nominal vehicle at the control rate `1/dt`) on the rigid-body plant for the controllers the flight rule
+/// covers, `"default"` (the paper's tuned defaults) everywhere else.
+pub(crate) fn run_gains(
+    kind: ControllerKind,
+    gains: Option<&Bound<'_, PyDict>>,
+    plant: PlantModel,
+    nominal: &QuadrotorParams,
+    dt: Real,
+) -> PyResult<(AnyGains, &'static str)> {
+    if plant == PlantModel::RigidBody && AnyGains::has_flight_rule(kind) {
+        let base = AnyGains::for_vehicle(kind, nominal, 1.0 / dt).py()?;
+        Ok((gains_over(base, gains)?, "flight"))
+    } else {
+        Ok((self::gains(kind, gains)?, "default"))
+    }
+}
+
+/// `base` with the entries of `gains` (`{key: number | [3 numbers]}`) applied.
+fn gains_over(base: AnyGains, gains: Option<&Bound<'_, PyDict>>) -> PyResult<AnyGains> {
+    let kind = base.kind();
+    let mut g = base;
     if let Some(gains) = gains {
         for (key, value) in gains.iter() {
             let key: String = key
@@ -83,6 +108,41 @@ pub(crate) fn controllers() -> Vec<&'static str> {
 #[pyfunction]
 pub(crate) fn default_gains<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
     gains_dict(py, &AnyGains::default_for(kind(name)?))
+}
+
+/// Flight gains of the controller called `name` (`nn-nftsmc`, `nftsmc`, `gftsmc`) for the vehicle `params`
+/// at the control rate `rate` [Hz], as `{key: float | [3 floats]}` (the design rule of
+/// `nnftsmc_core::flight`: bandwidths from the rate, the motor lag and the torque authority; actuator limits,
+/// anti-windup and a boundary layer on).
+#[pyfunction]
+pub(crate) fn flight_gains<'py>(
+    py: Python<'py>,
+    name: &str,
+    params: PyRef<'py, PyQuadrotorParams>,
+    rate: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let kind = kind(name)?;
+    let rate = convert::real(rate, "rate")?;
+    if !AnyGains::has_flight_rule(kind) {
+        return Err(invalid(
+            "name",
+            format_args!(
+                "no flight rule for {name:?}: flight gains exist for nn-nftsmc, nftsmc and gftsmc (the other controllers' defaults are their gains)"
+            ),
+        ));
+    }
+    let g = AnyGains::for_vehicle(kind, &params.inner, rate).py()?;
+    gains_dict(py, &g)
+}
+
+/// The controllers `flight_gains` has a rule for.
+#[pyfunction]
+pub(crate) fn flight_controllers() -> Vec<&'static str> {
+    ControllerKind::ALL
+        .iter()
+        .filter(|&&k| AnyGains::has_flight_rule(k))
+        .map(ControllerKind::name)
+        .collect()
 }
 
 /// A control law by name, built from the nominal parameters (the controller's model of the vehicle; Set A

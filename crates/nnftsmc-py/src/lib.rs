@@ -36,6 +36,8 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant::plants, m)?)?;
     m.add_function(wrap_pyfunction!(controller::controllers, m)?)?;
     m.add_function(wrap_pyfunction!(controller::default_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::flight_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::flight_controllers, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::paper_scenario, m)?)?;

@@ -2,12 +2,12 @@
 
 use crate::convert::vec3;
 use crate::errors::{invalid, IntoPyResult};
-use nnftsmc_core::params::{Preset, QuadrotorParams};
+use nnftsmc_core::params::{Frame, Preset, QuadrotorParams};
 use nnftsmc_core::{math, Real, Vec3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-/// Physical parameters of a plus-configuration quadrotor (SI units). Immutable; `replace(**changes)` makes a
+/// Physical parameters of a four-rotor vehicle, `frame` `"plus"` (the default) or `"x"` (SI units). Immutable; `replace(**changes)` makes a
 /// modified copy. `mass` [kg] and `inertia` `(Ix, Iy, Iz)` [kg m²] are required, every other field defaults
 /// to Set A (SPEC §1.4); `rotor_speed_max` defaults to `√3 ω_hover` of the given mass (total thrust three
 /// times the weight).
@@ -23,10 +23,11 @@ pub(crate) struct PyQuadrotorParams {
     pub(crate) inner: QuadrotorParams,
 }
 
-const FIELDS: [&str; 13] = [
+const FIELDS: [&str; 14] = [
     "mass",
     "inertia",
     "arm_length",
+    "frame",
     "rotor_inertia",
     "thrust_coefficient",
     "drag_coefficient",
@@ -51,6 +52,20 @@ impl PyQuadrotorParams {
             "mass" => p.mass = scalar(value)?,
             "inertia" => p.inertia = vec3(value, key)?,
             "arm_length" => p.arm_length = scalar(value)?,
+            "frame" => {
+                let name: String = value.extract().map_err(|_| {
+                    invalid(
+                        "frame",
+                        format_args!("frame: expected \"plus\" or \"x\", got {value}"),
+                    )
+                })?;
+                p.frame = Frame::from_name(&name).map_err(|_| {
+                    invalid(
+                        "frame",
+                        format_args!("frame: expected \"plus\" or \"x\", got {name:?}"),
+                    )
+                })?;
+            }
             "rotor_inertia" => p.rotor_inertia = scalar(value)?,
             "thrust_coefficient" => p.thrust_coefficient = scalar(value)?,
             "drag_coefficient" => p.drag_coefficient = scalar(value)?,
@@ -178,6 +193,7 @@ impl PyQuadrotorParams {
         d.set_item("mass", p.mass)?;
         d.set_item("inertia", tuple3(&p.inertia))?;
         d.set_item("arm_length", p.arm_length)?;
+        d.set_item("frame", p.frame.name())?;
         d.set_item("rotor_inertia", p.rotor_inertia)?;
         d.set_item("thrust_coefficient", p.thrust_coefficient)?;
         d.set_item("drag_coefficient", p.drag_coefficient)?;
@@ -222,6 +238,12 @@ impl PyQuadrotorParams {
         self.inner.arm_length
     }
     /// Rotor inertia `Jr` [kg m²].
+    /// `"plus"` or `"x"`.
+    #[getter]
+    fn frame(&self) -> &'static str {
+        self.inner.frame.name()
+    }
+
     #[getter]
     fn rotor_inertia(&self) -> Real {
         self.inner.rotor_inertia

@@ -263,7 +263,8 @@ pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// Runs `scenario` (the dict layout of `check_scenario`) with the named controller and plant at period `dt`
 /// [s]. `params` are the nominal parameters (Set A when `None`): the controller knows them, the plant flies
 /// them with the scenario's mass and inertia errors. `gains` (`{key: number | [3 numbers]}`) change the
-/// controller's defaults; `duration` overrides the scenario's; `envelope` (`max_tilt`, `max_speed`,
+/// controller's starting gains: its flight gains for the nominal vehicle at `1/dt` on the rigid-body plant
+/// (for the controllers the flight rule covers), its defaults otherwise; `duration` overrides the scenario's; `envelope` (`max_tilt`, `max_speed`,
 /// `max_tracking_error`, `max_saturation_time`) and `setpoint_filter` (`r`, `a1`, `a2`, `b1`, `b2`) change
 /// the defaults of `nnftsmc_core::sim::SimConfig`; `settling_band` [m]. Every `sample_every`-th step is
 /// recorded (metrics always use every step).
@@ -271,7 +272,8 @@ pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// Returns a dict: `t` `(n,)`, `thrust` `(n,)`, `saturated` `(n,)` bool, and `(n, 3)` arrays `position`,
 /// `velocity`, `attitude`, `attitude_rate`, `position_ref`, `attitude_ref`, `controller_position_ref`,
 /// `torque`, `virtual_control`, `disturbance_linear`, `disturbance_angular`, `position.s`, …,
-/// `attitude.eta_hat`; `status` (`status`, `t`, `reason`, `steps`) and `metrics`.
+/// `attitude.eta_hat`; `status` (`status`, `t`, `reason`, `steps`), `metrics`, `gains` (every gain that
+/// flew) and `gain_set` (`"flight"` or `"default"`: where they started).
 #[pyfunction]
 #[pyo3(signature = (scenario, controller = "nn-nftsmc", plant = "paper", dt = 1e-3, *, params = None,
     gains = None, duration = None, envelope = None, settling_band = None, setpoint_filter = None,
@@ -306,7 +308,7 @@ pub(crate) fn simulate<'py>(
     let every = sample_every;
     let (dt, duration) = (config.dt, config.duration);
     let nominal = nominal(params);
-    let gains = controller::gains(kind, gains)?;
+    let (gains, gain_set) = controller::run_gains(kind, gains, model, &nominal, dt)?;
     let mut controller = AnyController::new(&nominal, &gains).py()?;
     let mut plant = AnyPlant::new(model, scenario.plant_params(&nominal).py()?).py()?;
     let steps = sim::steps(duration.unwrap_or(scenario.duration), dt).py()?;
@@ -330,5 +332,7 @@ pub(crate) fn simulate<'py>(
     }
     out.set_item("status", status_dict(py, &summary.status, summary.steps)?)?;
     out.set_item("metrics", metrics_dict(py, &summary.metrics)?)?;
+    out.set_item("gains", controller::gains_dict(py, &gains)?)?;
+    out.set_item("gain_set", gain_set)?;
     Ok(out)
 }

@@ -69,7 +69,7 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("nnftsmc.integrations.gym needs gymnasium: pip install 'nnftsmc[gym]'") from e
 
-from .._nnftsmc import Controller, Plant, QuadrotorParams
+from .._nnftsmc import Controller, Plant, QuadrotorParams, flight_controllers, flight_gains
 from ..simulation import ScenarioLike, as_scenario
 
 __all__ = ["TrackingEnv", "ENV_ID", "OBSERVATION_NAMES", "ACTION_NAMES"]
@@ -100,7 +100,9 @@ class TrackingEnv(gymnasium.Env):
 
     Parameters: ``scenario`` (a :class:`~nnftsmc.scenarios.Scenario`, 2 or 3 for the paper's simulations, or a
     TOML path; default 3), ``mode`` (``"direct"`` or ``"residual"``), ``plant`` (``"paper"`` or
-    ``"rigid-body"``), ``controller`` and ``gains`` (the base law of residual mode), ``params`` (the nominal
+    ``"rigid-body"``), ``controller`` and ``gains`` (the base law of residual mode: over its flight gains for
+    ``params`` at ``1/dt`` on the rigid body — ``gain_set`` is then ``"flight"`` — over its defaults
+    otherwise), ``params`` (the nominal
     parameters, Set A by default; the plant flies them with the scenario's uncertainty), ``dt``,
     ``action_repeat``, ``duration``, ``residual_scale``, ``initial_position_noise``, the reward's
     ``reward_position_scale`` and ``reward_action_weight``, and the envelope ``max_position_error`` [m],
@@ -165,11 +167,15 @@ class TrackingEnv(gymnasium.Env):
         self.nominal = params if params is not None else QuadrotorParams.preset("A")
         self.true_params = self.nominal.with_uncertainty(sc.mass_error, sc.inertia_error)
         self.plant = Plant(self.true_params, plant)
+        # As `simulate`: flight gains for the nominal vehicle at 1/dt on the rigid body (for the laws the rule
+        # covers), the defaults elsewhere; `gains` go over them.
+        self.gain_set = "flight" if plant == "rigid-body" and controller in flight_controllers() else "default"
+        base = flight_gains(controller, self.nominal, 1.0 / dt) if self.gain_set == "flight" else {}
         self.law: Optional[Controller] = (
-            Controller(controller, self.nominal, dict(gains) if gains is not None else None)
-            if mode == "residual"
-            else None
+            Controller(controller, self.nominal, {**base, **dict(gains or {})}) if mode == "residual" else None
         )
+        #: every gain the base law flies with (residual mode), ``gain_set`` where they started
+        self.gains = self.law.gains if self.law is not None else None
         self.dt = float(dt)
         self.action_repeat = action_repeat
         self.duration = float(duration) if duration is not None else sc.duration

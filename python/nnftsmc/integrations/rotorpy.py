@@ -42,6 +42,13 @@ Conventions (checked against RotorPy 3.0's source)
   it) are our reference's position, velocity, acceleration, yaw, yaw rate and yaw acceleration. RotorPy's
   trajectories are raw: a step of a ``HoverTraj`` reaches the controller as a step (our ``simulate`` smooths
   set-points first). Start the vehicle on the trajectory (:func:`initial_state_on`) for a clean start.
+- **Gains.** By default the law flies its *flight gains* (:func:`nnftsmc.flight_gains`) for the vehicle's
+  parameters, designed for the lowest rate the adapter supports, 100 Hz (RotorPy's default), unless
+  ``rate=`` names the rate it will run at: bandwidths below what the rate and the motor lag allow, the
+  command bounded by the vehicle's authority and allocated with priorities (roll/pitch first, collective
+  thrust shifted, yaw last) for its X frame, observers told the realised command. Gains designed for 100 Hz
+  fly at higher rates too (``docs/FLIGHT.md``). Controllers without a flight rule (SOSMC, PID, SE(3)) fly
+  their defaults; ``gains`` entries go over either.
 - **Saturation.** After each update the rotor speeds that realise the command are checked against the
   vehicle's limits (a negative rotor thrust counts too) and the law is told by ``set_saturated`` — as our
   own simulation loop does — so ``freeze_when_saturated`` gains work here as well.
@@ -64,7 +71,7 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("nnftsmc.integrations.rotorpy needs RotorPy: pip install 'nnftsmc[rotorpy]'") from e
 
-from .._nnftsmc import ControlOutput, Controller, QuadrotorParams
+from .._nnftsmc import ControlOutput, Controller, QuadrotorParams, flight_controllers, flight_gains
 
 __all__ = [
     "RotorPyController",
@@ -77,10 +84,15 @@ __all__ = [
     "initial_state_on",
     "ROTORPY_GRAVITY",
     "SUPPORTED_ABSTRACTIONS",
+    "DESIGN_RATE",
 ]
 
 #: RotorPy's gravity [m/s²] (a constant in its ``Multirotor``).
 ROTORPY_GRAVITY = 9.81
+
+#: The control rate [Hz] flight gains are designed for unless ``rate=`` says otherwise: the lowest the adapter
+#: supports (RotorPy's default ``sim_rate``).
+DESIGN_RATE = 100.0
 
 #: The RotorPy control abstractions :class:`RotorPyController` serves.
 SUPPORTED_ABSTRACTIONS = ("cmd_ctbm", "cmd_motor_speeds", "cmd_motor_thrusts")
@@ -95,9 +107,9 @@ def params_from_rotorpy(quad_params: Mapping[str, Any], *, aero: bool = True) ->
       zero for RotorPy's shipped vehicles);
     - ``thrust_coefficient = k_eta`` [N s²], ``drag_coefficient = k_m`` [N m s²], ``motor_time_constant =
       tau_m``, ``rotor_speed_min``/``rotor_speed_max``, ``gravity`` = RotorPy's 9.81 m/s²;
-    - ``arm_length``: our plus frame's ``l`` with the same largest roll torque as the vehicle — ``√2 r`` for an
-      X frame with rotors at distance ``r`` (our controllers do not use ``l``; our rigid-body plant and mixer
-      do);
+    - ``frame`` and ``arm_length``: ``"x"`` with ``l = r`` when every rotor sits on a diagonal at the distance
+      ``r`` from the centre (RotorPy's shipped vehicles), ``"plus"`` with ``l = r`` otherwise (the authority,
+      the allocation and our rigid-body plant follow the frame);
     - ``translational_drag``: RotorPy's rotor drag ``−k_d ω_i v`` (x, y) and induced inflow ``−k_z ω_i v_z`` per
       rotor, linearised at hover: ``(4 k_d ω_h, 4 k_d ω_h, 4 k_z ω_h)`` [N s/m] with ``ω_h = √(m g / 4 k_eta)``,
       when ``aero`` (the vehicle's flag of the same name); zero otherwise. RotorPy's quadratic parasitic drag
@@ -111,9 +123,8 @@ def params_from_rotorpy(quad_params: Mapping[str, Any], *, aero: bool = True) ->
     k_eta = float(quad_params["k_eta"])
     rotor_pos = quad_params["rotor_pos"]
     radius = float(np.mean([np.linalg.norm(np.asarray(r, dtype=float)[:2]) for r in rotor_pos.values()]))
-    # X frame: roll torque r/√2 · b (ω1² − ω2² − ω3² + ω4²) peaks at √2 r b ω²; plus frame: l b (ω4² − ω2²).
+    # X frame: every rotor on a diagonal, |x| = |y|; plus frame otherwise.
     diagonal = all(abs(abs(float(r[0])) - abs(float(r[1]))) < 1e-9 * radius for r in rotor_pos.values())
-    arm = math.sqrt(2.0) * radius if diagonal else radius
     drag = (0.0, 0.0, 0.0)
     if aero and mass > 0 and k_eta > 0:
         n = int(quad_params.get("num_rotors", len(rotor_pos)))
@@ -124,7 +135,8 @@ def params_from_rotorpy(quad_params: Mapping[str, Any], *, aero: bool = True) ->
     return QuadrotorParams(
         mass=mass,
         inertia=(float(quad_params["Ixx"]), float(quad_params["Iyy"]), float(quad_params["Izz"])),
-        arm_length=arm,
+        arm_length=radius,
+        frame="x" if diagonal else "plus",
         rotor_inertia=0.0,
         thrust_coefficient=k_eta,
         drag_coefficient=float(quad_params["k_m"]),
@@ -226,7 +238,8 @@ class RotorPyController:
       …): it gives the rotor allocation and limits, and — unless ``params`` is given — the law's nominal model
       through :func:`params_from_rotorpy` (``aero`` as there).
     - ``controller``: a name of :func:`nnftsmc.controllers`; ``gains``: ``{key: number | [3 numbers]}`` over its
-      defaults (:func:`nnftsmc.default_gains`).
+      flight gains for ``rate`` [Hz] (default 100, the lowest rate the adapter supports; see the module's
+      *Gains*), or over its defaults for a controller without a flight rule; ``gain_set`` (``"flight"`` or ``"default"``) says which.
     - ``control_abstraction``: the vehicle's, one of :data:`SUPPORTED_ABSTRACTIONS` (default ``"cmd_ctbm"``).
 
     After each :meth:`update`, ``last_output`` is the law's :class:`~nnftsmc.ControlOutput` (diagnostics: sliding
@@ -242,6 +255,7 @@ class RotorPyController:
         params: Optional[QuadrotorParams] = None,
         aero: bool = True,
         control_abstraction: str = "cmd_ctbm",
+        rate: float = DESIGN_RATE,
     ) -> None:
         if control_abstraction not in SUPPORTED_ABSTRACTIONS:
             raise ValueError(
@@ -249,7 +263,13 @@ class RotorPyController:
                 f"moments; use one of {', '.join(SUPPORTED_ABSTRACTIONS)})"
             )
         self.params = params if params is not None else params_from_rotorpy(quad_params, aero=aero)
-        self.controller = Controller(controller, self.params, dict(gains) if gains is not None else None)
+        if controller in flight_controllers():
+            base = flight_gains(controller, self.params, rate)
+            self.gain_set = "flight"
+        else:
+            base = {}
+            self.gain_set = "default"
+        self.controller = Controller(controller, self.params, {**base, **dict(gains or {})})
         self.control_abstraction = control_abstraction
         # RotorPy's own allocation for this vehicle: [T, M] = f_to_TM @ rotor thrusts.
         self._thrust_moment_to_forces = np.asarray(Multirotor(dict(quad_params)).TM_to_f, dtype=float)

@@ -1,0 +1,317 @@
+//! Flight gains: the design rule that builds a cascade's gains from the vehicle's parameters and the control
+//! rate (SPEC §2.7, beyond the paper), for NN-NFTSMC ([`NnNftsmcGains::for_vehicle`]), its known-bound
+//! ablation ([`NftsmcGains::for_vehicle`]) and GFTSMC ([`GftsmcGains::for_vehicle`]).
+//!
+//! The paper's tuned gains (`NnNftsmcGains::default`) assume a plant with no actuator limits flown at 1 kHz;
+//! on a vehicle with bounded rotors, motor lag and a 100 Hz loop they ask for torques the rotors do not have
+//! and for bandwidths the rate cannot carry. The rule instead starts from what the vehicle and the rate allow
+//! ([`FlightDesign`]):
+//!
+//! - **attitude bandwidth** `ω_a = min(rate/4, 1/(2 τ_m), √(α_max / 0.35 rad))` [rad/s]: `ω_a dt ≤ 0.25`
+//!   (a discrete loop with a one-step delay keeps its phase margin), below the motor lag's corner
+//!   `1/τ_m`, and no faster than the torque authority can swing the vehicle through a 20° tilt change
+//!   (`α_max` = the smaller roll/pitch torque at hover over the inertia, [`Authority`]);
+//! - **position bandwidth** `ω_p = ω_a / 4` (the cascade's separation);
+//! - **observers** (TANH-NTD, `a1 = 1, b1 = 2, a2 = 1, b2 = 2`: bandwidth `√2 R`, damping 0.7) of both loops
+//!   at twice the attitude bandwidth, `R = min(√2 ω_a, 0.3 rate)` (`R dt ≤ 0.3`); the commanded-angle
+//!   differentiator as fast as the rate allows, `R = min(0.25 rate, 60)`: its lag adds straight to the
+//!   attitude loop's (on the Crazyflie at 100 Hz, `R` from 9.8 to 25 took the circle's RMS error from 18 to
+//!   6.5 mm), and 60 is the paper's value at 1 kHz. The position observer is not held to its own loop's bandwidth: what it estimates is
+//!   rejected through the attitude loop, so `ω_a` is what bounds its use (measured on the rigid-body plant,
+//!   sims 2–3: at `2 ω_p` the steady-state RMS was 1.8–2.4 mm, at `2 ω_a` 0.55–0.82 mm);
+//! - **surface and reaching law** per loop of bandwidth `ω`: `β = 1/ω` and `K1 = ω²/γ2`, so that around unit
+//!   rates the surface's pole and the reaching rate `βγ2 K1 |ė|^(γ2−1)` are both `ω` (a critically damped
+//!   loop); `α = 0.25` (the fast term adds a quarter of the stiffness at an error of 1 m or 1 rad);
+//!   exponents `γ1 = 2`, `γ2 = 5/4`;
+//! - **switching term**: a boundary layer `tanh(s/ε)` with `ε = η̂_max / K1` (inside it the switching term
+//!   adds at most `K1`'s own gain), at least three times the surface's noise for 1 mm / 1 cm/s (1 mrad /
+//!   10 mrad/s) sensors; `η̂` per channel from `η̂0` = 10 % of its bound, slow adaptation (`λ = 0.01`) with
+//!   leakage back to `η̂0` (`σ = 0.1/s`) and the bound `η̂_max` = 0.5 m/s² (position) and 10 % of `α_max`
+//!   (attitude);
+//! - **network**: `Γ = 1` with σ-modification (0.1/s) and a projection bound of 0.2 g (position) and 20 % of
+//!   `α_max` (attitude) on each weight column;
+//! - **anti-windup and authority**: the cascade's actuator limits and motor-lag model on
+//!   ([`CascadeGains`]), thrust headroom 20 %, adaptation frozen while saturated, tilt limited to
+//!   `min(35°, 0.8 acos(m g / (0.8 U_max)))`.
+//!
+//! The exponents are the recorded choice with the largest effect: with the paper's `γ2 = 5/3` the
+//! equivalent control's `sig^(1/3)(ė)` has an unbounded gain at `ė = 0`, which a 100 Hz loop with motor lag
+//! turns into a limit cycle; `γ2 = 5/4` keeps the nonsingular terminal structure with a gain that grows only
+//! as `|ė|^(−1/4)`.
+
+use crate::baselines::{GftsmcGains, GftsmcLoopGains};
+use crate::cascade::CascadeGains;
+use crate::error::{self, Error, Result};
+use crate::mixer::Authority;
+use crate::nftsmc::{NftsmcGains, NftsmcLoopGains};
+use crate::nn_nftsmc::{NnLoopGains, NnNftsmcGains};
+use crate::observer::TanhGains;
+use crate::params::QuadrotorParams;
+use crate::rbf::{EtaGains, RbfGains};
+use crate::registry::{AnyGains, ControllerKind};
+use crate::surface::SurfaceGains;
+use crate::{math, Real, Vec3};
+
+/// Tilt change [rad] the attitude bandwidth must be able to make with the torque authority (20°).
+const AUTHORITY_TILT: Real = 0.35;
+/// Largest tilt the rule commands [rad] (35°, the cascade's default).
+const MAX_TILT: Real = 35.0 * math::PI / 180.0;
+/// `γ1`, `γ2` of the flight surfaces.
+const GAMMA1: Real = 2.0;
+const GAMMA2: Real = 1.25;
+/// Sensor noise the boundary layer is sized for: position [m], velocity [m/s], angle [rad], rate [rad/s].
+const NOISE: [Real; 4] = [1e-3, 1e-2, 1e-3, 1e-2];
+
+/// What the rule derives from the vehicle and the rate, before it becomes gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightDesign {
+    /// Control rate [Hz].
+    pub rate: Real,
+    /// The nominal vehicle's authority.
+    pub authority: Authority,
+    /// Smaller roll/pitch angular acceleration at hover, `τ_max / J` [rad/s²].
+    pub angular_acceleration: Real,
+    /// Attitude loop bandwidth `ω_a` [rad/s].
+    pub attitude_bandwidth: Real,
+    /// Position loop bandwidth `ω_p` [rad/s].
+    pub position_bandwidth: Real,
+    /// Largest commanded tilt [rad].
+    pub max_tilt: Real,
+}
+
+impl FlightDesign {
+    /// The design for `params` (the nominal vehicle) flown at `rate` [Hz].
+    ///
+    /// # Errors
+    /// [`Error`] naming `rate` (not positive and finite), a parameter of [`QuadrotorParams::validate`], or
+    /// `rotor_speed_max` / `rotor_speed_min` when the rotors give no authority at hover ([`Authority::new`]).
+    pub fn new(params: &QuadrotorParams, rate: Real) -> Result<Self> {
+        error::positive("rate", rate)?;
+        let authority = Authority::new(params)?;
+        let angular_acceleration =
+            (authority.torque.x / params.inertia.x).min(authority.torque.y / params.inertia.y);
+        let attitude_bandwidth = (0.25 * rate)
+            .min(0.5 / params.motor_time_constant)
+            .min(math::sqrt(angular_acceleration / AUTHORITY_TILT));
+        // The thrust left after the headroom must hold the weight at the largest tilt, with a margin.
+        let headroom = CascadeGains::default().thrust_headroom;
+        let lift = params.hover_thrust() / (authority.thrust_max * (1.0 - headroom));
+        if lift >= 1.0 {
+            return Err(Error::OutOfRange {
+                name: "rotor_speed_max",
+                value: params.rotor_speed_max,
+                rule: "the rotors must lift the weight with the thrust headroom: 0.8 * 4 b rotor_speed_max^2 > m g",
+            });
+        }
+        let max_tilt = MAX_TILT.min(0.8 * math::acos(lift));
+        Ok(Self {
+            rate,
+            authority,
+            angular_acceleration,
+            attitude_bandwidth,
+            position_bandwidth: attitude_bandwidth / 4.0,
+            max_tilt,
+        })
+    }
+
+    /// The observer gain `R` for a bandwidth of twice `bandwidth`, within `R dt ≤ 0.3`.
+    fn observer(&self, bandwidth: Real) -> TanhGains {
+        TanhGains {
+            r: (math::sqrt(2.0) * bandwidth).min(0.3 * self.rate),
+            ..TanhGains::default()
+        }
+    }
+
+    /// The cascade's part: limits on, motor lag modelled, the differentiator as fast as the rate allows.
+    pub fn cascade(&self) -> CascadeGains {
+        CascadeGains {
+            max_tilt: self.max_tilt,
+            attitude_filter: TanhGains {
+                r: (0.25 * self.rate).min(60.0),
+                ..TanhGains::default()
+            },
+            actuator_limits: true,
+            motor_lag: true,
+            ..CascadeGains::default()
+        }
+    }
+
+    /// Surface, `K1` and boundary layer of a loop of bandwidth `bandwidth` whose switching gain is bounded by
+    /// `eta_max`; `noise` is the sensor noise `(value, rate)` the layer must stay above.
+    fn surface(
+        &self,
+        bandwidth: Real,
+        eta_max: Real,
+        noise: [Real; 2],
+    ) -> (SurfaceGains, Real, Real) {
+        let beta = 1.0 / bandwidth;
+        let k1 = bandwidth * bandwidth / GAMMA2;
+        let surface_noise = noise[0] + beta * math::powf(noise[1], GAMMA2);
+        let layer = (eta_max / k1).max(3.0 * surface_noise);
+        (
+            SurfaceGains {
+                alpha: Vec3::repeat(0.25),
+                beta: Vec3::repeat(beta),
+                gamma1: GAMMA1,
+                gamma2: GAMMA2,
+            },
+            k1,
+            layer,
+        )
+    }
+
+    /// `(bandwidth, η̂ bound, network bound, noise)` of the position and the attitude loop.
+    fn loops(&self, gravity: Real) -> [(Real, Real, Real, [Real; 2]); 2] {
+        let a = self.angular_acceleration;
+        [
+            (
+                self.position_bandwidth,
+                0.5,
+                0.2 * gravity,
+                [NOISE[0], NOISE[1]],
+            ),
+            (
+                self.attitude_bandwidth,
+                0.1 * a,
+                0.2 * a,
+                [NOISE[2], NOISE[3]],
+            ),
+        ]
+    }
+}
+
+impl NnNftsmcGains {
+    /// Flight gains for the vehicle `params` at the control rate `rate_hz` (module docs).
+    ///
+    /// # Errors
+    /// See [`FlightDesign::new`].
+    pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
+        let design = FlightDesign::new(params, rate_hz)?;
+        let defaults = NnNftsmcGains::default();
+        let [position, attitude] =
+            design
+                .loops(params.gravity)
+                .map(|(w, eta_max, w_max, noise)| {
+                    let (surface, k1, layer) = design.surface(w, eta_max, noise);
+                    (surface, k1, layer, w, eta_max, w_max)
+                });
+        let build =
+            |l: (SurfaceGains, Real, Real, Real, Real, Real), spans: &RbfGains| NnLoopGains {
+                surface: l.0,
+                k1: Vec3::repeat(l.1),
+                boundary_layer: Vec3::repeat(l.2),
+                observer: design.observer(design.attitude_bandwidth),
+                rbf: RbfGains {
+                    learning_rate: 1.0,
+                    leakage: 0.1,
+                    weight_bound: l.5,
+                    ..*spans
+                },
+                eta: EtaGains {
+                    rate: 0.01,
+                    initial: 0.1 * l.4,
+                    leakage: 0.1,
+                    bound: l.4,
+                    per_channel: true,
+                },
+                freeze_when_saturated: true,
+            };
+        let gains = Self {
+            position: build(position, &defaults.position.rbf),
+            attitude: build(attitude, &defaults.attitude.rbf),
+            cascade: design.cascade(),
+        };
+        gains.validate()?;
+        Ok(gains)
+    }
+}
+
+impl NftsmcGains {
+    /// Flight gains for the known-bound ablation: NN-NFTSMC's flight surfaces, `K1`, boundary layers and
+    /// cascade, with `K2` at NN-NFTSMC's `η̂` bound (module docs).
+    ///
+    /// # Errors
+    /// See [`FlightDesign::new`].
+    pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
+        let nn = NnNftsmcGains::for_vehicle(params, rate_hz)?;
+        let with_k2 = |l: &NnLoopGains| NftsmcLoopGains {
+            surface: l.surface,
+            k1: l.k1,
+            k2: Vec3::repeat(l.eta.bound),
+            boundary_layer: l.boundary_layer,
+        };
+        let gains = Self {
+            position: with_k2(&nn.position),
+            attitude: with_k2(&nn.attitude),
+            cascade: nn.cascade,
+        };
+        gains.validate()?;
+        Ok(gains)
+    }
+}
+
+impl GftsmcGains {
+    /// Flight gains for GFTSMC: the linear surface slope `a` and reaching rate `φ` at the loop's bandwidth
+    /// (poles `−a`, `−φ`), the terminal weight `b = a/4`, the terminal reaching gain `γ` at NN-NFTSMC's `η̂`
+    /// bound, the singularity guard at 1 cm (10 mrad), the flight cascade (module docs).
+    ///
+    /// # Errors
+    /// See [`FlightDesign::new`].
+    pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
+        let design = FlightDesign::new(params, rate_hz)?;
+        let defaults = GftsmcGains::default();
+        let [position, attitude] =
+            design
+                .loops(params.gravity)
+                .map(|(w, eta_max, _, _)| GftsmcLoopGains {
+                    a: Vec3::repeat(w),
+                    b: Vec3::repeat(0.25 * w),
+                    phi: Vec3::repeat(w),
+                    gamma: Vec3::repeat(eta_max),
+                    singularity_threshold: Vec3::repeat(1e-2),
+                    ..defaults.position
+                });
+        let gains = Self {
+            position,
+            attitude,
+            cascade: design.cascade(),
+        };
+        gains.validate()?;
+        Ok(gains)
+    }
+}
+
+impl AnyGains {
+    /// Flight gains of `kind` for the vehicle `params` at `rate_hz` (module docs).
+    ///
+    /// # Errors
+    /// [`Error`] naming `controller` for a kind the rule does not cover (SOSMC, PID, SE(3): their defaults are
+    /// their gains), or as [`FlightDesign::new`].
+    pub fn for_vehicle(
+        kind: ControllerKind,
+        params: &QuadrotorParams,
+        rate_hz: Real,
+    ) -> Result<Self> {
+        Ok(match kind {
+            ControllerKind::NnNftsmc => {
+                AnyGains::NnNftsmc(NnNftsmcGains::for_vehicle(params, rate_hz)?)
+            }
+            ControllerKind::Nftsmc => AnyGains::Nftsmc(NftsmcGains::for_vehicle(params, rate_hz)?),
+            ControllerKind::Gftsmc => AnyGains::Gftsmc(GftsmcGains::for_vehicle(params, rate_hz)?),
+            _ => {
+                return Err(Error::Inconsistent {
+                    name: "controller",
+                    rule: "flight gains exist for nn-nftsmc, nftsmc and gftsmc",
+                })
+            }
+        })
+    }
+
+    /// Whether [`AnyGains::for_vehicle`] has a rule for `kind`.
+    pub fn has_flight_rule(kind: ControllerKind) -> bool {
+        matches!(
+            kind,
+            ControllerKind::NnNftsmc | ControllerKind::Nftsmc | ControllerKind::Gftsmc
+        )
+    }
+}
