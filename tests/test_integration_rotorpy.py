@@ -22,6 +22,7 @@ from rotorpy.vehicles.multirotor import Multirotor, quat_dot  # noqa: E402
 from rotorpy.wind.default_winds import SinusoidWind  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
+import nnftsmc  # noqa: E402
 from nnftsmc.integrations.rotorpy import (  # noqa: E402
     RotorPyController,
     euler_from_quaternion,
@@ -71,8 +72,9 @@ def test_hummingbird_parameters_map_to_ours():
     assert p.thrust_coefficient == hummingbird["k_eta"] and p.drag_coefficient == hummingbird["k_m"]
     assert p.motor_time_constant == hummingbird["tau_m"]
     assert (p.rotor_speed_min, p.rotor_speed_max) == (hummingbird["rotor_speed_min"], hummingbird["rotor_speed_max"])
-    # X frame, rotors 0.17 m from the centre: the plus frame with the same roll authority has l = √2 · 0.17 m
-    assert p.arm_length == pytest.approx(math.sqrt(2.0) * 0.17, rel=1e-9)  # RotorPy writes 1/√2 to 11 digits
+    # X frame, rotors 0.17 m from the centre
+    assert p.frame == "x"
+    assert p.arm_length == pytest.approx(0.17, rel=1e-9)  # RotorPy writes 1/√2 to 11 digits
     # our hover thrust is RotorPy's weight
     assert p.hover_thrust == pytest.approx(hummingbird["mass"] * 9.81, rel=1e-12)
     # rotor drag linearised at hover: 4 k_d ω_h, ω_h = √(m g / 4 k_eta) ≈ 469 rad/s
@@ -130,6 +132,7 @@ def test_unsupported_abstraction_is_refused():
 
 def test_hover_command_is_the_weight_and_unsaturated():
     c = RotorPyController(hummingbird)
+    assert c.gain_set == "flight"
     # at rest exactly on a constant reference: the command is the weight, no moment, rotors at hover speed
     state = {"x": np.array([0.0, 0.0, 1.0]), "v": np.zeros(3), "q": np.array([0.0, 0.0, 0.0, 1.0]), "w": np.zeros(3)}
     flat = {"x": np.array([0.0, 0.0, 1.0]), "x_dot": np.zeros(3), "x_ddot": np.zeros(3), "yaw": 0.0, "yaw_dot": 0.0}
@@ -140,11 +143,20 @@ def test_hover_command_is_the_weight_and_unsaturated():
     assert np.allclose(cmd["cmd_motor_speeds"], hover, rtol=1e-9)
     assert np.allclose(cmd["cmd_q"], [0, 0, 0, 1])
     assert not c.last_saturated
-    # rolling at 20 rad/s: the braking moment the law asks for is beyond the rotors (negative rotor thrusts)
-    state["w"] = np.array([20.0, 0.0, 0.0])
-    cmd = c.update(0.005, state, flat)
+    # rolling at 20 rad/s: the paper's law asks for a braking moment beyond the rotors (negative rotor thrusts)
+    paper = RotorPyController(hummingbird, gains=nnftsmc.paper_gains("nn-nftsmc"))
+    assert paper.gain_set == "flight"  # the paper's entries went over the flight set, every key of it
+    paper.update(0.0, {**state, "w": np.zeros(3)}, flat)
+    spin = {**state, "w": np.array([20.0, 0.0, 0.0])}
+    cmd = paper.update(0.005, spin, flat)
     assert cmd["cmd_moment"][0] < 0 and np.any(cmd["cmd_motor_thrusts"] < 0)
-    assert c.last_saturated
+    assert paper.last_saturated
+    # the flight gains brake as hard as the rotors can, and no harder: every rotor inside its range
+    cmd = c.update(0.005, spin, flat)
+    assert cmd["cmd_moment"][0] < 0
+    assert np.all(cmd["cmd_motor_thrusts"] >= -1e-9)
+    assert np.all(cmd["cmd_motor_speeds"] <= hummingbird["rotor_speed_max"] * (1 + 1e-9))
+    assert not c.last_saturated
 
 
 # --- flying RotorPy's vehicle ----------------------------------------------------------------------------------
@@ -193,18 +205,16 @@ def test_motor_speed_abstraction_flies_the_same_as_thrust_and_moments():
     assert np.allclose(a["control"]["cmd_motor_speeds"], b["control"]["cmd_motor_speeds"], rtol=1e-9)
 
 
-def test_at_100_hz_a_softer_surface_and_a_slower_observer_fly():
-    """The defaults are tuned for 1 kHz and 200 Hz; at RotorPy's default 100 Hz they diverge (the position
-    observer's ``R dt`` = 0.57 and the stiff attitude surface, ``α = 16``), and ``attitude.alpha = 1`` with
-    ``position.observer.r = 20`` (docs/ECOSYSTEM.md) fly the gusty circle (measured: RMS 2.4 mm, max 4.6 mm
-    after 2 s)."""
-    slow = {"attitude.alpha": 1.0, "position.observer.r": 20.0}
-    stiff = fly(RotorPyController(hummingbird), t_final=10.0, wind=gusts(), rate=100)
-    soft = fly(RotorPyController(hummingbird, gains=slow), t_final=10.0, wind=gusts(), rate=100)
-    after = soft["time"] >= TRANSIENT
-    e = tracking_error(soft)
-    assert soft["exit"].name == "TIMEOUT" and math.sqrt(np.mean(e[after] ** 2)) < 5e-3 and e[after].max() < 1.5e-2
-    assert tracking_error(stiff).max() > 1.0  # what the note warns about
+def test_at_100_hz_the_flight_gains_fly_where_the_paper_gains_diverge():
+    """The paper's gains are tuned for 1 kHz and 200 Hz on a plant without rotor limits; at RotorPy's default
+    100 Hz they diverge on the gusty circle, where the default flight gains (designed for 100 Hz) hold it
+    within millimetres (docs/FLIGHT.md has the whole study)."""
+    paper = fly(RotorPyController(hummingbird, gains=nnftsmc.paper_gains("nn-nftsmc")), t_final=10.0, wind=gusts(), rate=100)
+    flight = fly(RotorPyController(hummingbird), t_final=10.0, wind=gusts(), rate=100)
+    after = flight["time"] >= TRANSIENT
+    e = tracking_error(flight)
+    assert flight["exit"].name == "TIMEOUT" and math.sqrt(np.mean(e[after] ** 2)) < 5e-3 and e[after].max() < 1.5e-2
+    assert tracking_error(paper).max() > 1.0
 
 
 def test_a_second_run_with_the_same_controller_starts_afresh():

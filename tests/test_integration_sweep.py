@@ -122,7 +122,8 @@ def _mixed_jobs():
          "inertia_error": [0.1, 0.0, 0.2]},
         {"scenario": 1, "controller": "pid", "duration": 6.0},  # set-point steps: overshoot from the samples
         {"scenario": 3, "controller": "nn-nftsmc", "plant": "rigid-body", "duration": 2.0, "mass_error": 0.8,
-         "gains": {"position.k1": 200.0}},  # an outer loop far too fast for the rotors: tilts over at 0.7 s
+         "gains": nnftsmc.paper_gains("nn-nftsmc", {"position.observer.r": 5000.0})},  # the paper's law with a
+        # position observer far too fast for the step (R dt = 5): tilts over at 0.41 s
         {"scenario": short, "controller": "sosmc", "dt": 2e-3, "gains": {"altitude.k1": 3.0},
          "params": nnftsmc.QuadrotorParams.preset("B").to_dict()},
         {"scenario": 3, "controller": "gftsmc", "duration": 2.0, "initial_position": [0.3, -0.2, 0.1]},
@@ -195,7 +196,7 @@ def test_run_jobs_through_the_batch_runner_equals_one_run_job_per_run(monkeypatc
     assert calls == expected
     # what the comparison covers: a diverged run, a set-point overshoot, the high-frequency share
     summaries = [r["summary"] for r in want]
-    assert summaries[3]["status"] == "diverged" and summaries[3]["diverged_at"] > 0.5
+    assert summaries[3]["status"] == "diverged" and summaries[3]["diverged_at"] > 0.2
     assert [s["status"] for i, s in enumerate(summaries) if i != 3] == ["completed"] * 6
     assert summaries[2]["overshoot_x"] > 0.1
     assert np.isnan(summaries[0]["overshoot_x"])

@@ -40,8 +40,12 @@ def check_diverged(r: nnftsmc.SimulationResult) -> None:
         (dict(gains={"attitude.k1": 1e6}), "tilt"),
         # R dt = 5: the position observer is unstable
         (dict(gains={"position.observer.r": 5000.0}), "speed"),
-        # the rigid body saturates its rotors while it reaches the first reference point
-        (dict(plant="rigid-body", envelope={"max_saturation_time": 0.01}), "saturation"),
+        # with the paper's gains (no actuator limits) the rigid body saturates its rotors while it reaches the
+        # first reference point (its flight gains stay within the rotors: tests/test_flight_gains.py)
+        (
+            dict(plant="rigid-body", gains=nnftsmc.paper_gains("nn-nftsmc"), envelope={"max_saturation_time": 0.01}),
+            "saturation",
+        ),
     ],
 )
 def test_absurd_settings_diverge_loudly(kwargs, reason: str) -> None:

@@ -32,7 +32,7 @@ from ._nnftsmc import (
     plants,
 )
 from .batch import BatchResult, simulate_batch
-from .simulation import SimulationResult, simulate, simulate_all
+from .simulation import SimulationResult, paper_gains, simulate, simulate_all
 
 __all__ = [
     "BatchResult",
@@ -47,6 +47,7 @@ __all__ = [
     "default_gains",
     "flight_controllers",
     "flight_gains",
+    "paper_gains",
     "plants",
     "scenarios",
     "simulate",

@@ -26,7 +26,7 @@ import numpy as np
 from . import _nnftsmc
 from . import scenarios as _scenarios
 from ._nnftsmc import QuadrotorParams
-from .simulation import SimulationResult, simulate
+from .simulation import SimulationResult, paper_gains, simulate
 
 __all__ = [
     "rows",
@@ -414,7 +414,9 @@ def reproduce(
         scenario = _scenarios.paper(n)
         results = []
         for name in names:
-            r = simulate(scenario, name, plant, opt.dt, params=params, gains=gains.get(name), duration=opt.duration_of(scenario))
+            # the paper-tuned gains on both plants (simulate would start from the flight gains on the rigid body)
+            g = paper_gains(name, gains.get(name))
+            r = simulate(scenario, name, plant, opt.dt, params=params, gains=g, duration=opt.duration_of(scenario))
             if label:
                 r.controller = f"{name} {label}"
             results.append(r)
@@ -434,7 +436,7 @@ def reproduce(
         for n in opt.sims:
             scenario = _scenarios.paper(n)
             base = rep.row(n, PROPOSED)
-            g = {**opt.gains.get(PROPOSED, {}), **off}
+            g = paper_gains(PROPOSED, {**opt.gains.get(PROPOSED, {}), **off})
             r = simulate(scenario, PROPOSED, opt.plant, opt.dt, params=params, gains=g, duration=opt.duration_of(scenario), sample_every=1000)
             tick(f"{opt.plant} sim {n} {PROPOSED} without learning")
             rep.ablation[n] = {
@@ -527,7 +529,7 @@ def _lyapunov(opt: Options, params: QuadrotorParams) -> Lyapunov:
     # The exact model: the cascade drops the gyroscopic torque (it needs rotor speeds), so the plant gets
     # no rotor inertia; the paper plant has no actuator limits.
     ideal = params.replace(rotor_inertia=0.0)
-    r = simulate(scenario, PROPOSED, opt.plant, opt.dt, params=ideal, gains=opt.gains.get(PROPOSED), duration=opt.duration_of(scenario))
+    r = simulate(scenario, PROPOSED, opt.plant, opt.dt, params=ideal, gains=paper_gains(PROPOSED, opt.gains.get(PROPOSED)), duration=opt.duration_of(scenario))
     t = np.asarray(r.t)
     v = {loop: 0.5 * np.sum(np.asarray(r.diagnostics[f"{loop}.s"]) ** 2, axis=1) for loop in ("position", "attitude")}
     end = float(t[-1]) + r.dt if len(t) else 0.0

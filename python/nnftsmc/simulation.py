@@ -107,6 +107,15 @@ def simulate(
     return SimulationResult(raw, scenario=sc, controller=controller, plant=plant, dt=dt, sample_every=sample_every)
 
 
+def paper_gains(
+    controller: str, gains: Optional[Mapping[str, Union[float, Sequence[float]]]] = None
+) -> Dict[str, Any]:
+    """Every gain of ``controller``'s paper-tuned defaults (:func:`nnftsmc.default_gains`) with ``gains`` over
+    them: what :func:`simulate` flies on any plant when passed as ``gains`` (on the rigid-body plant it would
+    otherwise start from the flight gains)."""
+    return {**_nnftsmc.default_gains(controller), **dict(gains or {})}
+
+
 class SimulationResult:
     """One run. Time runs along axis 0 of every array; vectors are ``(x, y, z)`` or ``(φ, θ, ψ)`` along axis 1.
 

@@ -75,7 +75,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from . import _nnftsmc
 from ._nnftsmc import QuadrotorParams
-from .simulation import simulate
+from .simulation import paper_gains, simulate
 
 __all__ = [
     "Gain",
@@ -229,9 +229,10 @@ def evaluate(
     slow_dt: Optional[float] = SLOW_DT,
 ) -> Evaluation:
     """Flies ``gains`` (search keys) and ``fixed`` (controller keys, not searched), over the controller's
-    defaults, on the paper's simulations ``sims``, at ``dt`` (runs keyed ``n``) and, unless ``slow_dt`` is
-    ``None``, at ``slow_dt`` too (runs keyed ``"n @ 200 Hz"``)."""
-    expanded = {**dict(fixed or {}), **_expand(gains)}
+    defaults (on either plant: the search is over the paper-tuned set, :func:`~nnftsmc.simulation.paper_gains`),
+    on the paper's simulations ``sims``, at ``dt`` (runs keyed ``n``) and, unless ``slow_dt`` is ``None``, at
+    ``slow_dt`` too (runs keyed ``"n @ 200 Hz"``)."""
+    expanded = paper_gains(controller, {**dict(fixed or {}), **_expand(gains)})
     limit = thrust_limit(params)
     runs: Dict[Any, Dict[str, object]] = {}
     flights: List[Tuple[Any, int, float]] = [(n, n, dt) for n in sims]

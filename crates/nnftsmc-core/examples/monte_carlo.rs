@@ -6,7 +6,9 @@
 //!     [--controllers nn-nftsmc,nftsmc,...] [--noise-scale 1] [--threads N] [--out docs/figures/monte_carlo.csv]
 //! ```
 //!
-//! Every controller flies the same draws ([`Perturbation::default`]: ±30 % mass and inertia, disturbance
+//! On the rigid-body plant NN-NFTSMC, NFTSMC and GFTSMC fly their flight gains for the nominal vehicle at the
+//! control rate (`nnftsmc_core::flight`), as `simulate` does; every other controller, and every controller on
+//! the paper plant, its defaults. Every controller flies the same draws ([`Perturbation::default`]: ±30 % mass and inertia, disturbance
 //! amplitudes ±50 % with random phases, sensor noise with a fresh seed per run; `--noise-scale` multiplies
 //! the noise's standard deviations). Writes one CSV row per run and prints a Markdown table per controller:
 //! success rate (completed and steady-state RMS below `--threshold` metres), divergences by reason, and
@@ -116,7 +118,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let mut summaries = Vec::new();
     for &kind in &o.controllers {
-        let gains = AnyGains::default_for(kind);
+        // As `simulate` does: on the rigid body, the flight gains for the nominal vehicle at the control rate
+        // (for the laws the rule covers); the defaults everywhere else.
+        let gains = if o.plant == PlantModel::RigidBody && AnyGains::has_flight_rule(kind) {
+            AnyGains::for_vehicle(kind, &nominal, 1.0 / config.dt)?
+        } else {
+            AnyGains::default_for(kind)
+        };
         let start = Instant::now();
         let results = run_parallel(&draws, o.threads, |d| {
             montecarlo::run_draw(&nominal, o.plant, &gains, d, &config)

@@ -35,9 +35,10 @@
 //! flight stacks do instead (PX4's sequential desaturation, "air mode"), on squared speeds `σ_i = ωi²` within
 //! `[ω_min², ω_max²]`:
 //!
-//! 1. roll and pitch with the requested thrust; if their spread across the rotors is larger than the range,
-//!    they are scaled down together (the direction of the torque is kept);
-//! 2. the collective thrust is shifted, up or down, just enough to bring every rotor back into its range;
+//! 1. roll and pitch with the requested thrust; the collective thrust is shifted, up or down, just enough to
+//!    bring every rotor back into its range, by at most [`THRUST_SHIFT`] of the thrust range;
+//! 2. if that is not enough, roll and pitch are scaled down together (the direction of the torque is kept)
+//!    until they fit;
 //! 3. yaw last, clamped into the room the rotors have left (no collective shift for yaw).
 //!
 //! [`Allocation::realised`] is the `(U, τ)` the rotor speeds produce, and [`Allocation::saturated`] says
@@ -283,19 +284,32 @@ impl Mixer {
         }
         let tol = self.round_off();
         let mut saturated = false;
-        // 1. roll and pitch, scaled down together when no thrust could fit their spread.
-        let mut tilt = self.tilt_squares(&command.torque);
+        // 1–2. roll and pitch, scaled by the largest k ≤ 1 for which a collective within SHIFT of the request
+        // fits every rotor: lo ≤ u' + k t_i ≤ hi with |u' − u| ≤ δ.
+        let tilt = self.tilt_squares(&command.torque);
         let (tmin, tmax) = min_max(&tilt);
-        let spread = tmax - tmin;
-        if spread > hi - lo + tol {
-            let scale = (hi - lo) / spread;
-            tilt = tilt.map(|t| t * scale);
+        let wanted = command.thrust * self.per_thrust;
+        let delta = THRUST_SHIFT * (hi - lo);
+        let mut k: Real = 1.0;
+        if tmax - tmin > 0.0 {
+            k = k.min((hi - lo) / (tmax - tmin));
+        }
+        if tmin < 0.0 {
+            k = k.min((wanted + delta - lo) / -tmin);
+        }
+        if tmax > 0.0 {
+            k = k.min((hi - wanted + delta) / tmax);
+        }
+        let k = k.max(0.0);
+        if k < 1.0 - 1e-12 {
             saturated = true;
         }
-        let (tmin, tmax) = min_max(&tilt);
-        // 2. the collective thrust, shifted into [lo − min tilt, hi − max tilt].
-        let wanted = command.thrust * self.per_thrust;
-        let collective = wanted.max(lo - tmin).min(hi - tmax);
+        let tilt = tilt.map(|t| t * k);
+        let (tmin, tmax) = (k * tmin, k * tmax);
+        // the collective: the request, shifted by at most δ (and never outside the rotors' range)
+        let lower = (wanted - delta).max(lo - tmin);
+        let upper = (wanted + delta).min(hi - tmax);
+        let collective = wanted.max(lower).min(upper);
         saturated |= math::abs(collective - wanted) > tol;
         // 3. yaw, clamped into the room each rotor has left.
         let base: [Real; 4] = core::array::from_fn(|i| collective + tilt[i]);
@@ -375,6 +389,12 @@ impl Mixer {
         self.speed_max
     }
 }
+
+/// How far [`Mixer::allocate`] may shift the collective thrust to make room for roll and pitch, as a share of
+/// the rotors' thrust range: an unbounded shift (the pure "air mode") turns a large torque demand into a climb
+/// the position loop cannot stop (measured on the rigid body with a 30 % lighter vehicle: the collective sat at
+/// half the range, twice the weight, for seconds).
+pub const THRUST_SHIFT: Real = 0.1;
 
 fn min_max(v: &[Real; 4]) -> (Real, Real) {
     v.iter()
@@ -530,30 +550,35 @@ mod tests {
         let (p, m) = mixer();
         let authority = m.authority(p.hover_thrust()).unwrap();
         // A roll torque the hover thrust cannot carry: the plain inverse clips rotor 2 and so changes the
-        // torque; the allocation realises it exactly by raising the collective thrust.
-        let roll = 1.5 * authority.torque.x;
+        // torque; the allocation realises it exactly by raising the collective thrust (within its bound).
+        let roll = 1.2 * authority.torque.x;
         let c = Command {
             thrust: p.hover_thrust(),
             torque: Vec3::new(roll, 0.0, 0.0),
         };
         let plain = m.inverse(&c);
-        assert!(plain.saturated && (plain.realised.torque.x - roll).abs() > 0.1 * roll);
+        assert!(plain.saturated && (plain.realised.torque.x - roll).abs() > 0.05 * roll);
         let a = m.allocate(&c);
         assert!(a.saturated, "the thrust had to move");
         assert!((a.realised.torque.x - roll).abs() <= 1e-6 * roll, "{a:?}");
         assert!(a.realised.thrust > p.hover_thrust());
-        // More roll than any thrust can give: scaled to the full range, sign kept, rotors within limits.
+        // More roll than the bounded thrust shift can make room for: scaled to what the hover thrust plus the
+        // shift allows, sign kept, rotors within limits, the thrust moved by exactly the bound.
         let huge = Command {
             thrust: p.hover_thrust(),
             torque: Vec3::new(-10.0, 0.0, 0.5),
         };
         let a = m.allocate(&huge);
-        let full = p.arm_length * p.thrust_coefficient * p.rotor_speed_max * p.rotor_speed_max;
-        assert!((a.realised.torque.x + full).abs() <= 1e-6 * full, "{a:?}");
+        let shift = THRUST_SHIFT * p.rotor_speed_max * p.rotor_speed_max;
+        let most = authority.torque.x + 2.0 * p.arm_length * p.thrust_coefficient * shift;
+        assert!((a.realised.torque.x + most).abs() <= 1e-6 * most, "{a:?}");
+        let thrust_shift = 4.0 * p.thrust_coefficient * shift;
+        assert!((a.realised.thrust - p.hover_thrust() - thrust_shift).abs() <= 1e-6 * thrust_shift);
         let yaw_scale = p.drag_coefficient * p.rotor_speed_max * p.rotor_speed_max;
+        let yaw = a.realised.torque.z;
         assert!(
-            a.realised.torque.z.abs() <= 64.0 * REL * yaw_scale,
-            "no room is left for yaw"
+            yaw >= -64.0 * REL * yaw_scale && yaw <= 0.5,
+            "yaw only into the room left: {yaw}"
         );
         for w in a.speeds {
             assert!((0.0..=p.rotor_speed_max).contains(&w));

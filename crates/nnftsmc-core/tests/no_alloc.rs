@@ -1,6 +1,6 @@
 //! The closed loop allocates nothing: a counting global allocator watches 10 000 steps of each controller
-//! (NN-NFTSMC, known-bound NFTSMC) flying sim 3 on the Euler-angle plant (and the rigid-body plant), plus a
-//! whole `sim::run`.
+//! (NN-NFTSMC, known-bound NFTSMC) flying sim 3 on the Euler-angle plant (and the rigid-body plant, with the
+//! paper's gains and with the flight gains: bounded law, allocation with priorities), plus a whole `sim::run`.
 //!
 //! The count is per thread (a const-initialised thread local, which itself never allocates), so the test
 //! harness's own threads cannot disturb it.
@@ -96,6 +96,16 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
         count_steps(&mut nn, &mut rigid, 10_000),
         0,
         "nn-nftsmc + rigid body"
+    );
+
+    // the flight gains: the law bounded by the authority, the allocation with priorities in the cascade and in
+    // the plant, the motor-lag model
+    let flight = NnNftsmcGains::for_vehicle(&nominal, 1000.0).unwrap();
+    let mut bounded = NnNftsmc::new(&nominal, &flight).unwrap();
+    assert_eq!(
+        count_steps(&mut bounded, &mut rigid, 10_000),
+        0,
+        "nn-nftsmc (flight gains) + rigid body"
     );
 
     // the simulation loop with its metrics, around the same controller and plant
