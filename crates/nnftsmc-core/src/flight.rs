@@ -7,37 +7,49 @@
 //! and for bandwidths the rate cannot carry. The rule instead starts from what the vehicle and the rate allow
 //! ([`FlightDesign`]):
 //!
-//! - **attitude bandwidth** `ω_a = min(rate/4, 1/(2 τ_m), √(α_max / 0.35 rad))` [rad/s]: `ω_a dt ≤ 0.25`
-//!   (a discrete loop with a one-step delay keeps its phase margin), below the motor lag's corner
+//! - **attitude bandwidth** `ω_a = min(rate/4, 0.3/τ_m, √(α_max / 0.35 rad))` [rad/s]: `ω_a dt ≤ 0.25`
+//!   (a discrete loop with a one-step delay keeps its phase margin), well below the motor lag's corner
 //!   `1/τ_m`, and no faster than the torque authority can swing the vehicle through a 20° tilt change
 //!   (`α_max` = the smaller roll/pitch torque at hover over the inertia, [`Authority`]);
 //! - **position bandwidth** `ω_p = ω_a / 4` (the cascade's separation);
 //! - **observers** (TANH-NTD, `a1 = 1, b1 = 2, a2 = 1, b2 = 2`: bandwidth `√2 R`, damping 0.7) of both loops
-//!   at twice the attitude bandwidth, `R = min(√2 ω_a, 0.3 rate)` (`R dt ≤ 0.3`); the commanded-angle
-//!   differentiator as fast as the rate allows, `R = min(0.25 rate, 60)`: its lag adds straight to the
-//!   attitude loop's (on the Crazyflie at 100 Hz, `R` from 9.8 to 25 took the circle's RMS error from 18 to
-//!   6.5 mm), and 60 is the paper's value at 1 kHz. The position observer is not held to its own loop's bandwidth: what it estimates is
-//!   rejected through the attitude loop, so `ω_a` is what bounds its use (measured on the rigid-body plant,
-//!   sims 2–3: at `2 ω_p` the steady-state RMS was 1.8–2.4 mm, at `2 ω_a` 0.55–0.82 mm);
+//!   at four times the attitude bandwidth, `R = min(2√2 ω_a, 0.3 rate)` (`R dt ≤ 0.3`): they are told the
+//!   realised, lagged command, so they can run faster than the loops they serve; the position observer's
+//!   estimate reaches the vehicle through the attitude loop, so `ω_a`, not `ω_p`, is what bounds its use;
+//! - **commanded-angle differentiator** `R = min(0.25 rate, 30)`: its lag adds straight to the attitude
+//!   loop's, and its `R²` turns the noise of the commanded angles into the angular-acceleration reference;
 //! - **surface and reaching law** per loop of bandwidth `ω`: `β = 1/ω` and `K1 = ω²/γ2`, so that around unit
 //!   rates the surface's pole and the reaching rate `βγ2 K1 |ė|^(γ2−1)` are both `ω` (a critically damped
 //!   loop); `α = 0.25` (the fast term adds a quarter of the stiffness at an error of 1 m or 1 rad);
 //!   exponents `γ1 = 2`, `γ2 = 5/4`;
-//! - **switching term**: a boundary layer `tanh(s/ε)` with `ε = η̂_max / K1` (inside it the switching term
-//!   adds at most `K1`'s own gain), at least three times the surface's noise for 1 mm / 1 cm/s (1 mrad /
-//!   10 mrad/s) sensors; `η̂` per channel from `η̂0` = 10 % of its bound, slow adaptation (`λ = 0.01`) with
-//!   leakage back to `η̂0` (`σ = 0.1/s`) and the bound `η̂_max` = 0.5 m/s² (position) and 10 % of `α_max`
-//!   (attitude);
+//! - **switching term**: a boundary layer `tanh(s/ε)` with `ε = η̂0 / K1` (inside it the switching term
+//!   starts with `K1`'s own gain), at least three times the surface's noise for 1 mm / 1 cm/s (1 mrad /
+//!   10 mrad/s) sensors; `η̂` per channel from `η̂0` = half its bound `η̂_max` = 0.5 m/s² (position) and 10 %
+//!   of `α_max` (attitude), slow adaptation (`λ = 0.01`) with leakage back to `η̂0` (`σ = 0.1/s`);
 //! - **network**: `Γ = 1` with σ-modification (0.1/s) and a projection bound of 0.2 g (position) and 20 % of
 //!   `α_max` (attitude) on each weight column;
 //! - **anti-windup and authority**: the cascade's actuator limits and motor-lag model on
 //!   ([`CascadeGains`]), thrust headroom 20 %, adaptation frozen while saturated, tilt limited to
 //!   `min(35°, 0.8 acos(m g / (0.8 U_max)))`.
 //!
-//! The exponents are the recorded choice with the largest effect: with the paper's `γ2 = 5/3` the
-//! equivalent control's `sig^(1/3)(ė)` has an unbounded gain at `ė = 0`, which a 100 Hz loop with motor lag
-//! turns into a limit cycle; `γ2 = 5/4` keeps the nonsingular terminal structure with a gain that grows only
-//! as `|ė|^(−1/4)`.
+//! What decided the numbers (rigid-body plant, Set A at 1 kHz unless said; the Monte Carlo class of
+//! `docs/RELIABILITY.md`, ±30 % mass and inertia, noise 1 mm, 5 mm/s, 1 mrad, 5 mrad/s; 200 draws):
+//!
+//! | change (from the rule above) | sims 2–3 steady-state RMS | Monte Carlo converged |
+//! |---|---|---|
+//! | motor-lag bound `0.5/τ_m` (ω_a = 21 rad/s), observers at `2 ω_a`, differentiator `R = 60`, `η̂0` = 10 % | 0.6–0.8 mm | 87 % (lighter vehicles: attitude limit cycle at the torque limit, and the differentiator's noise) |
+//! | `0.3/τ_m` (ω_a = 15 rad/s), observers at `2 ω_a`, `R = 60` | 1.2–1.6 mm | 98.5 % |
+//! | and the differentiator at `R = 30`, the attitude observer at `4 ω_a` | 1.3–1.9 mm | 97 % |
+//! | and the position observer at `4 ω_a` too | 0.9–1.3 mm | 100 % |
+//! | and `η̂0` = half the bound, `ε = η̂0/K1` (the rule) | 0.55–0.86 mm (1 kHz, 200 Hz, 100 Hz) | 99.5 % |
+//!
+//! With the paper's `η̂0` of 10 % the adaptive law is inert at these noise levels (its leakage outweighs
+//! `λ |s| |ė|^(γ2−1)`), and the switching term added little gain near the surface.
+//!
+//! The exponents are the recorded choice with the largest effect on low rates: with the paper's
+//! `γ2 = 5/3` the equivalent control's `sig^(1/3)(ė)` has an unbounded gain at `ė = 0`, which a 100 Hz
+//! loop with motor lag turns into a limit cycle; `γ2 = 5/4` keeps the nonsingular terminal structure with a
+//! gain that grows only as `|ė|^(−1/4)`.
 
 use crate::baselines::{GftsmcGains, GftsmcLoopGains};
 use crate::cascade::CascadeGains;
@@ -59,6 +71,11 @@ const MAX_TILT: Real = 35.0 * math::PI / 180.0;
 /// `γ1`, `γ2` of the flight surfaces.
 const GAMMA1: Real = 2.0;
 const GAMMA2: Real = 1.25;
+/// `η̂0` as a share of its bound (module docs).
+const ETA_START: Real = 0.5;
+/// Observer bandwidths as multiples of the attitude bandwidth (module docs).
+const POSITION_OBSERVER: Real = 4.0;
+const ATTITUDE_OBSERVER: Real = 4.0;
 /// Sensor noise the boundary layer is sized for: position [m], velocity [m/s], angle [rad], rate [rad/s].
 const NOISE: [Real; 4] = [1e-3, 1e-2, 1e-3, 1e-2];
 
@@ -91,7 +108,7 @@ impl FlightDesign {
         let angular_acceleration =
             (authority.torque.x / params.inertia.x).min(authority.torque.y / params.inertia.y);
         let attitude_bandwidth = (0.25 * rate)
-            .min(0.5 / params.motor_time_constant)
+            .min(0.3 / params.motor_time_constant)
             .min(math::sqrt(angular_acceleration / AUTHORITY_TILT));
         // The thrust left after the headroom must hold the weight at the largest tilt, with a margin.
         let headroom = CascadeGains::default().thrust_headroom;
@@ -114,10 +131,10 @@ impl FlightDesign {
         })
     }
 
-    /// The observer gain `R` for a bandwidth of twice `bandwidth`, within `R dt ≤ 0.3`.
+    /// The observer gain `R` for the bandwidth `bandwidth` (`√2 R` with the default shape), within `R dt ≤ 0.3`.
     fn observer(&self, bandwidth: Real) -> TanhGains {
         TanhGains {
-            r: (math::sqrt(2.0) * bandwidth).min(0.3 * self.rate),
+            r: (bandwidth / math::sqrt(2.0)).min(0.3 * self.rate),
             ..TanhGains::default()
         }
     }
@@ -127,7 +144,7 @@ impl FlightDesign {
         CascadeGains {
             max_tilt: self.max_tilt,
             attitude_filter: TanhGains {
-                r: (0.25 * self.rate).min(60.0),
+                r: (0.25 * self.rate).min(30.0),
                 ..TanhGains::default()
             },
             actuator_limits: true,
@@ -136,18 +153,12 @@ impl FlightDesign {
         }
     }
 
-    /// Surface, `K1` and boundary layer of a loop of bandwidth `bandwidth` whose switching gain is bounded by
-    /// `eta_max`; `noise` is the sensor noise `(value, rate)` the layer must stay above.
-    fn surface(
-        &self,
-        bandwidth: Real,
-        eta_max: Real,
-        noise: [Real; 2],
-    ) -> (SurfaceGains, Real, Real) {
-        let beta = 1.0 / bandwidth;
-        let k1 = bandwidth * bandwidth / GAMMA2;
-        let surface_noise = noise[0] + beta * math::powf(noise[1], GAMMA2);
-        let layer = (eta_max / k1).max(3.0 * surface_noise);
+    /// Surface, `K1` and boundary layer of the loop `l`.
+    fn surface(&self, l: &LoopDesign) -> (SurfaceGains, Real, Real) {
+        let beta = 1.0 / l.bandwidth;
+        let k1 = l.bandwidth * l.bandwidth / GAMMA2;
+        let surface_noise = l.noise[0] + beta * math::powf(l.noise[1], GAMMA2);
+        let layer = (ETA_START * l.eta_max / k1).max(3.0 * surface_noise);
         (
             SurfaceGains {
                 alpha: Vec3::repeat(0.25),
@@ -160,24 +171,41 @@ impl FlightDesign {
         )
     }
 
-    /// `(bandwidth, η̂ bound, network bound, noise)` of the position and the attitude loop.
-    fn loops(&self, gravity: Real) -> [(Real, Real, Real, [Real; 2]); 2] {
+    /// The position and the attitude loop.
+    fn loops(&self, gravity: Real) -> [LoopDesign; 2] {
         let a = self.angular_acceleration;
         [
-            (
-                self.position_bandwidth,
-                0.5,
-                0.2 * gravity,
-                [NOISE[0], NOISE[1]],
-            ),
-            (
-                self.attitude_bandwidth,
-                0.1 * a,
-                0.2 * a,
-                [NOISE[2], NOISE[3]],
-            ),
+            LoopDesign {
+                bandwidth: self.position_bandwidth,
+                observer: self.observer(POSITION_OBSERVER * self.attitude_bandwidth),
+                eta_max: 0.5,
+                weight_bound: 0.2 * gravity,
+                noise: [NOISE[0], NOISE[1]],
+            },
+            LoopDesign {
+                bandwidth: self.attitude_bandwidth,
+                observer: self.observer(ATTITUDE_OBSERVER * self.attitude_bandwidth),
+                eta_max: 0.1 * a,
+                weight_bound: 0.2 * a,
+                noise: [NOISE[2], NOISE[3]],
+            },
         ]
     }
+}
+
+/// What the rule sets for one loop.
+#[derive(Debug, Clone, Copy)]
+struct LoopDesign {
+    /// Loop bandwidth [rad/s].
+    bandwidth: Real,
+    /// Its disturbance observer.
+    observer: TanhGains,
+    /// Bound of `η̂` [loop unit / s²].
+    eta_max: Real,
+    /// Projection bound of each weight column.
+    weight_bound: Real,
+    /// Sensor noise `(value, rate)` the boundary layer must stay above.
+    noise: [Real; 2],
 }
 
 impl NnNftsmcGains {
@@ -188,37 +216,33 @@ impl NnNftsmcGains {
     pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
         let design = FlightDesign::new(params, rate_hz)?;
         let defaults = NnNftsmcGains::default();
-        let [position, attitude] =
-            design
-                .loops(params.gravity)
-                .map(|(w, eta_max, w_max, noise)| {
-                    let (surface, k1, layer) = design.surface(w, eta_max, noise);
-                    (surface, k1, layer, w, eta_max, w_max)
-                });
-        let build =
-            |l: (SurfaceGains, Real, Real, Real, Real, Real), spans: &RbfGains| NnLoopGains {
-                surface: l.0,
-                k1: Vec3::repeat(l.1),
-                boundary_layer: Vec3::repeat(l.2),
-                observer: design.observer(design.attitude_bandwidth),
+        let build = |l: &LoopDesign, spans: &RbfGains| {
+            let (surface, k1, layer) = design.surface(l);
+            NnLoopGains {
+                surface,
+                k1: Vec3::repeat(k1),
+                boundary_layer: Vec3::repeat(layer),
+                observer: l.observer,
                 rbf: RbfGains {
                     learning_rate: 1.0,
                     leakage: 0.1,
-                    weight_bound: l.5,
+                    weight_bound: l.weight_bound,
                     ..*spans
                 },
                 eta: EtaGains {
                     rate: 0.01,
-                    initial: 0.1 * l.4,
+                    initial: ETA_START * l.eta_max,
                     leakage: 0.1,
-                    bound: l.4,
+                    bound: l.eta_max,
                     per_channel: true,
                 },
                 freeze_when_saturated: true,
-            };
+            }
+        };
+        let [position, attitude] = design.loops(params.gravity);
         let gains = Self {
-            position: build(position, &defaults.position.rbf),
-            attitude: build(attitude, &defaults.attitude.rbf),
+            position: build(&position, &defaults.position.rbf),
+            attitude: build(&attitude, &defaults.attitude.rbf),
             cascade: design.cascade(),
         };
         gains.validate()?;
@@ -260,17 +284,14 @@ impl GftsmcGains {
     pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
         let design = FlightDesign::new(params, rate_hz)?;
         let defaults = GftsmcGains::default();
-        let [position, attitude] =
-            design
-                .loops(params.gravity)
-                .map(|(w, eta_max, _, _)| GftsmcLoopGains {
-                    a: Vec3::repeat(w),
-                    b: Vec3::repeat(0.25 * w),
-                    phi: Vec3::repeat(w),
-                    gamma: Vec3::repeat(eta_max),
-                    singularity_threshold: Vec3::repeat(1e-2),
-                    ..defaults.position
-                });
+        let [position, attitude] = design.loops(params.gravity).map(|l| GftsmcLoopGains {
+            a: Vec3::repeat(l.bandwidth),
+            b: Vec3::repeat(0.25 * l.bandwidth),
+            phi: Vec3::repeat(l.bandwidth),
+            gamma: Vec3::repeat(l.eta_max),
+            singularity_threshold: Vec3::repeat(1e-2),
+            ..defaults.position
+        });
         let gains = Self {
             position,
             attitude,

@@ -18,10 +18,10 @@ fn bandwidths_follow_the_rate_the_motor_lag_and_the_authority() {
     let p = QuadrotorParams::default();
     let slow = FlightDesign::new(&p, 100.0).unwrap();
     let fast = FlightDesign::new(&p, 1000.0).unwrap();
-    // ω_a dt ≤ 0.25 and ≤ 1/(2 τ_m); the position loop four times slower
+    // ω_a dt ≤ 0.25 and ≤ 0.3/τ_m; the position loop four times slower
     for d in [slow, fast] {
         assert!(d.attitude_bandwidth / d.rate <= 0.25 + 1e-12);
-        assert!(d.attitude_bandwidth * p.motor_time_constant <= 0.5 + 1e-12);
+        assert!(d.attitude_bandwidth * p.motor_time_constant <= 0.3 + 1e-12);
         assert!((d.position_bandwidth * 4.0 - d.attitude_bandwidth).abs() < 1e-9);
         assert!(d.max_tilt > 0.0 && d.max_tilt <= 35.0 * nnftsmc_core::math::PI / 180.0 + 1e-12);
     }
@@ -29,7 +29,7 @@ fn bandwidths_follow_the_rate_the_motor_lag_and_the_authority() {
     let mut laggy = p;
     laggy.motor_time_constant = 0.1;
     let d = FlightDesign::new(&laggy, 1000.0).unwrap();
-    assert!((d.attitude_bandwidth - 5.0).abs() < 1e-9, "{d:?}");
+    assert!((d.attitude_bandwidth - 3.0).abs() < 1e-9, "{d:?}");
     // gains: observers within R dt ≤ 0.3, boundary layers on, limits and anti-windup on
     for rate in [50.0, 100.0, 500.0] {
         let g = NnNftsmcGains::for_vehicle(&p, rate).unwrap();
