@@ -23,7 +23,8 @@
 //! after keeping `vz + g ≥ min_lift · g` and limiting the tilt of the thrust vector to `max_tilt` (the
 //! horizontal part of `v` is scaled down). `φ_d, θ_d` pass through the tanh tracking differentiator
 //! ([`TrackingDifferentiator`], its own gains), whose outputs `(z1, z2, ż2)` are the attitude loop's
-//! reference, rate and acceleration; `ψ_d, ψ̇_d, ψ̈_d` come from the reference. The yaw error is wrapped to
+//! reference, rate and acceleration (with [`CascadeGains::filtered_attitude_reference`] off, the reference
+//! is `φ_d, θ_d` themselves and the differentiator gives only `z2, ż2`); `ψ_d, ψ̇_d, ψ̈_d` come from the reference. The yaw error is wrapped to
 //! `(−π, π]`. The attitude loop's `G u` gives the torque `τ = J0 ∘ (G u)`.
 //!
 //! Observers inside the laws are told the input actually realised over the step just ended
@@ -50,7 +51,10 @@
 //! With [`CascadeGains::motor_lag`] the observers are told the command as the rotors deliver it: through a
 //! first-order lag `τ_m` (the nominal motor time constant; thrust and torque follow the squared speeds, taken
 //! as first order with the same `τ_m`, recorded), averaged over the step just ended. Without it, the command
-//! is taken as realised at once.
+//! is taken as realised at once. With it, [`CascadeGains::motor_lead`] `g ≥ 1` also compensates the lag: the
+//! cascade sends `c = x + g (d − x)` for the command `d` it wants, `x` the rotors' modelled state, so that the
+//! modelled response `ẋ = (c − x)/τ_m = (d − x)/(τ_m/g)` is `g` times faster (before the allocation bounds
+//! `c`; `g = 1` sends `d`).
 //!
 //! Diagnostics: `position.output` is the `v` the position law asked for, `virtual_control` the `v` after the
 //! limits; `attitude.output` is `J0⁻¹ τ`; `attitude_command` is eq. 10's `(φ_d, θ_d)` before the
@@ -117,6 +121,13 @@ pub struct CascadeGains {
     pub thrust_headroom: Real,
     /// Tell the observers the command through the rotors' lag `τ_m` (module docs; off = realised at once).
     pub motor_lag: bool,
+    /// With `motor_lag`: the lead `g ≥ 1` that makes the modelled rotor response `g` times faster (module
+    /// docs; 1 = none).
+    pub motor_lead: Real,
+    /// The attitude loop tracks the differentiator's filtered angles (`true`, the paper's cascade) or the
+    /// commanded angles themselves, with the differentiator giving only their rate and acceleration (`false`:
+    /// no filter lag in the reference, the commanded angles' noise in it).
+    pub filtered_attitude_reference: bool,
 }
 
 impl Default for CascadeGains {
@@ -134,6 +145,8 @@ impl Default for CascadeGains {
             actuator_limits: false,
             thrust_headroom: 0.2,
             motor_lag: false,
+            motor_lead: 1.0,
+            filtered_attitude_reference: true,
         }
     }
 }
@@ -159,6 +172,14 @@ impl CascadeGains {
                 name: "min_lift",
                 value: self.min_lift,
                 rule: "0 < min_lift <= 1",
+            });
+        }
+        error::finite("motor_lead", self.motor_lead)?;
+        if self.motor_lead < 1.0 {
+            return Err(Error::OutOfRange {
+                name: "motor_lead",
+                value: self.motor_lead,
+                rule: "motor_lead >= 1",
             });
         }
         error::finite("thrust_headroom", self.thrust_headroom)?;
@@ -189,6 +210,12 @@ impl Tunable for CascadeGains {
                 gains::set_scalar(&mut self.thrust_headroom, "thrust_headroom", value)
             }
             "motor_lag" => gains::set_flag(&mut self.motor_lag, "motor_lag", value),
+            "motor_lead" => gains::set_scalar(&mut self.motor_lead, "motor_lead", value),
+            "filtered_attitude_reference" => gains::set_flag(
+                &mut self.filtered_attitude_reference,
+                "filtered_attitude_reference",
+                value,
+            ),
             _ => match key.strip_prefix("attitude_filter.") {
                 Some(k) => (self.attitude_filter.set(k, value))
                     .map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS)),
@@ -205,6 +232,10 @@ impl Tunable for CascadeGains {
             "actuator_limits" => gains::get_scalar(flag(self.actuator_limits), out),
             "thrust_headroom" => gains::get_scalar(self.thrust_headroom, out),
             "motor_lag" => gains::get_scalar(flag(self.motor_lag), out),
+            "motor_lead" => gains::get_scalar(self.motor_lead, out),
+            "filtered_attitude_reference" => {
+                gains::get_scalar(flag(self.filtered_attitude_reference), out)
+            }
             _ => self
                 .attitude_filter
                 .get(key.strip_prefix("attitude_filter.")?, out),
@@ -213,7 +244,7 @@ impl Tunable for CascadeGains {
 }
 
 /// The keys of [`CascadeGains`].
-pub const CASCADE_KEYS: [&str; 10] = [
+pub const CASCADE_KEYS: [&str; 12] = [
     "max_tilt",
     "min_lift",
     "attitude_filter.r",
@@ -224,6 +255,8 @@ pub const CASCADE_KEYS: [&str; 10] = [
     "actuator_limits",
     "thrust_headroom",
     "motor_lag",
+    "motor_lead",
+    "filtered_attitude_reference",
 ];
 
 /// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
@@ -246,6 +279,8 @@ macro_rules! gain_keys {
             $crate::cascade::CASCADE_KEYS[7],
             $crate::cascade::CASCADE_KEYS[8],
             $crate::cascade::CASCADE_KEYS[9],
+            $crate::cascade::CASCADE_KEYS[10],
+            $crate::cascade::CASCADE_KEYS[11],
         ];
     };
 }
@@ -610,7 +645,11 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
 
         // Attitude loop (G = J0⁻¹) on the filtered commanded angles and the reference yaw.
         let (angle, rate, acceleration) = self.filter.step(&Vec3::new(phi_d, theta_d, 0.0), dt);
-        let desired = Vec3::new(angle.x, angle.y, reference.yaw);
+        let desired = if self.gains.filtered_attitude_reference {
+            Vec3::new(angle.x, angle.y, reference.yaw)
+        } else {
+            Vec3::new(phi_d, theta_d, reference.yaw)
+        };
         let desired_rate = Vec3::new(rate.x, rate.y, reference.yaw_rate);
         let desired_acceleration =
             Vec3::new(acceleration.x, acceleration.y, reference.yaw_acceleration);
@@ -633,6 +672,14 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
             thrust,
             torque: self.model.inertia.component_mul(&attitude.output),
         };
+        if self.motor_time_constant.is_some() && self.gains.motor_lead > 1.0 && !first {
+            // Lead: c = x + g (d − x) on the rotors' modelled state x.
+            let (g, x) = (self.gains.motor_lead, self.lagged);
+            command = Command {
+                thrust: x.thrust + g * (command.thrust - x.thrust),
+                torque: x.torque + (command.torque - x.torque) * g,
+            };
+        }
         if let Some(a) = &self.actuators {
             let allocation = a.mixer.allocate(&command);
             command = allocation.realised;
@@ -795,6 +842,49 @@ mod tests {
         assert_eq!(c.position_law().steps, 2);
         c.reset();
         assert_eq!(c.position_law().steps, 0);
+    }
+
+    #[test]
+    fn the_motor_lead_speeds_up_the_modelled_rotors_and_the_observers_see_the_lag() {
+        let p = QuadrotorParams::default();
+        let gains = CascadeGains {
+            motor_lag: true,
+            motor_lead: 2.0,
+            ..CascadeGains::default()
+        };
+        let tau_acc = Vec3::new(10.0, 0.0, 0.0);
+        let mut c = Cascade::from_laws(
+            "test",
+            &p,
+            &gains,
+            Fixed::new(Vec3::zeros()),
+            Fixed::new(tau_acc),
+        )
+        .unwrap();
+        let s = State::default();
+        let r = Reference::default();
+        // the first command is taken as delivered already: sent as it is
+        let first = c.update(0.0, &s, &r);
+        let want = p.inertia.x * 10.0;
+        assert!((first.command.torque.x - want).abs() < tol());
+        // the law now wants twice as much: the lead sends x + g (d − x) from the modelled state x = want
+        c.attitude.output = Vec3::new(20.0, 0.0, 0.0);
+        let dt = 0.005;
+        let second = c.update(dt, &s, &r);
+        assert!((second.command.torque.x - (want + 2.0 * (2.0 * want - want))).abs() < tol());
+        // the observer was told the first command through the lag (held, so the mean is the command itself)
+        assert!((c.attitude_law().last.applied_input.x - 10.0).abs() < tol() * 1e3);
+        let third = c.update(2.0 * dt, &s, &r);
+        // after one step of the lag from `want` toward the lead command, the observer sees less than sent
+        let seen = c.attitude_law().last.applied_input.x * p.inertia.x;
+        assert!(seen > want && seen < second.command.torque.x, "{seen}");
+        assert!(third.command.torque.x < second.command.torque.x);
+        // the flag that hands the attitude loop the unfiltered angles
+        let mut g = gains;
+        g.set("filtered_attitude_reference", &[0.0]).unwrap();
+        assert!(!g.filtered_attitude_reference);
+        g.motor_lead = 0.5;
+        assert_eq!(g.validate().unwrap_err().parameter(), "motor_lead");
     }
 
     #[test]

@@ -7,16 +7,21 @@
 //! and for bandwidths the rate cannot carry. The rule instead starts from what the vehicle and the rate allow
 //! ([`FlightDesign`]):
 //!
-//! - **attitude bandwidth** `ω_a = min(rate/4, 0.3/τ_m, √(α_max / 0.35 rad))` [rad/s]: `ω_a dt ≤ 0.25`
-//!   (a discrete loop with a one-step delay keeps its phase margin), well below the motor lag's corner
-//!   `1/τ_m`, and no faster than the torque authority can swing the vehicle through a 20° tilt change
-//!   (`α_max` = the smaller roll/pitch torque at hover over the inertia, [`Authority`]);
+//! - **motor-lag lead** `g = clamp(τ_m rate / 3, 1, 3)` ([`CascadeGains::motor_lead`]): the cascade makes
+//!   the modelled rotors up to three times faster, never faster than three control periods (no lead at all
+//!   where the lag is already that short);
+//! - **attitude bandwidth** `ω_a = min(rate/4, 0.3 g/τ_m, √(α_max / 0.35 rad))` [rad/s]: `ω_a dt ≤ 0.25`
+//!   (a discrete loop with a one-step delay keeps its phase margin), well below the (lead-compensated)
+//!   motor lag's corner `g/τ_m`, and no faster than the torque authority can swing the vehicle through a
+//!   20° tilt change (`α_max` = the smaller roll/pitch torque at hover over the inertia, [`Authority`]);
 //! - **position bandwidth** `ω_p = ω_a / 4` (the cascade's separation);
 //! - **observers** (TANH-NTD, `a1 = 1, b1 = 2, a2 = 1, b2 = 2`: bandwidth `√2 R`, damping 0.7) of both loops
 //!   at four times the attitude bandwidth, `R = min(2√2 ω_a, 0.3 rate)` (`R dt ≤ 0.3`): they are told the
 //!   realised, lagged command, so they can run faster than the loops they serve; the position observer's
 //!   estimate reaches the vehicle through the attitude loop, so `ω_a`, not `ω_p`, is what bounds its use;
-//! - **commanded-angle differentiator** `R = min(0.25 rate, 30)`: its lag adds straight to the attitude
+//! - **commanded angles**: the attitude loop tracks them as the position loop commands them, the
+//!   differentiator (`R = min(0.3 rate, 30)`) gives only their rate and acceleration
+//!   ([`CascadeGains::filtered_attitude_reference`] off): its filter lag would add straight to the attitude
 //!   loop's, and its `R²` turns the noise of the commanded angles into the angular-acceleration reference;
 //! - **surface and reaching law** per loop of bandwidth `ω`: `β = 1/ω` and `K1 = ω²/γ2`, so that around unit
 //!   rates the surface's pole and the reaching rate `βγ2 K1 |ė|^(γ2−1)` are both `ω` (a critically damped
@@ -41,7 +46,14 @@
 //! | `0.3/τ_m` (ω_a = 15 rad/s), observers at `2 ω_a`, `R = 60` | 1.2–1.6 mm | 98.5 % |
 //! | and the differentiator at `R = 30`, the attitude observer at `4 ω_a` | 1.3–1.9 mm | 97 % |
 //! | and the position observer at `4 ω_a` too | 0.9–1.3 mm | 100 % |
-//! | and `η̂0` = half the bound, `ε = η̂0/K1` (the rule) | 0.55–0.86 mm (1 kHz, 200 Hz, 100 Hz) | 99.5 % |
+//! | and `η̂0` = half the bound, `ε = η̂0/K1` | 0.55–0.86 mm (1 kHz, 200 Hz, 100 Hz) | 99.5 % |
+//! | and the motor-lag lead (ω_a = 21 rad/s at 1 kHz; none at 100 Hz) | 0.25–0.80 mm | 100 % (median 0.72 mm) |
+//! | and the commanded angles unfiltered (the rule) | 0.12–0.66 mm | 100 % (median 2.0 mm) |
+//!
+//! The last two are what flies the Crazyflie (72 ms motors) in RotorPy: its 0.5 m circle at 100 Hz had a
+//! 6.5 mm RMS error without the lead (attitude bandwidth 4.2 rad/s), 1.9 mm with it (10 rad/s) and 0.8 mm
+//! with the unfiltered angles (SE3Control: 6.2 mm). The price of the unfiltered angles is the sensor noise
+//! they carry: the Monte Carlo's median steady-state RMS rose from 0.7 to 2.0 mm.
 //!
 //! With the paper's `η̂0` of 10 % the adaptive law is inert at these noise levels (its leakage outweighs
 //! `λ |s| |ė|^(γ2−1)`), and the switching term added little gain near the surface.
@@ -71,6 +83,8 @@ const MAX_TILT: Real = 35.0 * math::PI / 180.0;
 /// `γ1`, `γ2` of the flight surfaces.
 const GAMMA1: Real = 2.0;
 const GAMMA2: Real = 1.25;
+/// Largest motor-lag lead (module docs).
+const MAX_LEAD: Real = 3.0;
 /// `η̂0` as a share of its bound (module docs).
 const ETA_START: Real = 0.5;
 /// Observer bandwidths as multiples of the attitude bandwidth (module docs).
@@ -94,6 +108,8 @@ pub struct FlightDesign {
     pub position_bandwidth: Real,
     /// Largest commanded tilt [rad].
     pub max_tilt: Real,
+    /// The motor-lag lead `g` ([`CascadeGains::motor_lead`]).
+    pub motor_lead: Real,
 }
 
 impl FlightDesign {
@@ -107,8 +123,10 @@ impl FlightDesign {
         let authority = Authority::new(params)?;
         let angular_acceleration =
             (authority.torque.x / params.inertia.x).min(authority.torque.y / params.inertia.y);
+        // The lead makes the modelled rotors up to MAX_LEAD times faster, never faster than 3 control periods.
+        let motor_lead = (params.motor_time_constant * rate / 3.0).clamp(1.0, MAX_LEAD);
         let attitude_bandwidth = (0.25 * rate)
-            .min(0.3 / params.motor_time_constant)
+            .min(0.3 * motor_lead / params.motor_time_constant)
             .min(math::sqrt(angular_acceleration / AUTHORITY_TILT));
         // The thrust left after the headroom must hold the weight at the largest tilt, with a margin.
         let headroom = CascadeGains::default().thrust_headroom;
@@ -128,6 +146,7 @@ impl FlightDesign {
             attitude_bandwidth,
             position_bandwidth: attitude_bandwidth / 4.0,
             max_tilt,
+            motor_lead,
         })
     }
 
@@ -144,11 +163,13 @@ impl FlightDesign {
         CascadeGains {
             max_tilt: self.max_tilt,
             attitude_filter: TanhGains {
-                r: (0.25 * self.rate).min(30.0),
+                r: (0.3 * self.rate).min(30.0),
                 ..TanhGains::default()
             },
             actuator_limits: true,
             motor_lag: true,
+            motor_lead: self.motor_lead,
+            filtered_attitude_reference: false,
             ..CascadeGains::default()
         }
     }

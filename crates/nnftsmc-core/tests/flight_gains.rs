@@ -18,18 +18,31 @@ fn bandwidths_follow_the_rate_the_motor_lag_and_the_authority() {
     let p = QuadrotorParams::default();
     let slow = FlightDesign::new(&p, 100.0).unwrap();
     let fast = FlightDesign::new(&p, 1000.0).unwrap();
-    // ω_a dt ≤ 0.25 and ≤ 0.3/τ_m; the position loop four times slower
+    // ω_a dt ≤ 0.25 and ≤ 0.3 g/τ_m with the lead g ∈ [1, 3], never faster than 3 periods; the position loop
+    // four times slower
+    assert_eq!(slow.motor_lead, 1.0); // τ_m = 20 ms is two periods at 100 Hz: no lead
+    assert_eq!(fast.motor_lead, 3.0);
     for d in [slow, fast] {
         assert!(d.attitude_bandwidth / d.rate <= 0.25 + 1e-12);
-        assert!(d.attitude_bandwidth * p.motor_time_constant <= 0.3 + 1e-12);
+        assert!(d.attitude_bandwidth * p.motor_time_constant <= 0.3 * d.motor_lead + 1e-12);
+        assert!(
+            p.motor_time_constant / d.motor_lead >= 3.0 / d.rate - 1e-12 || d.motor_lead == 1.0
+        );
         assert!((d.position_bandwidth * 4.0 - d.attitude_bandwidth).abs() < 1e-9);
         assert!(d.max_tilt > 0.0 && d.max_tilt <= 35.0 * nnftsmc_core::math::PI / 180.0 + 1e-12);
     }
-    // a slower motor slows the attitude loop
+    // a slower motor slows the attitude loop, even with the largest lead: 0.3 · 3 / 0.1 s
     let mut laggy = p;
     laggy.motor_time_constant = 0.1;
     let d = FlightDesign::new(&laggy, 1000.0).unwrap();
-    assert!((d.attitude_bandwidth - 3.0).abs() < 1e-9, "{d:?}");
+    assert!((d.attitude_bandwidth - 9.0).abs() < 1e-9, "{d:?}");
+    assert_eq!(
+        NnNftsmcGains::for_vehicle(&laggy, 1000.0)
+            .unwrap()
+            .cascade
+            .motor_lead,
+        3.0
+    );
     // gains: observers within R dt ≤ 0.3, boundary layers on, limits and anti-windup on
     for rate in [50.0, 100.0, 500.0] {
         let g = NnNftsmcGains::for_vehicle(&p, rate).unwrap();
