@@ -47,9 +47,9 @@ CASES = [
         100,
         marks=pytest.mark.xfail(
             strict=True,
-            reason="known gap (issue 11 stays open): the Crazyflie's 72 ms motor lag caps the flight rule's "
-            "attitude bandwidth at 6.9 rad/s; it completes the circle, but at 7.5 mm RMS against SE3Control's "
-            "6.2 mm, not the fifth asked (docs/FLIGHT.md)",
+            reason="known gap (issue 11 stays open): with the Crazyflie's 72 ms motors the flight rule's attitude "
+            "loop (10 rad/s with the motor-lag lead) and its commanded-angle filter leave 1.8 mm RMS on the circle "
+            "against SE3Control's 6.2 mm: a third, not the fifth asked (docs/FLIGHT.md)",
         ),
     ),
     ("crazyflie", "forward", "constant", 200),

@@ -19,10 +19,9 @@
 //!   at four times the attitude bandwidth, `R = min(2√2 ω_a, 0.3 rate)` (`R dt ≤ 0.3`): they are told the
 //!   realised, lagged command, so they can run faster than the loops they serve; the position observer's
 //!   estimate reaches the vehicle through the attitude loop, so `ω_a`, not `ω_p`, is what bounds its use;
-//! - **commanded angles**: the attitude loop tracks them as the position loop commands them, the
-//!   differentiator (`R = min(0.3 rate, 30)`) gives only their rate and acceleration
-//!   ([`CascadeGains::filtered_attitude_reference`] off): its filter lag would add straight to the attitude
-//!   loop's, and its `R²` turns the noise of the commanded angles into the angular-acceleration reference;
+//! - **commanded-angle differentiator** `R = min(0.3 rate, 30)` (`R dt ≤ 0.3`, as the observers): its lag
+//!   adds straight to the attitude loop's, and its `R²` turns the noise of the commanded angles into the
+//!   angular-acceleration reference; the attitude loop tracks its filtered angles (the paper's cascade);
 //! - **surface and reaching law** per loop of bandwidth `ω`: `β = 1/ω` and `K1 = ω²/γ2`, so that around unit
 //!   rates the surface's pole and the reaching rate `βγ2 K1 |ė|^(γ2−1)` are both `ω` (a critically damped
 //!   loop); `α = 0.25` (the fast term adds a quarter of the stiffness at an error of 1 m or 1 rad);
@@ -47,13 +46,17 @@
 //! | and the differentiator at `R = 30`, the attitude observer at `4 ω_a` | 1.3–1.9 mm | 97 % |
 //! | and the position observer at `4 ω_a` too | 0.9–1.3 mm | 100 % |
 //! | and `η̂0` = half the bound, `ε = η̂0/K1` | 0.55–0.86 mm (1 kHz, 200 Hz, 100 Hz) | 99.5 % |
-//! | and the motor-lag lead (ω_a = 21 rad/s at 1 kHz; none at 100 Hz) | 0.25–0.80 mm | 100 % (median 0.72 mm) |
-//! | and the commanded angles unfiltered (the rule) | 0.12–0.66 mm | 100 % (median 2.0 mm) |
+//! | and the motor-lag lead (ω_a = 21 rad/s at 1 kHz; none at 100 Hz): the rule | 0.25–0.80 mm | 100 % (median 0.72 mm) |
+//! | and the commanded angles unfiltered (not adopted) | 0.12–0.66 mm | 100 % (median 2.0 mm) |
 //!
-//! The last two are what flies the Crazyflie (72 ms motors) in RotorPy: its 0.5 m circle at 100 Hz had a
-//! 6.5 mm RMS error without the lead (attitude bandwidth 4.2 rad/s), 1.9 mm with it (10 rad/s) and 0.8 mm
-//! with the unfiltered angles (SE3Control: 6.2 mm). The price of the unfiltered angles is the sensor noise
-//! they carry: the Monte Carlo's median steady-state RMS rose from 0.7 to 2.0 mm.
+//! The lead is what flies the Crazyflie (72 ms motors) in RotorPy: its 0.5 m circle at 100 Hz had a 6.5 mm
+//! RMS error without it (attitude bandwidth 4.2 rad/s) and 1.8–1.9 mm with it (10 rad/s; SE3Control: 6.2 mm).
+//! Tracking the commanded angles unfiltered ([`CascadeGains::filtered_attitude_reference`] off) took that
+//! circle to 0.8–1.0 mm, but it carries the sensor noise (the Monte Carlo's median rose from 0.7 to 2.0 mm)
+//! and the position loop's saturated flips straight into the attitude loop: the Hummingbird's circle with
+//! a forward-facing yaw in gusts at 100 Hz went from 2.7 mm to 38 mm RMS (0.2 m at worst). Limiting the
+//! differentiator's acceleration to the torque authority instead fixed that flight and broke the raw step
+//! (0.3 → 5.4 mm, or a divergence at half the authority): neither is adopted.
 //!
 //! With the paper's `η̂0` of 10 % the adaptive law is inert at these noise levels (its leakage outweighs
 //! `λ |s| |ė|^(γ2−1)`), and the switching term added little gain near the surface.
@@ -169,7 +172,6 @@ impl FlightDesign {
             actuator_limits: true,
             motor_lag: true,
             motor_lead: self.motor_lead,
-            filtered_attitude_reference: false,
             ..CascadeGains::default()
         }
     }
