@@ -204,6 +204,12 @@ def test_a_user_file_loads_with_every_form(tmp_path) -> None:
         ("duration = 1.0\n[disturbance]\nangular = { psi = 1.0 }", "disturbance.angular.psi"),
         ("duration = 1.0\n[reference]\nx = " + "[" + ", ".join(f"{{ start = {i}, value = 0 }}" for i in range(17)) + "]", "reference.x"),
         ("duration = [", "toml"),
+        # expressions Python evaluates to a complex number, or whose depth its parser cannot take
+        ("duration = '(-8)**(1/3)'", "duration"),
+        ("duration = 1.0\n[reference]\nx = { sin = { amplitude = '(-1)**0.5', frequency = 1.0 } }", "reference.x.sin.amplitude"),
+        ("duration = '" + "+".join(["1"] * 100_000) + "'", "duration"),
+        ("duration = '" + "-" * 5_000 + "1'", "duration"),
+        ("duration = '" + "(" * 5_000 + "1" + ")" * 5_000 + "'", "duration"),
     ],
 )
 def test_malformed_files_name_the_file_and_the_key(tmp_path, text: str, key: str) -> None:
@@ -214,6 +220,13 @@ def test_malformed_files_name_the_file_and_the_key(tmp_path, text: str, key: str
     message = str(info.value)
     assert str(path) in message and key in message, message
     assert info.value.parameter == key  # type: ignore[attr-defined]
+    # a long expression is quoted cut, with its length
+    assert len(message) < len(str(path)) + 300, message
+
+
+def test_a_complex_value_is_named_as_such() -> None:
+    with pytest.raises(ValueError, match=r"duration: cannot evaluate '\(-8\)\*\*\(1/3\)': the value is complex"):
+        scenarios.loads("duration = '(-8)**(1/3)'")
 
 
 def test_missing_file_is_file_not_found(tmp_path) -> None:

@@ -324,8 +324,9 @@ class _Reader:
         elif isinstance(value, str):
             try:
                 x = _evaluate(value)
-            except (SyntaxError, ValueError, ZeroDivisionError, OverflowError) as e:
-                raise self.fail(key, f"cannot evaluate {value!r}: {e}") from None
+            # RecursionError: Python's parser gives up on expressions nested deeper than its stack
+            except (SyntaxError, ValueError, ZeroDivisionError, OverflowError, RecursionError) as e:
+                raise self.fail(key, f"cannot evaluate {_excerpt(value)}: {e}") from None
         else:
             raise self.fail(key, f"expected a number, got {type(value).__name__}")
         if not math.isfinite(x):
@@ -486,8 +487,29 @@ _BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 
 
+#: Most characters of an expression an error message quotes.
+_QUOTED = 60
+
+
+def _excerpt(text: str) -> str:
+    """``text`` quoted for an error message, cut to :data:`_QUOTED` characters (a 10 000-character expression
+    would bury the message)."""
+    if len(text) <= _QUOTED:
+        return repr(text)
+    return f"{text[:_QUOTED]!r}... ({len(text)} characters)"
+
+
+def _real(value: object) -> float:
+    # a negative number to a fractional power is complex in Python: not a number of the schema
+    if isinstance(value, complex):
+        raise ValueError(f"the value is complex ({value:.6g})")
+    return float(value)  # type: ignore[arg-type]
+
+
 def _evaluate(text: str) -> float:
-    """``text`` as arithmetic over numbers and ``pi``; nothing else is evaluated."""
+    """``text`` as arithmetic over numbers and ``pi``; nothing else is evaluated. Raises ``ValueError`` (or the
+    ``SyntaxError``, ``ZeroDivisionError``, ``OverflowError``, ``RecursionError`` Python's arithmetic and parser
+    give) for anything that is not a real number."""
 
     def ev(node: ast.AST) -> float:
         if isinstance(node, ast.Expression):
@@ -497,9 +519,9 @@ def _evaluate(text: str) -> float:
         if isinstance(node, ast.Name) and node.id == "pi":
             return math.pi
         if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
-            return float(_BINARY[type(node.op)](ev(node.left), ev(node.right)))
+            return _real(_BINARY[type(node.op)](ev(node.left), ev(node.right)))
         if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
-            return float(_UNARY[type(node.op)](ev(node.operand)))
+            return _real(_UNARY[type(node.op)](ev(node.operand)))
         raise ValueError("only numbers, pi, + - * / ** and parentheses are allowed")
 
     return ev(ast.parse(text.strip(), mode="eval"))
