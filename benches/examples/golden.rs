@@ -44,6 +44,7 @@ fn record(perturb: bool) -> Vec<(String, String)> {
                 let status = match s.status {
                     Status::Completed => "completed".to_string(),
                     Status::Diverged { t, reason } => format!("diverged:{}@{t:?}", reason.name()),
+                    Status::Cancelled { t } => format!("cancelled@{t:?}"),
                 };
                 out.push((format!("{key} status"), status));
                 out.push((format!("{key} steps"), s.steps.to_string()));

@@ -127,6 +127,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let (status, at) = match r.status {
                     Status::Completed => ("completed", String::new()),
                     Status::Diverged { t, reason } => (reason.name(), format!("{t}")),
+                    Status::Cancelled { t } => ("cancelled", format!("{t}")),
                 };
                 let e = d.scenario.inertia_error;
                 writeln!(

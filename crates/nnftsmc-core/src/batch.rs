@@ -17,15 +17,23 @@
 //!
 //! A job that fails validation leaves its slots untouched; every other job still runs, and the call returns
 //! the failure with the lowest index ([`BatchError::Job`]).
+//!
+//! **Watching a long batch.** [`run_watched`] and [`run_parallel_watched`] take a [`Watch`] another thread
+//! holds too: it reads [`Watch::done`] for a progress bar and sets [`Watch::cancel`] to stop the batch.
+//! Workers poll the flag before every step of every run (through [`sim::run_cancellable`]) and before each
+//! job, so a batch stops within one step of any run; the call then returns [`BatchError::Cancelled`] — a
+//! partial batch never passes for a complete one. The loops stay allocation-free.
 
+use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::params::QuadrotorParams;
 use crate::plant::{AnyPlant, PlantModel};
 use crate::registry::{AnyController, AnyGains};
 use crate::scenario::Scenario;
-use crate::sim::{self, Sample, SimConfig, Summary};
+use crate::sim::{self, Sample, SimConfig, Status, Summary};
 use crate::Real;
 use core::fmt;
+use core::sync::atomic::{AtomicUsize, Ordering};
 
 /// One run of a batch (see the module docs).
 #[derive(Debug, Clone, Copy)]
@@ -66,14 +74,27 @@ impl Job<'_> {
     /// # Errors
     /// [`Error`] from the true parameters, the controller's gains, or [`sim::run`]'s validation.
     pub fn run<F: FnMut(&Sample)>(&self, on_sample: F) -> Result<Summary> {
+        self.run_cancellable(&Cancel::new(), on_sample)
+    }
+
+    /// [`Job::run`] with [`sim::run_cancellable`]: stops with [`Status::Cancelled`] once `cancel` is set.
+    ///
+    /// # Errors
+    /// As [`Job::run`].
+    pub fn run_cancellable<F: FnMut(&Sample)>(
+        &self,
+        cancel: &Cancel,
+        on_sample: F,
+    ) -> Result<Summary> {
         let params = self.scenario.plant_params(self.nominal)?;
         let mut plant = AnyPlant::new(self.plant, params)?;
         let mut controller = AnyController::new(self.nominal, self.gains)?;
-        sim::run(
+        sim::run_cancellable(
             &mut plant,
             &mut controller,
             self.scenario,
             self.config,
+            cancel,
             on_sample,
         )
     }
@@ -174,6 +195,11 @@ pub enum BatchError {
         /// Why.
         error: Error,
     },
+    /// The batch was stopped by its [`Watch`] before every job finished; `finished` did.
+    Cancelled {
+        /// Jobs that ran to their end (or failed validation) before the batch stopped.
+        finished: usize,
+    },
 }
 
 impl fmt::Display for BatchError {
@@ -181,6 +207,9 @@ impl fmt::Display for BatchError {
         match self {
             BatchError::Outputs(e) => write!(f, "batch outputs: {e}"),
             BatchError::Job { index, error } => write!(f, "job {index}: {error}"),
+            BatchError::Cancelled { finished } => {
+                write!(f, "cancelled after {finished} finished jobs")
+            }
         }
     }
 }
@@ -220,10 +249,19 @@ fn check(
     Ok(())
 }
 
-/// Runs one job into its outputs.
-fn run_one(job: &Job<'_>, summary: &mut Summary, rows: Option<(&mut [Real], usize)>) -> Result<()> {
+/// Runs one job into its outputs, stopping when `cancel` is set (a job that finds it set before it starts
+/// leaves its slots untouched). `Ok(false)` when the job did not run to its end because of `cancel`.
+fn run_one(
+    job: &Job<'_>,
+    summary: &mut Summary,
+    rows: Option<(&mut [Real], usize)>,
+    cancel: &Cancel,
+) -> Result<bool> {
+    if cancel.is_cancelled() {
+        return Ok(false);
+    }
     *summary = match rows {
-        None => job.run(|_| {})?,
+        None => job.run_cancellable(cancel, |_| {})?,
         Some((rows, every)) => {
             let capacity = rows.len() / WIDTH;
             if job.rows(every) > capacity {
@@ -234,7 +272,7 @@ fn run_one(job: &Job<'_>, summary: &mut Summary, rows: Option<(&mut [Real], usiz
             }
             let mut rows = rows.chunks_exact_mut(WIDTH);
             let mut k = 0usize;
-            job.run(|sample| {
+            job.run_cancellable(cancel, |sample| {
                 if k % every == 0 {
                     if let Some(dst) = rows.next() {
                         for (d, v) in dst.iter_mut().zip(row(sample)) {
@@ -246,22 +284,88 @@ fn run_one(job: &Job<'_>, summary: &mut Summary, rows: Option<(&mut [Real], usiz
             })?
         }
     };
-    Ok(())
+    Ok(!matches!(summary.status, Status::Cancelled { .. }))
 }
 
-/// The failure with the lower index.
-fn first(a: Option<(usize, Error)>, b: Option<(usize, Error)>) -> Option<(usize, Error)> {
-    match (a, b) {
-        (Some(a), Some(b)) => Some(if a.0 <= b.0 { a } else { b }),
-        (a, None) => a,
-        (None, b) => b,
+/// What jobs left behind: the failure with the lowest index, and how many jobs ran to their end (or failed
+/// validation) rather than being cancelled.
+#[derive(Clone, Copy)]
+struct Outcome {
+    failure: Option<(usize, Error)>,
+    finished: usize,
+}
+
+impl Outcome {
+    const NONE: Outcome = Outcome {
+        failure: None,
+        finished: 0,
+    };
+
+    /// Job `index`'s outcome from [`run_one`].
+    fn of(index: usize, result: Result<bool>) -> Self {
+        match result {
+            Ok(finished) => Outcome {
+                failure: None,
+                finished: usize::from(finished),
+            },
+            Err(e) => Outcome {
+                failure: Some((index, e)),
+                finished: 1,
+            },
+        }
+    }
+
+    /// Both outcomes: the failure with the lower index, the finished jobs of both.
+    fn and(self, other: Self) -> Self {
+        let failure = match (self.failure, other.failure) {
+            (Some(a), Some(b)) => Some(if a.0 <= b.0 { a } else { b }),
+            (a, None) => a,
+            (None, b) => b,
+        };
+        Outcome {
+            failure,
+            finished: self.finished + other.finished,
+        }
+    }
+
+    /// The batch's result: cancelled unless every job finished, else the lowest failure.
+    fn result(self, jobs: usize) -> core::result::Result<(), BatchError> {
+        if self.finished < jobs {
+            return Err(BatchError::Cancelled {
+                finished: self.finished,
+            });
+        }
+        match self.failure {
+            None => Ok(()),
+            Some((index, error)) => Err(BatchError::Job { index, error }),
+        }
     }
 }
 
-fn outcome(failure: Option<(usize, Error)>) -> core::result::Result<(), BatchError> {
-    match failure {
-        None => Ok(()),
-        Some((index, error)) => Err(BatchError::Job { index, error }),
+/// Shared by a batch's workers and a thread that watches them: the flag that stops the batch and the count
+/// of jobs finished so far (for a progress bar). Atomics only: share it by reference; use a fresh one per
+/// batch.
+#[derive(Debug, Default)]
+pub struct Watch {
+    /// Set it ([`Cancel::cancel`]) to stop the batch: running jobs stop within one step, the others do not
+    /// start.
+    pub cancel: Cancel,
+    done: AtomicUsize,
+}
+
+impl Watch {
+    /// Not cancelled, nothing done.
+    pub const fn new() -> Self {
+        Self {
+            cancel: Cancel::new(),
+            done: AtomicUsize::new(0),
+        }
+    }
+
+    /// Jobs finished so far (run to their end, diverged or failed validation; cancelled ones are not
+    /// counted).
+    pub fn done(&self) -> usize {
+        self.done.load(Ordering::Relaxed)
     }
 }
 
@@ -276,14 +380,32 @@ pub fn run(
     summaries: &mut [Summary],
     trajectories: Option<Trajectories<'_>>,
 ) -> core::result::Result<(), BatchError> {
+    run_watched(jobs, summaries, trajectories, &Watch::new())
+}
+
+/// [`run`], counting finished jobs in `watch` and stopping when its flag is set.
+///
+/// # Errors
+/// As [`run`]; [`BatchError::Cancelled`] (before any job's failure) when `watch` stopped the batch before
+/// every job finished: the jobs that did not finish have a [`Status::Cancelled`] summary or untouched slots.
+pub fn run_watched(
+    jobs: &[Job<'_>],
+    summaries: &mut [Summary],
+    trajectories: Option<Trajectories<'_>>,
+    watch: &Watch,
+) -> core::result::Result<(), BatchError> {
     check(jobs, summaries, &trajectories)?;
-    let mut failure = None;
+    let mut outcome = Outcome::NONE;
+    // one writer: a store, not a read-modify-write (which some no_std targets lack)
+    let mut finish = |i: usize, result: Result<bool>| {
+        let o = Outcome::of(i, result);
+        outcome = outcome.and(o);
+        watch.done.store(outcome.finished, Ordering::Relaxed);
+    };
     match trajectories {
         None => {
             for (i, (job, summary)) in jobs.iter().zip(summaries.iter_mut()).enumerate() {
-                if let Err(e) = run_one(job, summary, None) {
-                    failure = first(failure, Some((i, e)));
-                }
+                finish(i, run_one(job, summary, None, &watch.cancel));
             }
         }
         Some(t) => {
@@ -296,13 +418,14 @@ pub fn run(
                 } else {
                     chunks.next().unwrap_or(&mut [])
                 };
-                if let Err(e) = run_one(job, summary, Some((rows, t.every))) {
-                    failure = first(failure, Some((i, e)));
-                }
+                finish(
+                    i,
+                    run_one(job, summary, Some((rows, t.every)), &watch.cancel),
+                );
             }
         }
     }
-    outcome(failure)
+    outcome.result(jobs.len())
 }
 
 /// Runs the jobs across threads with `rayon` (work stealing over jobs: runs that stop early free their
@@ -319,41 +442,59 @@ pub fn run_parallel(
     trajectories: Option<Trajectories<'_>>,
     threads: usize,
 ) -> core::result::Result<(), BatchError> {
+    run_parallel_watched(jobs, summaries, trajectories, threads, &Watch::new())
+}
+
+/// [`run_parallel`], counting finished jobs in `watch` and stopping when its flag is set: every worker
+/// polls it before each step and before each job.
+///
+/// # Errors
+/// As [`run_parallel`]; [`BatchError::Cancelled`] as for [`run_watched`].
+#[cfg(feature = "parallel")]
+pub fn run_parallel_watched(
+    jobs: &[Job<'_>],
+    summaries: &mut [Summary],
+    trajectories: Option<Trajectories<'_>>,
+    threads: usize,
+    watch: &Watch,
+) -> core::result::Result<(), BatchError> {
     use rayon::prelude::*;
 
     check(jobs, summaries, &trajectories)?;
-    let work = move || -> Option<(usize, Error)> {
+    let cancel = &watch.cancel;
+    let finish = |i: usize, result: Result<bool>| {
+        let o = Outcome::of(i, result);
+        watch.done.fetch_add(o.finished, Ordering::Relaxed);
+        o
+    };
+    let work = move || -> Outcome {
         match trajectories {
             None => jobs
                 .par_iter()
                 .zip(summaries.par_iter_mut())
                 .enumerate()
-                .map(|(i, (job, summary))| run_one(job, summary, None).err().map(|e| (i, e)))
-                .reduce(|| None, first),
+                .map(|(i, (job, summary))| finish(i, run_one(job, summary, None, cancel)))
+                .reduce(|| Outcome::NONE, Outcome::and),
             Some(t) if t.rows_per_run == 0 => jobs
                 .par_iter()
                 .zip(summaries.par_iter_mut())
                 .enumerate()
                 .map(|(i, (job, summary))| {
-                    run_one(job, summary, Some((&mut [], t.every)))
-                        .err()
-                        .map(|e| (i, e))
+                    finish(i, run_one(job, summary, Some((&mut [], t.every)), cancel))
                 })
-                .reduce(|| None, first),
+                .reduce(|| Outcome::NONE, Outcome::and),
             Some(t) => jobs
                 .par_iter()
                 .zip(summaries.par_iter_mut())
                 .zip(t.data.par_chunks_exact_mut(t.rows_per_run * WIDTH))
                 .enumerate()
                 .map(|(i, ((job, summary), rows))| {
-                    run_one(job, summary, Some((rows, t.every)))
-                        .err()
-                        .map(|e| (i, e))
+                    finish(i, run_one(job, summary, Some((rows, t.every)), cancel))
                 })
-                .reduce(|| None, first),
+                .reduce(|| Outcome::NONE, Outcome::and),
         }
     };
-    let failure = if threads == 0 {
+    let outcome = if threads == 0 {
         work()
     } else {
         rayon::ThreadPoolBuilder::new()
@@ -367,5 +508,5 @@ pub fn run_parallel(
             })?
             .install(work)
     };
-    outcome(failure)
+    outcome.result(jobs.len())
 }

@@ -14,7 +14,8 @@
 //! - [`surface`] (eq. 15), [`observer`] (eq. 28), [`rbf`] (eq. 29–36), [`nftsmc`] (eq. 21), [`nn_nftsmc`]
 //!   (eq. 35), [`cascade`] (eq. 7–10), all behind the [`controller::Controller`] trait;
 //! - [`trajectory`], [`scenario`] (the seed's three simulations), [`sim`] (the closed loop), [`metrics`].
-//! - [`noise`] (seeded sensor noise), [`montecarlo`] (reproducible robustness studies).
+//! - [`noise`] (seeded sensor noise), [`montecarlo`] (reproducible robustness studies), [`batch`] (many
+//!   runs at once), [`cancel`] (stopping long runs from another thread).
 //!
 //! # Example: the seed's simulation 3
 //!
@@ -63,6 +64,7 @@ pub type Vec3 = nalgebra::Vector3<Real>;
 
 pub mod baselines;
 pub mod batch;
+pub mod cancel;
 pub mod cascade;
 pub mod controller;
 pub mod error;

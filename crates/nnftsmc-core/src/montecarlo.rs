@@ -343,14 +343,17 @@ pub fn summarize(
     let mut diverged = [0; Divergence::ALL.len()];
     let mut completed = 0;
     for r in results {
-        if let Status::Diverged { reason, .. } = r.status {
-            let i = Divergence::ALL
-                .iter()
-                .position(|&d| d == reason)
-                .unwrap_or(0);
-            diverged[i] += 1;
-        } else {
-            completed += 1;
+        match r.status {
+            Status::Diverged { reason, .. } => {
+                let i = Divergence::ALL
+                    .iter()
+                    .position(|&d| d == reason)
+                    .unwrap_or(0);
+                diverged[i] += 1;
+            }
+            Status::Completed => completed += 1,
+            // an incomplete run is neither: it counts in `runs` only
+            Status::Cancelled { .. } => {}
         }
     }
     let mut percentiles = |f: fn(&Metrics) -> Real| {
@@ -482,15 +485,20 @@ mod tests {
             },
             ..ok(0.0)
         };
-        let results = [ok(0.001), ok(0.5), bad, ok(0.002)];
-        let mut scratch = [0.0; 4];
+        // a cancelled run (a stopped study) is neither completed nor diverged, and never converged
+        let cancelled = RunResult {
+            status: Status::Cancelled { t: 0.5 },
+            ..ok(0.001)
+        };
+        let results = [ok(0.001), ok(0.5), bad, ok(0.002), cancelled];
+        let mut scratch = [0.0; 5];
         let s = summarize(&results, 0.01, &mut scratch).unwrap();
-        assert_eq!((s.runs, s.completed, s.converged), (4, 3, 2));
+        assert_eq!((s.runs, s.completed, s.converged), (5, 3, 2));
         assert_eq!(s.diverged[1], 1);
         assert_eq!(s.diverged.iter().sum::<usize>(), 1);
         assert_eq!(s.steady_state_rms.unwrap().max, 0.5);
         assert_eq!(s.rmse.unwrap().p50, 0.004);
-        assert!((s.success_rate() - 0.5).abs() < 1e-6);
+        assert!((s.success_rate() - 0.4).abs() < 1e-6);
         assert_eq!(
             summarize(&results, 0.01, &mut scratch[..2])
                 .unwrap_err()

@@ -12,7 +12,11 @@
 //! that is not finite is caught before it reaches the plant. Either stops the run with
 //! [`Status::Diverged`] saying what and when; the samples and metrics up to that point are kept, and no
 //! non-finite number ever reaches the caller's closure or the metrics.
+//!
+//! **Cancellation.** [`run_cancellable`] polls a [`Cancel`] flag before every step; once another thread sets
+//! it the run stops with [`Status::Cancelled`], keeping what it produced so far ([`run`] never stops so).
 
+use crate::cancel::Cancel;
 use crate::controller::{ControlOutput, Controller, LoopDiagnostics};
 use crate::error::{self, Error, Result};
 use crate::metrics::{Metrics, MetricsAccumulator};
@@ -146,6 +150,12 @@ pub enum Status {
         /// What.
         reason: Divergence,
     },
+    /// Stopped before the step at time `t` [s] because its [`Cancel`] flag was set
+    /// ([`run_cancellable`]): the run is incomplete, not finished.
+    Cancelled {
+        /// The time of the first step not run.
+        t: Real,
+    },
 }
 
 /// One step of the closed loop, handed to the caller's closure.
@@ -238,6 +248,35 @@ pub fn run<P, C, F>(
     controller: &mut C,
     scenario: &Scenario,
     config: &SimConfig,
+    on_sample: F,
+) -> Result<Summary>
+where
+    P: Plant + ?Sized,
+    C: Controller + ?Sized,
+    F: FnMut(&Sample),
+{
+    run_cancellable(
+        plant,
+        controller,
+        scenario,
+        config,
+        &Cancel::new(),
+        on_sample,
+    )
+}
+
+/// [`run`], stopping with [`Status::Cancelled`] before the first step that finds `cancel` set (checked
+/// before every step, step 0 included: a flag set beforehand runs no step). The samples and metrics up to
+/// that point are kept, as for a divergence; the loop stays infallible and allocation-free.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_cancellable<P, C, F>(
+    plant: &mut P,
+    controller: &mut C,
+    scenario: &Scenario,
+    config: &SimConfig,
+    cancel: &Cancel,
     mut on_sample: F,
 ) -> Result<Summary>
 where
@@ -270,6 +309,10 @@ where
 
     for k in 0..n {
         let t = k as Real * dt;
+        if cancel.is_cancelled() {
+            status = Status::Cancelled { t };
+            break;
+        }
         let diverged = |reason| Status::Diverged { t, reason };
         // step 0's reference is checked here; every later one by the envelope check of the step before
         if k == 0 && !reference_is_finite(&reference) {

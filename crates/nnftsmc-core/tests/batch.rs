@@ -1,7 +1,9 @@
 //! The batch runner gives what each job gives alone with `sim::run`, bit for bit, sequentially and on any
-//! number of threads; kept samples are the samples; failures are reported by index without stopping the rest.
+//! number of threads; kept samples are the samples; failures are reported by index without stopping the rest;
+//! a cancelled run or batch stops early and says so.
 
-use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, WIDTH};
+use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, Watch, WIDTH};
+use nnftsmc_core::cancel::Cancel;
 use nnftsmc_core::plant::{AnyPlant, PlantModel};
 use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
 use nnftsmc_core::scenario::{self, Scenario};
@@ -281,4 +283,104 @@ fn parallel_batch_is_bit_identical_on_any_number_of_threads() {
         Err(BatchError::Job { index: 7, .. })
     ));
     assert!(same(&summaries[8], &reference[8]));
+}
+
+/// A run cancelled from its own closure at sample 500 stops before the next step, with the samples and
+/// summary of those 501 steps exactly as the uncancelled run has them.
+#[test]
+fn a_cancelled_run_stops_within_one_step_and_keeps_what_it_ran() {
+    let study = Study::new();
+    let job = study.jobs()[2];
+    let (full, all_rows) = alone(&job, 1);
+    let cancel = Cancel::new();
+    let mut rows = Vec::new();
+    let summary = job
+        .run_cancellable(&cancel, |s| {
+            rows.push(batch::row(s));
+            if rows.len() == 501 {
+                cancel.cancel();
+            }
+        })
+        .unwrap();
+    assert_eq!(summary.steps, 501);
+    assert_eq!(summary.status, Status::Cancelled { t: 501.0 * 1e-3 });
+    assert_eq!(rows[..], all_rows[..501]);
+    assert_eq!(full.status, Status::Completed);
+    // a flag set beforehand runs no step
+    let summary = job
+        .run_cancellable(&cancel, |_| panic!("no sample"))
+        .unwrap();
+    assert_eq!(
+        (summary.steps, summary.status),
+        (0, Status::Cancelled { t: 0.0 })
+    );
+}
+
+/// Long runs (80 s each); another thread cancels once two have finished: the batch stops early, says so, and
+/// the watch counted the finished jobs.
+fn cancel_after_two(
+    run: impl FnOnce(&[Job<'_>], &mut [Summary], &Watch) -> Result<(), BatchError>,
+) {
+    let study = Study {
+        config: SimConfig::default(),
+        ..Study::new()
+    };
+    let jobs: Vec<Job<'_>> = study
+        .jobs()
+        .into_iter()
+        .filter(|j| j.plant == PlantModel::Paper)
+        .collect();
+    let mut summaries = blank(jobs.len());
+    let watch = Watch::new();
+    let result = std::thread::scope(|s| {
+        s.spawn(|| {
+            while watch.done() < 2 {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            watch.cancel.cancel();
+        });
+        run(&jobs, &mut summaries, &watch)
+    });
+    let Err(BatchError::Cancelled { finished }) = result else {
+        panic!("{result:?}");
+    };
+    assert!(
+        (2..jobs.len()).contains(&finished),
+        "{finished} of {}",
+        jobs.len()
+    );
+    assert_eq!(watch.done(), finished);
+    let cancelled = summaries
+        .iter()
+        .filter(|s| matches!(s.status, Status::Cancelled { .. }))
+        .count();
+    let untouched = summaries.iter().filter(|s| s.steps == usize::MAX).count();
+    assert_eq!(finished + cancelled + untouched, jobs.len());
+}
+
+#[test]
+fn a_watched_batch_stops_when_cancelled_and_counts_what_finished() {
+    cancel_after_two(|jobs, summaries, watch| batch::run_watched(jobs, summaries, None, watch));
+    // not cancelled: every job counted, results as `run`'s
+    let study = Study::new();
+    let jobs = study.jobs();
+    let (mut a, mut b) = (blank(jobs.len()), blank(jobs.len()));
+    let watch = Watch::new();
+    batch::run_watched(&jobs, &mut a, None, &watch).unwrap();
+    batch::run(&jobs, &mut b, None).unwrap();
+    assert_eq!(watch.done(), jobs.len());
+    assert!(a.iter().zip(&b).all(|(a, b)| same(a, b)));
+}
+
+#[cfg(feature = "parallel")]
+#[test]
+fn a_watched_parallel_batch_stops_when_cancelled_and_counts_what_finished() {
+    cancel_after_two(|jobs, summaries, watch| {
+        batch::run_parallel_watched(jobs, summaries, None, 2, watch)
+    });
+    let study = Study::new();
+    let jobs = study.jobs();
+    let watch = Watch::new();
+    batch::run_parallel_watched(&jobs, &mut blank(jobs.len()), None, 2, &watch).unwrap();
+    assert_eq!(watch.done(), jobs.len());
 }

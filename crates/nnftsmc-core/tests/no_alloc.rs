@@ -1,6 +1,6 @@
 //! The closed loop allocates nothing: a counting global allocator watches 10 000 steps of each controller
 //! (NN-NFTSMC, known-bound NFTSMC) flying sim 3 on the Euler-angle plant (and the rigid-body plant), plus a
-//! whole `sim::run`.
+//! whole `sim::run`, a cancelled `sim::run_cancellable` and a watched sequential batch (`batch::run_watched`).
 //!
 //! The count is per thread (a const-initialised thread local, which itself never allocates), so the test
 //! harness's own threads cannot disturb it.
@@ -8,10 +8,13 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use nnftsmc_core::batch::{self, Job, Watch};
+use nnftsmc_core::cancel::Cancel;
 use nnftsmc_core::nftsmc::{Nftsmc, NftsmcGains};
 use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
-use nnftsmc_core::plant::{EulerPlant, RigidBodyPlant};
-use nnftsmc_core::sim::{self, SimConfig};
+use nnftsmc_core::plant::{EulerPlant, PlantModel, RigidBodyPlant};
+use nnftsmc_core::registry::{AnyGains, ControllerKind};
+use nnftsmc_core::sim::{self, SimConfig, Status};
 use nnftsmc_core::{scenario, Controller, Plant, QuadrotorParams, Real};
 
 thread_local! {
@@ -109,4 +112,40 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
     let summary = sim::run(&mut euler, &mut nn, &scenario, &config, |_| samples += 1).unwrap();
     assert_eq!(allocations() - before, 0, "sim::run");
     assert_eq!((summary.steps, samples), (10_000, 10_000));
+
+    // cancelled from its closure half-way: the poll and the early stop allocate nothing either
+    let cancel = Cancel::new();
+    let before = allocations();
+    let summary = sim::run_cancellable(&mut euler, &mut nn, &scenario, &config, &cancel, |s| {
+        if s.t >= 5.0 {
+            cancel.cancel();
+        }
+    })
+    .unwrap();
+    assert_eq!(allocations() - before, 0, "sim::run_cancellable");
+    assert!(matches!(summary.status, Status::Cancelled { .. }));
+
+    // the batch runner on this thread, watched: construction of every job's plant and controller included
+    let (nn_gains, se3_gains) = (
+        AnyGains::default_for(ControllerKind::NnNftsmc),
+        AnyGains::default_for(ControllerKind::Se3),
+    );
+    let job = |plant, gains| Job {
+        nominal: &nominal,
+        plant,
+        gains,
+        scenario: &scenario,
+        config: &config,
+    };
+    let jobs = [
+        job(PlantModel::Paper, &nn_gains),
+        job(PlantModel::RigidBody, &se3_gains),
+    ];
+    let mut summaries = [summary; 2];
+    let watch = Watch::new();
+    let before = allocations();
+    batch::run_watched(&jobs, &mut summaries, None, &watch).unwrap();
+    assert_eq!(allocations() - before, 0, "batch::run_watched");
+    assert_eq!(watch.done(), 2);
+    assert!(summaries.iter().all(|s| s.steps > 0));
 }

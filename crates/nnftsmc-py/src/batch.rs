@@ -216,6 +216,8 @@ pub(crate) fn simulate_batch<'py>(
         .map_err(|e| match e {
             BatchError::Job { index, error } => value_error(error, Some(&format!("jobs[{index}]"))),
             BatchError::Outputs(error) => value_error(error, None),
+            // `run_parallel` has no watch to cancel it
+            BatchError::Cancelled { .. } => unreachable!("an unwatched batch is never cancelled"),
         })?;
 
     let out = PyDict::new(py);
@@ -227,14 +229,14 @@ pub(crate) fn simulate_batch<'py>(
     let diverged_at: Vec<Real> = summaries
         .iter()
         .map(|s| match s.status {
-            Status::Completed => Real::NAN,
+            Status::Completed | Status::Cancelled { .. } => Real::NAN,
             Status::Diverged { t, .. } => t,
         })
         .collect();
     let reasons: Vec<&str> = summaries
         .iter()
         .map(|s| match s.status {
-            Status::Completed => "",
+            Status::Completed | Status::Cancelled { .. } => "",
             Status::Diverged { reason, .. } => reason.name(),
         })
         .collect();

@@ -245,6 +245,11 @@ fn status_dict<'py>(py: Python<'py>, s: &Status, steps: usize) -> PyResult<Bound
             d.set_item("t", *t)?;
             d.set_item("reason", reason.name())?;
         }
+        Status::Cancelled { t } => {
+            d.set_item("status", "cancelled")?;
+            d.set_item("t", *t)?;
+            d.set_item("reason", py.None())?;
+        }
     }
     d.set_item("steps", steps)?;
     Ok(d)
