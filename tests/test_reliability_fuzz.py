@@ -189,17 +189,27 @@ def test_controller(name, params, gains, t, state, reference) -> None:
     noise=st.one_of(st.none(), mapping(st.sampled_from(["position", "velocity", "attitude", "attitude_rate",
                                                         "seed", "acceleration"]), st.one_of(values, st.integers(-2, 2**70)))),
     sample_every=st.one_of(st.integers(-2, 50), st.just(2**70), scalars),
+    max_memory=st.one_of(st.none(), st.integers(-2, 2**70), scalars),
+    stream=st.booleans(),
+    chunk_size=st.one_of(st.integers(-2, 50), st.just(2**70), scalars),
 )
 def test_simulate(scenario, controller, plant, dt, duration, gains, envelope, settling_band, setpoint_filter,
-                  noise, sample_every) -> None:
+                  noise, sample_every, max_memory, stream, chunk_size) -> None:
+    chunks: list = []
+    streaming = {"on_chunk": chunks.append, "chunk_size": chunk_size} if stream else {}
     r = call(nnftsmc.simulate, scenario, controller, plant, dt, duration=duration, gains=gains,
              envelope=envelope, settling_band=settling_band, setpoint_filter=setpoint_filter, noise=noise,
-             sample_every=sample_every)
+             sample_every=sample_every, max_memory=max_memory, **streaming)
     if not failed(r):
         # never a silent NaN: a run that went non-finite stops with a status, its data up to then finite
         assert finite_arrays(r), (r.status, r.divergence)
         assert r.status in ("completed", "diverged")
         assert (r.status == "diverged") == (r.divergence is not None)
+        if stream:
+            # streamed: the samples are in the chunks, each finite, none left in the result
+            assert len(r) == 0
+            assert sum(len(c["t"]) for c in chunks) == -(-r.steps // sample_every)
+            assert all(np.all(np.isfinite(v)) for c in chunks for v in c.values())
 
 
 def paths(d: Any, prefix: tuple = ()) -> list:

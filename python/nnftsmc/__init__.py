@@ -11,6 +11,8 @@ A Rust core (plants, controllers, the closed loop, metrics) with the paper's sce
 - :mod:`nnftsmc.plotting` — figures like the paper's; ``nnftsmc reproduce`` on the command line.
 
 Every invalid input raises :class:`ParameterError`, a ``ValueError`` whose ``parameter`` names the culprit.
+Long runs stop on Ctrl-C (``KeyboardInterrupt``) and refuse, before they start, to record more than
+:func:`memory_limit` bytes.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from ._nnftsmc import (
     __version__,
     controllers,
     default_gains,
+    memory_limit,
     plants,
 )
 from .batch import BatchResult, simulate_batch
@@ -41,6 +44,7 @@ __all__ = [
     "__version__",
     "controllers",
     "default_gains",
+    "memory_limit",
     "plants",
     "scenarios",
     "simulate",

@@ -1,6 +1,6 @@
 """Type stub of the compiled module ``nnftsmc._nnftsmc`` (checked against it by ``tests/test_stub.py``)."""
 
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -127,6 +127,9 @@ def simulate(
     setpoint_filter: Optional[Mapping[str, float]] = None,
     noise: Optional[Mapping[str, float]] = None,
     sample_every: int = 1,
+    max_memory: Optional[int] = None,
+    on_chunk: Optional[Callable[[Dict[str, Any]], Any]] = None,
+    chunk_size: int = 65536,
 ) -> Dict[str, Any]: ...
 def simulate_batch(
     scenarios: Sequence[Mapping[str, Any]],
@@ -144,7 +147,10 @@ def simulate_batch(
     keep_trajectories: bool = False,
     sample_every: int = 1,
     threads: int = 0,
+    max_memory: Optional[int] = None,
+    on_progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Dict[str, Any]: ...
+def memory_limit(max_memory: Optional[int] = None) -> int: ...
 def paper_scenario(n: int) -> Dict[str, Any]: ...
 def reference(scenario: Mapping[str, Any], t: _Vec) -> Dict[str, npt.NDArray[np.float64]]: ...
 def disturbance(scenario: Mapping[str, Any], t: _Vec) -> Dict[str, Any]: ...

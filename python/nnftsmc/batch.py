@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -61,6 +61,8 @@ def simulate_batch(
     keep: str = "metrics",
     sample_every: int = 1,
     threads: int = 0,
+    max_memory: Optional[int] = None,
+    on_progress: Optional[Callable[[int, int], None]] = None,
 ) -> "BatchResult":
     """Runs many closed loops at once: what :func:`nnftsmc.simulate` does for one, with the same options.
 
@@ -78,6 +80,15 @@ def simulate_batch(
       run); ``keep="trajectories"`` also keeps every ``sample_every``-th sample of each run in
       ``BatchResult.trajectories`` (``(n, rows, len(TRAJECTORY_COLUMNS))``).
     - ``threads``: 0 (default) uses every core; ``k`` runs on ``k`` threads (1: one core).
+    - ``max_memory``: the most bytes the batch may keep (default as for :func:`nnftsmc.simulate`). A batch
+      that would keep more fails before any run starts, with a ``ParameterError`` naming ``keep`` that says
+      how many bytes it would take; an allocation that still fails is a ``MemoryError``.
+    - ``on_progress``: ``on_progress(done, total)`` is called as runs finish (at most 50 times a second, and once
+      at the end with ``done == total``), in this thread; an exception it raises stops the batch. Without
+      it nothing is called.
+
+    The runs happen in Rust on worker threads: Ctrl-C stops every run within a few hundredths of a second
+    and raises ``KeyboardInterrupt``; no partial batch is returned.
 
     Each run's results are bit-identical to :func:`nnftsmc.simulate`'s for the same inputs, whatever the
     number of threads. Raises ``ValueError`` (``ParameterError``) naming the parameter, or ``jobs[i]`` for
@@ -133,6 +144,8 @@ def simulate_batch(
         keep_trajectories=keep == "trajectories",
         sample_every=sample_every,
         threads=threads,
+        max_memory=max_memory,
+        on_progress=on_progress,
     )
     return BatchResult(
         raw,

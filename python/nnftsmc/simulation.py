@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -26,6 +26,9 @@ HIGH_FREQUENCY_CUTOFF = 5.0
 
 #: Names of the command channels, in the order of ``metrics["effort"]`` and friends.
 COMMAND_CHANNELS = ("U", "tau_phi", "tau_theta", "tau_psi")
+
+#: Samples per chunk of a streamed run (``simulate(on_chunk=...)``) by default: 31 MB of arrays.
+CHUNK_SIZE = 65536
 
 
 def as_scenario(scenario: ScenarioLike) -> "_scenarios.Scenario":
@@ -62,6 +65,9 @@ def simulate(
     setpoint_filter: Optional[Mapping[str, float]] = None,
     noise: Optional[Mapping[str, float]] = None,
     sample_every: int = 1,
+    max_memory: Optional[int] = None,
+    on_chunk: Optional[Callable[[Dict[str, np.ndarray]], None]] = None,
+    chunk_size: int = CHUNK_SIZE,
 ) -> "SimulationResult":
     """Flies ``scenario`` with the named controller (see :func:`nnftsmc.controllers`) on the named plant
     (``"paper"``: the seed's Euler-angle model; ``"rigid-body"``: 6-DOF with rotor lag and saturation) at a
@@ -83,6 +89,18 @@ def simulate(
       default 0) and ``seed`` (an integer, default 0: the same seed gives the same draws on every platform).
       The plant, the envelope, the metrics and the recorded arrays use the true state.
     - ``sample_every``: record every k-th step only (metrics always use every step).
+    - ``max_memory``: the most bytes the recorded samples may take (default: ``NNFTSMC_MAX_MEMORY`` if set,
+      else half the memory this process may use; :func:`nnftsmc.memory_limit` says how much). A run that
+      would record more fails before it starts with a ``ParameterError`` naming ``duration`` that says how
+      many bytes it would take and what to do instead; an allocation that still fails is a ``MemoryError``.
+    - ``on_chunk``: fly a long run without holding its samples: ``on_chunk(chunk)`` receives them while the
+      run goes on, ``chunk_size`` recorded samples at a time (the last chunk shorter), each chunk a dict of
+      the arrays of :class:`SimulationResult` for those samples (``t``, ``position``, …, and the diagnostics'
+      keys ``"position.s"``, …). The result then holds the metrics and status but no samples, and memory holds
+      at most three chunks. :class:`nnftsmc.export.StreamWriter` writes the chunks to Parquet or CSV.
+
+    The run happens in Rust on a worker thread: Ctrl-C raises ``KeyboardInterrupt`` within a few hundredths
+    of a second and leaves everything as it was (as does an exception raised by ``on_chunk``).
 
     Raises ``ValueError`` naming the parameter for any invalid input.
     """
@@ -100,6 +118,9 @@ def simulate(
         setpoint_filter=dict(setpoint_filter) if setpoint_filter is not None else None,
         noise=dict(noise) if isinstance(noise, Mapping) else noise,
         sample_every=sample_every,
+        max_memory=max_memory,
+        on_chunk=on_chunk,
+        chunk_size=chunk_size,
     )
     return SimulationResult(raw, scenario=sc, controller=controller, plant=plant, dt=dt, sample_every=sample_every)
 

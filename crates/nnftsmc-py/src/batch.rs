@@ -1,13 +1,17 @@
-//! `simulate_batch`: many closed-loop runs in the core's batch runner, across threads with the GIL released,
-//! into buffers allocated before the run that become numpy arrays without a copy.
+//! `simulate_batch`: many closed-loop runs in the core's batch runner, across threads with the GIL released
+//! (interruptible, with an optional progress callback: [`watch`]), into buffers allocated before the run
+//! (within the [`memory`] guard) that become numpy arrays without a copy.
 
 use crate::controller;
+use crate::convert;
 use crate::errors::{invalid, value_error};
+use crate::memory::{self, max_memory_arg, memory_error, Bytes};
 use crate::params::PyQuadrotorParams;
 use crate::plant::model;
 use crate::scenario;
 use crate::simulate::{config, positive_count};
-use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, WIDTH};
+use crate::watch;
+use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, Watch, WIDTH};
 use nnftsmc_core::params::QuadrotorParams;
 use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::registry::AnyGains;
@@ -15,6 +19,7 @@ use nnftsmc_core::scenario::Scenario;
 use nnftsmc_core::sim::{SimConfig, Status, Summary};
 use nnftsmc_core::Real;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2};
+use pyo3::exceptions::{PyMemoryError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -38,6 +43,47 @@ const SCALARS: [&str; 7] = [
     "settling_band",
     "saturation_fraction",
 ];
+
+/// About the bytes a run costs besides its trajectory: its summary, configuration and job, and its share of the
+/// result arrays (twice: they are gathered before they become numpy arrays).
+const RUN_BYTES: usize = size_of::<Summary>()
+    + size_of::<SimConfig>()
+    + size_of::<Job<'_>>()
+    + 2 * (3 * VEC3.len() + 4 * CHANNELS.len() + SCALARS.len() + 3) * size_of::<Real>();
+
+/// The memory guard of [`simulate_batch`]: `n` runs, each keeping `rows_per_run` rows of every `every`-th
+/// sample.
+fn check_memory(
+    limit: &memory::Limit,
+    n: usize,
+    rows_per_run: usize,
+    every: usize,
+    keep_trajectories: bool,
+) -> PyResult<()> {
+    let runs = RUN_BYTES as u128 * n as u128;
+    if !keep_trajectories {
+        return limit.check(
+            runs,
+            "jobs",
+            format_args!("keeping the status and metrics of {n} runs"),
+            "split the runs over several calls",
+        );
+    }
+    let row = (WIDTH * size_of::<Real>()) as u128;
+    limit.check(
+        runs + row * rows_per_run as u128 * n as u128,
+        "keep",
+        format_args!(
+            "keeping the trajectories of {n} runs ({rows_per_run} rows of {WIDTH} values each, {})",
+            memory::cadence(every)
+        ),
+        format_args!(
+            "keep='metrics' keeps the status and metrics only ({}), or record fewer rows (a larger \
+             sample_every) or split the runs over several calls",
+            Bytes(runs)
+        ),
+    )
+}
 
 fn vec3_metrics(s: &Summary) -> [[Real; 3]; 7] {
     let m = &s.metrics;
@@ -73,6 +119,13 @@ fn scalar_metrics(s: &Summary) -> [Real; 7] {
 /// `keep_trajectories` keeps every `sample_every`-th sample of each run as a row of `columns`; `threads` is
 /// the number of threads (0: all cores).
 ///
+/// Before anything is allocated, what the batch will keep is checked against the memory limit (`max_memory`
+/// [bytes], see [`memory`]): a `ParameterError` naming `keep` (or `jobs`, without trajectories) when it does
+/// not fit, a `MemoryError` if the reservation still fails. The batch runs on worker threads: Ctrl-C stops
+/// every run within [`watch::POLL`] and raises `KeyboardInterrupt` (no partial result is returned);
+/// `on_progress(done, total)`, when given, is called with the GIL as runs finish (at most every
+/// [`watch::POLL`], and once at the end with `done == total`), and an exception it raises stops the batch too.
+///
 /// Returns a dict: `status` (`completed` `(n,)` bool, `diverged_at` `(n,)` [s] (NaN when completed),
 /// `reason` (`n` strings, `""` when completed), `steps` `(n,)`), `metrics` (`(n, 3)`, `(n, 4)` and `(n,)`
 /// arrays, the keys of `simulate`'s core metrics), and, when kept, `trajectories` `(n, rows, len(columns))`
@@ -80,7 +133,7 @@ fn scalar_metrics(s: &Summary) -> [Real; 7] {
 #[pyfunction]
 #[pyo3(signature = (scenarios, controllers, params, plants, jobs, dt = 1e-3, *, duration = None,
     envelope = None, settling_band = None, setpoint_filter = None, noise = None, keep_trajectories = false,
-    sample_every = 1, threads = 0))]
+    sample_every = 1, threads = 0, max_memory = None, on_progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_batch<'py>(
     py: Python<'py>,
@@ -98,6 +151,8 @@ pub(crate) fn simulate_batch<'py>(
     keep_trajectories: bool,
     #[pyo3(from_py_with = positive_count)] sample_every: usize,
     threads: i64,
+    #[pyo3(from_py_with = max_memory_arg)] max_memory: Option<u64>,
+    on_progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let config = config(
         dt,
@@ -178,47 +233,63 @@ pub(crate) fn simulate_batch<'py>(
     } else {
         0
     };
+    convert::callable(on_progress, "on_progress")?;
+    check_memory(
+        &memory::limit(max_memory)?,
+        n,
+        rows_per_run,
+        every,
+        keep_trajectories,
+    )?;
+    let what = format!("the trajectories ({n} x {rows_per_run} x {WIDTH} values)");
     let size = n
         .checked_mul(rows_per_run)
         .and_then(|v| v.checked_mul(WIDTH))
-        .ok_or_else(|| {
-            invalid(
-                "keep_trajectories",
-                "the trajectories would not fit in memory",
-            )
-        })?;
+        .ok_or_else(|| PyMemoryError::new_err(format!("{what} exceed the address space")))?;
     let mut data: Vec<Real> = Vec::new();
-    data.try_reserve_exact(size).map_err(|_| {
-        invalid(
-            "keep_trajectories",
-            format_args!(
-                "keep_trajectories: cannot allocate {n} x {rows_per_run} x {WIDTH} values"
-            ),
-        )
-    })?;
+    data.try_reserve_exact(size)
+        .map_err(|e| memory_error(what, e))?;
     data.resize(size, Real::NAN);
     // A placeholder every slot overwrites: a job either runs (and writes its slot) or raises below.
-    let mut summaries = vec![
-        Summary {
-            status: Status::Completed,
-            steps: 0,
-            metrics: Default::default(),
-        };
-        n
-    ];
+    let placeholder = Summary {
+        status: Status::Completed,
+        steps: 0,
+        metrics: Default::default(),
+    };
+    let mut summaries = Vec::new();
+    summaries
+        .try_reserve_exact(n)
+        .map_err(|e| memory_error(format_args!("the summaries of {n} runs"), e))?;
+    summaries.resize(n, placeholder);
 
     let trajectories = keep_trajectories.then(|| Trajectories {
         data: &mut data,
         rows_per_run,
         every,
     });
-    py.detach(|| batch::run_parallel(&jobs, &mut summaries, trajectories, threads))
-        .map_err(|e| match e {
-            BatchError::Job { index, error } => value_error(error, Some(&format!("jobs[{index}]"))),
-            BatchError::Outputs(error) => value_error(error, None),
-            // `run_parallel` has no watch to cancel it
-            BatchError::Cancelled { .. } => unreachable!("an unwatched batch is never cancelled"),
-        })?;
+    let watched = Watch::new();
+    let mut reported = None;
+    watch::run(
+        py,
+        &watched.cancel,
+        |_| batch::run_parallel_watched(&jobs, &mut summaries, trajectories, threads, &watched),
+        |_| match on_progress {
+            Some(callback) if reported != Some(watched.done()) => {
+                let done = watched.done();
+                reported = Some(done);
+                callback.call1((done, n)).map(drop)
+            }
+            _ => Ok(()),
+        },
+    )?
+    .map_err(|e| match e {
+        BatchError::Job { index, error } => value_error(error, Some(&format!("jobs[{index}]"))),
+        BatchError::Outputs(error) => value_error(error, None),
+        // only `watch::run` cancels, and it raised before this
+        BatchError::Cancelled { finished } => PyRuntimeError::new_err(format!(
+            "simulate_batch: the batch stopped after {finished} of {n} runs"
+        )),
+    })?;
 
     let out = PyDict::new(py);
     let status = PyDict::new(py);

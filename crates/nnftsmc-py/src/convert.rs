@@ -9,6 +9,17 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
 
+/// `Ok` for `None` or a callable, else a `ParameterError` naming `name`.
+pub(crate) fn callable(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<()> {
+    match obj {
+        Some(f) if !f.is_callable() => Err(invalid(
+            name,
+            format_args!("{name}: expected a callable, got {}", type_name(f)),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// A number.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Real> {
     if let Ok(f) = obj.cast::<PyFloat>() {

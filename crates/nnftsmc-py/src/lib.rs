@@ -1,17 +1,21 @@
 //! Python binding of `nnftsmc-core`: the private module `nnftsmc._nnftsmc`.
 //!
 //! A shell: it converts Python values to core types (checking shapes and keys), turns every core
-//! [`nnftsmc_core::Error`] into `ParameterError` (a `ValueError`) in [`errors`], and releases the GIL around
-//! loops. No control logic lives here; the Python package `nnftsmc` builds scenarios, plots and the CLI on it.
+//! [`nnftsmc_core::Error`] into `ParameterError` (a `ValueError`) in [`errors`], runs long loops on a worker
+//! thread with the GIL released and Ctrl-C honoured ([`watch`]), and checks what a run will record against a
+//! memory limit before allocating it ([`memory`]). No control logic lives here; the Python package `nnftsmc`
+//! builds scenarios, plots and the CLI on it.
 
 mod batch;
 mod controller;
 mod convert;
 mod errors;
+mod memory;
 mod params;
 mod plant;
 mod scenario;
 mod simulate;
+mod watch;
 
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
@@ -38,6 +42,7 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(controller::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(memory::memory_limit, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::paper_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::reference, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::disturbance, m)?)?;

@@ -1,22 +1,29 @@
-//! `simulate`: one closed-loop run in the core with the GIL released, its samples written into flat buffers
-//! that become numpy arrays without a copy.
+//! `simulate`: one closed-loop run in the core on a worker thread (interruptible, see [`watch`]), its samples
+//! written into flat buffers reserved up front (within the [`memory`] guard) that become numpy arrays without
+//! a copy — or handed to a Python callback chunk by chunk while the run goes on.
 
 use crate::controller;
 use crate::convert::{self, dict, rows3};
 use crate::errors::{invalid, value_error, IntoPyResult};
+use crate::memory::{self, max_memory_arg, memory_error, Bytes};
 use crate::params::{nominal, PyQuadrotorParams};
 use crate::plant::model;
 use crate::scenario;
+use crate::watch;
+use nnftsmc_core::cancel::Cancel;
 use nnftsmc_core::metrics::Metrics;
 use nnftsmc_core::noise::SensorNoise;
 use nnftsmc_core::observer::TanhGains;
 use nnftsmc_core::plant::AnyPlant;
 use nnftsmc_core::registry::AnyController;
-use nnftsmc_core::sim::{self, Envelope, Sample, SimConfig, Status};
+use nnftsmc_core::scenario::Scenario;
+use nnftsmc_core::sim::{self, Envelope, Sample, SimConfig, Status, Summary};
 use nnftsmc_core::{error, Real, Vec3};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::collections::TryReserveError;
+use std::sync::mpsc;
 
 /// The `(n, 3)` arrays a run records, in the order [`Recorder::push`] fills them.
 const ROWS: [&str; 19] = [
@@ -41,10 +48,16 @@ const ROWS: [&str; 19] = [
     "attitude.eta_hat",
 ];
 
-/// Every recorded quantity, flat and row-major.
-struct Recorder {
-    every: usize,
-    seen: usize,
+/// Bytes one recorded sample takes: `t`, `thrust`, `saturated` and three values of each of [`ROWS`].
+const SAMPLE_BYTES: usize = (2 + 3 * ROWS.len()) * size_of::<Real>() + size_of::<bool>();
+
+/// Chunks a streamed run holds at once: the one filling, one waiting for Python, the one Python handles.
+const CHUNKS_HELD: usize = 3;
+
+/// Recorded samples, flat and row-major, with room for `capacity` reserved up front: pushes never
+/// reallocate, so a run never aborts on an allocation half-way.
+struct Samples {
+    capacity: usize,
     t: Vec<Real>,
     thrust: Vec<Real>,
     saturated: Vec<bool>,
@@ -52,22 +65,42 @@ struct Recorder {
     rows: [Vec<Real>; ROWS.len()],
 }
 
-impl Recorder {
-    fn new(every: usize, capacity: usize) -> Self {
+impl Samples {
+    fn empty() -> Self {
         Self {
-            every,
-            seen: 0,
-            t: Vec::with_capacity(capacity),
-            thrust: Vec::with_capacity(capacity),
-            saturated: Vec::with_capacity(capacity),
-            rows: core::array::from_fn(|_| Vec::with_capacity(3 * capacity)),
+            capacity: 0,
+            t: Vec::new(),
+            thrust: Vec::new(),
+            saturated: Vec::new(),
+            rows: core::array::from_fn(|_| Vec::new()),
         }
     }
 
+    fn with_capacity(capacity: usize) -> Result<Self, TryReserveError> {
+        let mut s = Self {
+            capacity,
+            ..Self::empty()
+        };
+        s.t.try_reserve_exact(capacity)?;
+        s.thrust.try_reserve_exact(capacity)?;
+        s.saturated.try_reserve_exact(capacity)?;
+        for rows in &mut s.rows {
+            rows.try_reserve_exact(3 * capacity)?;
+        }
+        Ok(s)
+    }
+
+    fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    fn is_full(&self) -> bool {
+        self.len() >= self.capacity
+    }
+
+    /// Appends `s` (ignored when full: the reserved room is never exceeded).
     fn push(&mut self, s: &Sample) {
-        let keep = self.seen % self.every == 0;
-        self.seen += 1;
-        if !keep {
+        if self.is_full() {
             return;
         }
         self.t.push(s.t);
@@ -102,6 +135,120 @@ impl Recorder {
             rows.extend_from_slice(v.as_slice());
         }
     }
+
+    /// The samples as `simulate`'s arrays: `t`, `thrust`, `saturated` and the `(n, 3)` [`ROWS`].
+    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let out = PyDict::new(py);
+        out.set_item("t", PyArray1::from_vec(py, self.t))?;
+        out.set_item("thrust", PyArray1::from_vec(py, self.thrust))?;
+        out.set_item("saturated", PyArray1::from_vec(py, self.saturated))?;
+        for (name, rows) in ROWS.iter().zip(self.rows) {
+            out.set_item(*name, rows3(py, rows)?)?;
+        }
+        Ok(out)
+    }
+}
+
+/// Every `every`-th sample of a run into [`Samples`].
+struct Recorder {
+    every: usize,
+    seen: usize,
+    samples: Samples,
+}
+
+impl Recorder {
+    /// Whether `s` was kept.
+    fn push(&mut self, s: &Sample) -> bool {
+        let keep = self.seen % self.every == 0;
+        self.seen += 1;
+        if keep {
+            self.samples.push(s);
+        }
+        keep
+    }
+}
+
+/// Flies `flight` on a worker thread ([`watch::run`]: Ctrl-C stops it) recording into `recorder`. With
+/// `on_chunk`, each full chunk (the recorder's capacity) is handed to it as a dict of arrays while the run goes
+/// on, then the last, partial one; the samples returned are then none. An allocation of a new chunk that fails
+/// stops the run with `MemoryError`.
+fn fly(
+    py: Python<'_>,
+    flight: Flight<'_>,
+    mut recorder: Recorder,
+    on_chunk: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Summary, Samples)> {
+    let cancel = Cancel::new();
+    let streaming = on_chunk.is_some();
+    let capacity = recorder.samples.capacity;
+    let (to_python, chunks) = mpsc::sync_channel::<Samples>(CHUNKS_HELD - 2);
+    let cancel_ref = &cancel;
+    let (summary, failed, recorder) = watch::run(
+        py,
+        &cancel,
+        move |waker| {
+            let mut failed = None;
+            let summary = sim::run_cancellable(
+                flight.plant,
+                flight.controller,
+                flight.scenario,
+                flight.config,
+                cancel_ref,
+                |s| {
+                    if !recorder.push(s) || !streaming || !recorder.samples.is_full() {
+                        return;
+                    }
+                    match Samples::with_capacity(capacity) {
+                        Ok(fresh) => {
+                            let full = std::mem::replace(&mut recorder.samples, fresh);
+                            // an error means Python stopped listening (it raised): stop too
+                            if to_python.send(full).is_err() {
+                                cancel_ref.cancel();
+                            }
+                            waker.wake();
+                        }
+                        Err(e) => {
+                            failed = Some(e);
+                            cancel_ref.cancel();
+                        }
+                    }
+                },
+            );
+            (summary, failed, recorder)
+        },
+        move |py| {
+            if let Some(callback) = on_chunk {
+                while let Ok(chunk) = chunks.try_recv() {
+                    callback.call1((chunk.into_dict(py)?,))?;
+                }
+            }
+            Ok(())
+        },
+    )?;
+    if let Some(e) = failed {
+        return Err(memory_error(
+            format_args!("a chunk of {capacity} samples"),
+            e,
+        ));
+    }
+    let summary = summary.py()?;
+    match on_chunk {
+        Some(callback) => {
+            if recorder.samples.len() > 0 {
+                callback.call1((recorder.samples.into_dict(py)?,))?;
+            }
+            Ok((summary, Samples::empty()))
+        }
+        None => Ok((summary, recorder.samples)),
+    }
+}
+
+/// What [`fly`] flies.
+struct Flight<'a> {
+    plant: &'a mut AnyPlant,
+    controller: &'a mut AnyController,
+    scenario: &'a Scenario,
+    config: &'a SimConfig,
 }
 
 /// The `SimConfig` of `simulate`'s (and `simulate_batch`'s) keyword options.
@@ -258,11 +405,59 @@ fn status_dict<'py>(py: Python<'py>, s: &Status, steps: usize) -> PyResult<Bound
 /// `sample_every` from any object: a huge int, a float or a non-positive value is a named `ValueError`, never
 /// an `OverflowError`.
 pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    positive_integer(obj, "sample_every")
+}
+
+/// `chunk_size`, as [`positive_count`].
+fn chunk_size_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    positive_integer(obj, "chunk_size")
+}
+
+fn positive_integer(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     obj.extract::<i64>()
         .ok()
         .and_then(|e| usize::try_from(e).ok())
         .filter(|&e| e >= 1)
-        .ok_or_else(|| invalid("sample_every", "sample_every must be a positive integer"))
+        .ok_or_else(|| invalid(name, format_args!("{name} must be a positive integer")))
+}
+
+/// The memory guard of [`simulate`]: `rows` samples kept (of `steps`, every `every`-th), all at once or
+/// `chunk`-wise when streaming.
+fn check_memory(
+    limit: &memory::Limit,
+    steps: usize,
+    every: usize,
+    rows: usize,
+    chunk: Option<usize>,
+) -> PyResult<()> {
+    if let Some(chunk) = chunk {
+        let held = chunk.min(rows);
+        return limit.check(
+            (CHUNKS_HELD * SAMPLE_BYTES) as u128 * held as u128,
+            "chunk_size",
+            format_args!("streaming chunks of {held} samples of {SAMPLE_BYTES} bytes ({CHUNKS_HELD} held at once)"),
+            "ask for smaller chunks",
+        );
+    }
+    let fitting = usize::try_from(limit.bytes / SAMPLE_BYTES as u64).unwrap_or(usize::MAX);
+    let advice = if fitting == 0 {
+        "stream the samples to a callback (on_chunk=...)".to_string()
+    } else {
+        format!(
+            "record fewer samples (sample_every={} fits), fly a shorter duration, or stream them to a \
+             callback (on_chunk=...)",
+            steps.div_ceil(fitting)
+        )
+    };
+    limit.check(
+        SAMPLE_BYTES as u128 * rows as u128,
+        "duration",
+        format_args!(
+            "recording {rows} samples of {SAMPLE_BYTES} bytes ({} of {steps})",
+            memory::cadence(every)
+        ),
+        advice,
+    )
 }
 
 /// Runs `scenario` (the dict layout of `check_scenario`) with the named controller and plant at period `dt`
@@ -273,6 +468,14 @@ pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// the defaults of `nnftsmc_core::sim::SimConfig`; `settling_band` [m]. Every `sample_every`-th step is
 /// recorded (metrics always use every step).
 ///
+/// The run happens on a worker thread; Ctrl-C stops it within [`watch::POLL`] (`KeyboardInterrupt`). Before
+/// it allocates, the samples it will record are checked against the memory limit (`max_memory` [bytes], see
+/// [`memory`]): a `ParameterError` naming `duration` when they do not fit, a `MemoryError` if the
+/// reservation still fails. With `on_chunk`, the samples are instead handed to `on_chunk(dict)` in chunks of
+/// `chunk_size` (the dict holds the arrays below for those samples) while the run goes on, and the returned
+/// arrays are empty: memory holds at most three chunks (`chunk_size` is then what the guard checks). 65 536
+/// samples a chunk by default: 31 MB in `f64`, 55 chunks for an hour at 1 kHz.
+///
 /// Returns a dict: `t` `(n,)`, `thrust` `(n,)`, `saturated` `(n,)` bool, and `(n, 3)` arrays `position`,
 /// `velocity`, `attitude`, `attitude_rate`, `position_ref`, `attitude_ref`, `controller_position_ref`,
 /// `torque`, `virtual_control`, `disturbance_linear`, `disturbance_angular`, `position.s`, …,
@@ -280,7 +483,7 @@ pub(crate) fn positive_count(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 #[pyfunction]
 #[pyo3(signature = (scenario, controller = "nn-nftsmc", plant = "paper", dt = 1e-3, *, params = None,
     gains = None, duration = None, envelope = None, settling_band = None, setpoint_filter = None,
-    noise = None, sample_every = 1))]
+    noise = None, sample_every = 1, max_memory = None, on_chunk = None, chunk_size = 65536))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -296,6 +499,9 @@ pub(crate) fn simulate<'py>(
     setpoint_filter: Option<&Bound<'py, PyAny>>,
     noise: Option<&Bound<'py, PyAny>>,
     #[pyo3(from_py_with = positive_count)] sample_every: usize,
+    #[pyo3(from_py_with = max_memory_arg)] max_memory: Option<u64>,
+    on_chunk: Option<&Bound<'py, PyAny>>,
+    #[pyo3(from_py_with = chunk_size_arg)] chunk_size: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let scenario = scenario::from_py(scenario)?;
     let kind = controller::kind(controller)?;
@@ -315,24 +521,34 @@ pub(crate) fn simulate<'py>(
     let mut controller = AnyController::new(&nominal, &gains).py()?;
     let mut plant = AnyPlant::new(model, scenario.plant_params(&nominal).py()?).py()?;
     let steps = sim::steps(duration.unwrap_or(scenario.duration), dt).py()?;
-    // Reserve at most a million samples up front: an absurd but valid run must not abort on allocation.
-    let mut recorder = Recorder::new(every, steps.div_ceil(every).min(1 << 20));
+    convert::callable(on_chunk, "on_chunk")?;
+    let rows = steps.div_ceil(every);
+    let chunk = on_chunk.map(|_| chunk_size);
+    check_memory(&memory::limit(max_memory)?, steps, every, rows, chunk)?;
+    let capacity = chunk.unwrap_or(rows).min(rows);
+    let samples = Samples::with_capacity(capacity).map_err(|e| {
+        memory_error(
+            format_args!(
+                "{capacity} samples ({})",
+                Bytes(capacity as u128 * SAMPLE_BYTES as u128)
+            ),
+            e,
+        )
+    })?;
+    let recorder = Recorder {
+        every,
+        seen: 0,
+        samples,
+    };
+    let flight = Flight {
+        plant: &mut plant,
+        controller: &mut controller,
+        scenario: &scenario,
+        config: &config,
+    };
+    let (summary, samples) = fly(py, flight, recorder, on_chunk)?;
 
-    let summary = py
-        .detach(|| {
-            sim::run(&mut plant, &mut controller, &scenario, &config, |s| {
-                recorder.push(s)
-            })
-        })
-        .py()?;
-
-    let out = PyDict::new(py);
-    out.set_item("t", PyArray1::from_vec(py, recorder.t))?;
-    out.set_item("thrust", PyArray1::from_vec(py, recorder.thrust))?;
-    out.set_item("saturated", PyArray1::from_vec(py, recorder.saturated))?;
-    for (name, rows) in ROWS.iter().zip(recorder.rows) {
-        out.set_item(*name, rows3(py, rows)?)?;
-    }
+    let out = samples.into_dict(py)?;
     out.set_item("status", status_dict(py, &summary.status, summary.steps)?)?;
     out.set_item("metrics", metrics_dict(py, &summary.metrics)?)?;
     Ok(out)
