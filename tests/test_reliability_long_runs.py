@@ -20,6 +20,8 @@ import numpy as np
 import pytest
 
 import nnftsmc
+from nnftsmc import cli, export
+from nnftsmc.integrations import sweep
 
 SAMPLE_BYTES = 473  # t, thrust, saturated and 19 (n, 3) arrays of simulate, in float64
 
@@ -178,6 +180,15 @@ def test_ctrl_c_stops_a_long_batch_and_a_long_flight_and_the_interpreter_goes_on
     assert out["after"] == ["completed", True, 4]
 
 
+def test_the_cli_exits_130_on_ctrl_c(monkeypatch, capsys) -> None:
+    def interrupted(*_args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_tune", interrupted)
+    assert cli.main(["tune", "--quiet"]) == 130
+    assert "nnftsmc: interrupted" in capsys.readouterr().err
+
+
 # --- progress ---------------------------------------------------------------------------------------------------
 
 
@@ -205,6 +216,24 @@ def test_an_exception_in_the_progress_callback_stops_the_batch() -> None:
     with pytest.raises(nnftsmc.ParameterError) as info:
         nnftsmc.simulate_batch(3, on_progress="bar")
     assert info.value.parameter == "on_progress"
+
+
+def test_a_local_sweep_reports_progress_over_all_its_batches() -> None:
+    jobs = sweep.grid_jobs({"scenario": 3}, dt=[1e-3, 2e-3], duration=[0.5, 1.0])  # four batches
+    calls = []
+    records = sweep.run_jobs(jobs, on_progress=lambda done, total: calls.append((done, total)))
+    assert len(records) == 4
+    assert calls[-1] == (4, 4) and all(t == 4 for _, t in calls)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+
+
+def test_the_cli_progress_bar_takes_batch_progress() -> None:
+    import io
+
+    stream = io.StringIO()
+    bar = cli.Progress(1, stream=stream)
+    nnftsmc.simulate_batch([3] * 3, duration=0.5, on_progress=bar.runs)
+    assert stream.getvalue().splitlines()[-1].startswith("[" + "#" * 28 + "] 3/3")
 
 
 # --- streamed flights -------------------------------------------------------------------------------------------
@@ -239,3 +268,21 @@ def test_an_exception_in_the_chunk_callback_stops_the_flight() -> None:
         with pytest.raises(nnftsmc.ParameterError) as info:
             nnftsmc.simulate(3, **kwargs)
         assert info.value.parameter == parameter
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_a_stream_writer_writes_what_the_whole_run_holds(tmp_path, suffix) -> None:
+    pd = pytest.importorskip("pandas")
+    if suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    path = tmp_path / f"flight{suffix}"
+    with export.StreamWriter(path) as writer:
+        nnftsmc.simulate(3, duration=5.0, on_chunk=writer, chunk_size=1234)
+    assert writer.rows == 5000
+    got = pd.read_parquet(path) if suffix == ".parquet" else pd.read_csv(path)
+    want = nnftsmc.simulate(3, duration=5.0).to_pandas()
+    assert list(got.columns) == ["t", *export.VARIABLES]
+    np.testing.assert_array_equal(got["t"], want.index)
+    np.testing.assert_array_equal(got[list(export.VARIABLES)].to_numpy(), want.to_numpy(dtype=float))
+    with pytest.raises(ValueError, match="path"):
+        export.StreamWriter(tmp_path / "flight.txt")

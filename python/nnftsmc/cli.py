@@ -8,6 +8,9 @@
 - ``nnftsmc tune``: the NN-NFTSMC gain search of :mod:`nnftsmc.tuning`; prints the best gains and their table.
 - ``nnftsmc simulate FILE.toml``: a scenario file of yours with every controller: figures and tables.
 - ``nnftsmc controllers``: the controller and plant names.
+
+Ctrl-C stops any command within a few hundredths of a second (the runs in Rust poll for it): it prints
+``nnftsmc: interrupted`` and exits with status 130, the shell's convention for SIGINT.
 """
 
 from __future__ import annotations
@@ -47,7 +50,17 @@ class Progress:
     def update(self, label: str) -> None:
         """Counts one step done, labelled ``label``. Off a terminal only every ``every``-th step (and the
         last) prints a line."""
-        self.done += 1
+        self.advance_to(self.done + 1, label)
+
+    def runs(self, done: int, total: int) -> None:
+        """An ``on_progress(done, total)`` callback (:func:`nnftsmc.simulate_batch`,
+        :func:`~nnftsmc.integrations.sweep.run_jobs`): moves the bar to ``done`` of ``total`` runs."""
+        self.total = max(total, 1)
+        self.advance_to(done, "runs")
+
+    def advance_to(self, done: int, label: str) -> None:
+        """Moves the bar to ``done`` steps, labelled ``label`` (:meth:`update` is one step)."""
+        self.done = done
         if not self.enabled:
             return
         if not self.tty and self.done % self.every and self.done != self.total:
@@ -67,8 +80,7 @@ class Progress:
     def finish(self, label: str) -> None:
         """Ends the bar early (a search that converged before its budget): the last step, labelled ``label``."""
         self.total = max(self.done, 1)
-        self.done -= 1
-        self.update(label)
+        self.advance_to(self.done, label)
 
 
 def _positive_float(text: str) -> float:
@@ -354,6 +366,9 @@ def main(argv: Optional[Sequence[str]] = None, out: Optional[IO[str]] = None) ->
     except (ValueError, FileNotFoundError) as e:
         print(f"nnftsmc: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("\nnnftsmc: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

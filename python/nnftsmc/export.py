@@ -20,7 +20,9 @@ What comes out:
   the names (``scenario``, ``controller``, ``plant``, ``status``, ``divergence``) and the job's settings
   (``job.*``, as in :func:`summary_frame`) — so ``ds.where(ds["job.mass_error"] > 0)`` selects runs;
 - :func:`write` — any of these to ``.csv`` or ``.parquet`` (by the file's suffix), and :func:`write_netcdf`
-  for the dataset.
+  for the dataset;
+- :class:`StreamWriter` — a long run's samples to ``.csv`` or ``.parquet`` as they are flown, chunk by chunk
+  (``simulate(..., on_chunk=writer)``), without holding them: an hour at 1 kHz at full rate.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Sequence, Tuple, Union
+from typing import IO, TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -47,6 +49,7 @@ __all__ = [
     "write",
     "write_netcdf",
     "records_from_results",
+    "StreamWriter",
 ]
 
 #: A record trajectory's arrays and the columns they become — the columns of
@@ -263,3 +266,69 @@ def write_netcdf(items: Sweep, path: Union[str, "os.PathLike[str]"]) -> Path:
     path = Path(path)
     to_xarray(items).to_netcdf(path)
     return path
+
+
+class StreamWriter:
+    """Writes a streamed run to ``path`` as it is flown: pass it as ``on_chunk`` of :func:`nnftsmc.simulate`.
+    One row per recorded sample, columns ``t`` then :data:`VARIABLES` (``saturated`` as 0 or 1); ``.parquet``
+    (one row group per chunk, needs pyarrow) or ``.csv`` by the file's suffix. Memory holds one chunk at a
+    time, so an hour at 1 kHz can be recorded at full rate (docs/RELIABILITY.md has the figures).
+
+    .. code-block:: python
+
+        with nnftsmc.export.StreamWriter("flight.parquet") as writer:
+            result = nnftsmc.simulate(3, duration=3600.0, on_chunk=writer)   # metrics in result, samples on disk
+        pandas.read_parquet("flight.parquet")
+
+    The file is complete once the writer is closed (the ``with`` block ends, or :meth:`close`); ``rows``
+    counts the samples written."""
+
+    def __init__(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        self.path = Path(path)
+        self.format = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}.get(self.path.suffix.lower())
+        if self.format is None:
+            raise ValueError(f"path: expected a .csv or .parquet file, got {str(self.path)!r}")
+        if self.format == "parquet":
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError as e:  # pragma: no cover - depends on the environment
+                raise ImportError("Parquet needs pyarrow: pip install 'nnftsmc[export]'") from e
+        self.rows = 0
+        self._parquet: Any = None
+        self._csv: Optional[IO[str]] = None
+
+    def __call__(self, chunk: Mapping[str, np.ndarray]) -> None:
+        """Appends one chunk (a dict of :class:`~nnftsmc.SimulationResult`'s arrays)."""
+        t = np.asarray(chunk["t"], dtype=float)
+        values = np.column_stack([t, _columns(chunk)])
+        names = ["t", *VARIABLES]
+        if self.format == "parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            table = pa.Table.from_arrays([pa.array(values[:, i]) for i in range(len(names))], names=names)
+            if self._parquet is None:
+                self._parquet = pq.ParquetWriter(self.path, table.schema)
+            self._parquet.write_table(table)
+        else:
+            if self._csv is None:
+                self._csv = open(self.path, "w", encoding="utf-8", newline="")
+                self._csv.write(",".join(names) + "\n")
+            # %.17g: every float64 read back bit for bit
+            np.savetxt(self._csv, values, delimiter=",", fmt="%.17g")
+        self.rows += len(t)
+
+    def close(self) -> None:
+        """Finishes the file (a run that wrote nothing leaves none)."""
+        if self._parquet is not None:
+            self._parquet.close()
+            self._parquet = None
+        if self._csv is not None:
+            self._csv.close()
+            self._csv = None
+
+    def __enter__(self) -> "StreamWriter":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()

@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Any, Dict, Iterable, List, Mapping, NamedTuple, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterable, List, Mapping, NamedTuple, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -359,6 +359,7 @@ def run_jobs(
     sample_every: int = 10,
     first_run: int = 0,
     threads: int = 0,
+    on_progress: Optional[Callable[[int, int], None]] = None,
 ) -> List[Record]:
     """Runs ``jobs`` here and returns their records in job order (``run`` counts from ``first_run``).
 
@@ -372,6 +373,10 @@ def run_jobs(
 
     A job that fails raises the error :func:`run_job` raises for it: when a batch fails, its jobs are run one
     by one with :func:`run_job` (the records then come from those runs if none fails).
+
+    ``on_progress(done, total)`` is called as jobs finish, ``total = len(jobs)`` (the progress callback of
+    :func:`nnftsmc.simulate_batch`, over every batch). Ctrl-C stops the runs within a few hundredths of a
+    second with ``KeyboardInterrupt``.
     """
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
         raise ValueError(f"threads: expected 0 (every core) or a positive number of threads, got {threads!r}")
@@ -384,7 +389,11 @@ def run_jobs(
     results: Dict[int, SimulationResult] = {}
     for (dt, _, keep), members in groups.items():
         for batch in _within_budget(members, prepared, sample_every, keep):
-            results.update(zip(batch, _run_batch([prepared[i] for i in batch], dt, keep, sample_every, threads)))
+            report = None
+            if on_progress is not None:
+                report = _offset(on_progress, len(results), len(jobs))
+            runs = _run_batch([prepared[i] for i in batch], dt, keep, sample_every, threads, report)
+            results.update(zip(batch, runs))
     return [_record(first_run + i, job, results[i], keep_trajectories) for i, job in enumerate(jobs)]
 
 
@@ -407,8 +416,18 @@ def _within_budget(members: List[int], prepared: List[_Prepared], sample_every: 
     return batches
 
 
+def _offset(progress: Callable[[int, int], None], before: int, total: int) -> Callable[[int, int], None]:
+    """A batch's ``progress(done, n)`` as the sweep's: ``before`` jobs already done, ``total`` in all."""
+    return lambda done, _n: progress(before + done, total)
+
+
 def _run_batch(
-    batch: List[_Prepared], dt: float, keep: bool, sample_every: int, threads: int
+    batch: List[_Prepared],
+    dt: float,
+    keep: bool,
+    sample_every: int,
+    threads: int,
+    progress: Optional[Callable[[int, int], None]] = None,
 ) -> List[SimulationResult]:
     try:
         out = simulate_batch(
@@ -422,10 +441,16 @@ def _run_batch(
             keep="trajectories" if keep else "metrics",
             sample_every=sample_every,
             threads=threads,
+            on_progress=progress,
         )
     except (ValueError, TypeError, OverflowError):
         # the failing job raises its own error, as it would alone
-        return [_simulate(p, sample_every) for p in batch]
+        alone = []
+        for p in batch:
+            alone.append(_simulate(p, sample_every))
+            if progress is not None:
+                progress(len(alone), len(batch))
+        return alone
     return [_BatchRun(out, i, p, sample_every) for i, p in enumerate(batch)]
 
 
