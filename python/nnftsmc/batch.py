@@ -83,9 +83,9 @@ def simulate_batch(
     - ``max_memory``: the most bytes the batch may keep (default as for :func:`nnftsmc.simulate`). A batch
       that would keep more fails before any run starts, with a ``ParameterError`` naming ``keep`` that says
       how many bytes it would take; an allocation that still fails is a ``MemoryError``.
-    - ``on_progress``: ``on_progress(done, total)`` is called as runs finish (at most 50 times a second, and once
-      at the end with ``done == total``), in this thread; an exception it raises stops the batch. Without
-      it nothing is called.
+    - ``on_progress``: ``on_progress(done, total)`` is called in this thread whenever the count of finished
+      runs changed, checked 50 times a second (the first call may be ``(0, total)``), and once at the end with
+      ``done == total``; an exception it raises stops the batch. Without it nothing is called.
 
     The runs happen in Rust on worker threads: Ctrl-C stops every run within a few hundredths of a second
     and raises ``KeyboardInterrupt``; no partial batch is returned.

@@ -123,8 +123,9 @@ fn scalar_metrics(s: &Summary) -> [Real; 7] {
 /// [bytes], see [`memory`]): a `ParameterError` naming `keep` (or `jobs`, without trajectories) when it does
 /// not fit, a `MemoryError` if the reservation still fails. The batch runs on worker threads: Ctrl-C stops
 /// every run within [`watch::POLL`] and raises `KeyboardInterrupt` (no partial result is returned);
-/// `on_progress(done, total)`, when given, is called with the GIL as runs finish (at most every
-/// [`watch::POLL`], and once at the end with `done == total`), and an exception it raises stops the batch too.
+/// `on_progress(done, total)`, when given, is called with the GIL whenever the count of finished runs changed,
+/// checked every [`watch::POLL`] (the first call may be `(0, total)`), and once at the end with `done ==
+/// total`; an exception it raises stops the batch too.
 ///
 /// Returns a dict: `status` (`completed` `(n,)` bool, `diverged_at` `(n,)` [s] (NaN when completed),
 /// `reason` (`n` strings, `""` when completed), `steps` `(n,)`), `metrics` (`(n, 3)`, `(n, 4)` and `(n,)`

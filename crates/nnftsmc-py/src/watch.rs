@@ -8,8 +8,8 @@
 //! The worker never touches Python. A panic in it (a bug) becomes a `RuntimeError`, never a panic in the
 //! interpreter.
 //!
-//! Measured on the project's 2-vCPU shared VM: `KeyboardInterrupt` arrives 20–25 ms after the signal
-//! (docs/RELIABILITY.md, "Long and large runs").
+//! Measured on the project's 2-vCPU shared VM: `KeyboardInterrupt` arrives 12–22 ms (median) and at most 54 ms
+//! after the signal (docs/RELIABILITY.md §5).
 
 use nnftsmc_core::cancel::Cancel;
 use pyo3::exceptions::PyRuntimeError;
