@@ -13,6 +13,8 @@ A Rust core (plants, controllers, the closed loop, metrics) with the paper's sce
 - :mod:`nnftsmc.plotting` — figures like the paper's; ``nnftsmc reproduce`` on the command line.
 
 Every invalid input raises :class:`ParameterError`, a ``ValueError`` whose ``parameter`` names the culprit.
+Long runs stop on Ctrl-C (``KeyboardInterrupt``) and refuse, before they start, to record more than
+:func:`memory_limit` bytes.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from ._nnftsmc import (
     default_gains,
     flight_controllers,
     flight_gains,
+    memory_limit,
     plants,
 )
 from .batch import BatchResult, simulate_batch
@@ -47,6 +50,7 @@ __all__ = [
     "default_gains",
     "flight_controllers",
     "flight_gains",
+    "memory_limit",
     "paper_gains",
     "plants",
     "scenarios",
