@@ -107,8 +107,10 @@ fn bad_rates_and_vehicles_without_authority_are_named() {
 #[test]
 fn the_bounded_law_flies_a_raw_step_through_the_yaw_wrap_within_the_authority() {
     for frame in [Frame::Plus, Frame::X] {
-        let mut p = QuadrotorParams::default();
-        p.frame = frame;
+        let p = QuadrotorParams {
+            frame,
+            ..QuadrotorParams::default()
+        };
         let rate = 100.0;
         let dt = 1.0 / rate;
         let gains = NnNftsmcGains::for_vehicle(&p, rate).unwrap();
