@@ -3,7 +3,7 @@
 # while the process runs, so figures survive a machine shared with other work better than wall-clock medians):
 #
 #   cargo build --release -p nnftsmc-benches --example stepcost
-#   benches/cputime.sh [MODE ...]        # modes: controller paper rigid-body loop sim3 (default: all)
+#   benches/cputime.sh [MODE ...]        # modes: controller flight-controller paper rigid-body loop sim3 (default: all)
 #
 # STEPCOST=path/to/stepcost selects another build (e.g. of an older commit, for a before/after table).
 set -euo pipefail
@@ -19,7 +19,7 @@ best() {
     echo "$b"
 }
 modes=("$@")
-[ ${#modes[@]} -eq 0 ] && modes=(controller paper rigid-body loop sim3)
+[ ${#modes[@]} -eq 0 ] && modes=(controller flight-controller paper rigid-body loop sim3)
 for m in "${modes[@]}"; do
     if [ "$m" = sim3 ]; then
         runs=${RUNS:-5}

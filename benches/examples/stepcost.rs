@@ -5,13 +5,15 @@
 //! perf stat -e cycles:u,instructions:u target/release/examples/stepcost controller 1000000
 //! ```
 //!
-//! Modes: `controller` (NN-NFTSMC `update`, replaying the benches' sim-3 window), `paper`, `rigid-body` (one
+//! Modes: `controller` (NN-NFTSMC `update`, replaying the benches' sim-3 window), `flight-controller` (the
+//! same with its flight gains at 1 kHz on the rigid body: bounded law, allocation with priorities, motor-lag
+//! model and lead), `paper`, `rigid-body` (one
 //! RK4 step of the plant), `loop` (the closed-loop step, paper plant); the count is the number of steps.
 //! `sim3`: whole runs of sim 3 through `sim::run` (NN-NFTSMC, paper plant); the count is the number of runs.
 //! `batch`: the same runs through `batch::run_parallel`, on the thread count given third (default 1).
 //! Run with 0 to measure the set-up alone.
 
-use nnftsmc_benches::{closed_loop_step, window, DT};
+use nnftsmc_benches::{closed_loop_step, window, window_with, DT};
 use nnftsmc_core::batch::{self, Job};
 use nnftsmc_core::plant::{AnyPlant, PlantModel};
 use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
@@ -72,7 +74,12 @@ fn main() {
         }
         return;
     }
-    let w = window(model, kind, 3, 20.0, 4096);
+    let w = if mode == "flight-controller" {
+        let flight = AnyGains::for_vehicle(kind, &QuadrotorParams::default(), 1.0 / DT).unwrap();
+        window_with(PlantModel::RigidBody, &flight, 3, 20.0, 4096)
+    } else {
+        window(model, kind, 3, 20.0, 4096)
+    };
     let (mut c, mut p) = (w.controller.clone(), w.plant.clone());
     let len = w.steps.len();
     let t0 = w.steps[0].t;
@@ -84,7 +91,7 @@ fn main() {
         }
         let s = &w.steps[k];
         match mode {
-            "controller" => {
+            "controller" | "flight-controller" => {
                 black_box(c.update(black_box(s.t), black_box(&s.state), black_box(&s.reference)));
             }
             "paper" | "rigid-body" => {

@@ -2,7 +2,7 @@
 //! window of a real closed-loop flight, so that every benchmark times the exact inputs the loop sees.
 
 use nnftsmc_core::plant::{AnyPlant, PlantModel};
-use nnftsmc_core::registry::{AnyController, ControllerKind};
+use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
 use nnftsmc_core::scenario::{self, Scenario};
 use nnftsmc_core::state::{Command, Disturbance, Reference, State};
 use nnftsmc_core::{Controller, Plant, QuadrotorParams, Real};
@@ -44,11 +44,22 @@ pub struct Window {
 /// # Panics
 /// On a set-point scenario (sim 1), or when the built-in scenario or defaults fail to build.
 pub fn window(model: PlantModel, kind: ControllerKind, sim: u8, start: Real, len: usize) -> Window {
+    window_with(model, &AnyGains::default_for(kind), sim, start, len)
+}
+
+/// [`window`] for the controller `gains` are for (e.g. flight gains, `AnyGains::for_vehicle`).
+pub fn window_with(
+    model: PlantModel,
+    gains: &AnyGains,
+    sim: u8,
+    start: Real,
+    len: usize,
+) -> Window {
     let scenario = scenario::paper(sim).expect("sim 1, 2 or 3");
     assert!(!scenario.setpoint, "windows need a trajectory scenario");
     let nominal = QuadrotorParams::default();
     let mut plant = AnyPlant::new(model, scenario.plant_params(&nominal).unwrap()).unwrap();
-    let mut controller = AnyController::with_defaults(&nominal, kind).unwrap();
+    let mut controller = AnyController::new(&nominal, gains).unwrap();
     plant.reset(&scenario.initial);
     controller.reset();
     let first = (start / DT).round() as usize;

@@ -932,8 +932,10 @@ def _rigid_section(rep: Reproduction, page: Path) -> str:
         "The rigid-body plant (SPEC §1.2) adds what the paper never models: rotor speeds limited to "
         f"`[{p.rotor_speed_min:g}, {p.rotor_speed_max:.0f}] rad/s` (largest thrust {a['thrust']:.1f} N ≈ "
         f"{a['thrust'] / (p.mass * p.gravity):.1f}× the nominal hover thrust), a first-order motor lag `τ_m = "
-        f"{p.motor_time_constant:g} s`, and the true rigid-body (quaternion) dynamics in body rates. Every controller "
-        "keeps its paper-plant gains"
+        f"{p.motor_time_constant:g} s`, the allocation with priorities of a flight stack (SPEC §2.7), and the true "
+        "rigid-body (quaternion) dynamics in body rates. Every controller keeps its paper-plant gains here (passed "
+        "explicitly: on this plant `simulate` starts NN-NFTSMC, NFTSMC and GFTSMC from their flight gains, "
+        "`nnftsmc.flight_gains`, which are in `docs/FLIGHT_RIGID.md`)"
         + ("; NN-NFTSMC is also flown with a gain set tuned for this plant (last row, see *Tuning*)." if any(
             r["controller"].endswith(RIGID_LABEL) for t in rep.rigid.values() for r in t) else ".") + "\n",
     ]
@@ -974,7 +976,8 @@ def _rigid_summary(rep: Reproduction, a: Mapping[str, float]) -> str:
             "On the paper plant, which has no limits, the largest roll/pitch torque each law asked for over sims "
             "1–3 was " + ", ".join(f"{name} {_g(v)} N m" for name, v in peaks)
             + f"; the rotors can give at most {a['roll_pitch']:.2f} N m (one rotor at full speed, the opposite one "
-            "stopped). What exceeds that cannot be realised: the mixer clips it (the *sat.* column). "
+            "stopped). What exceeds that cannot be realised: the plant's allocation cuts it (with priorities: roll "
+            "and pitch first, the collective thrust shifted by at most 10 % of its range, yaw last; the *sat.* column). "
             + (f"The laws that asked for more than twice the authority ({', '.join(over)}) "
                + ("all fail on the rigid-body plant with their paper-plant gains."
                   if not (set(over) & flew) else f"include some that still complete a run ({', '.join(sorted(set(over) & flew))}).")
