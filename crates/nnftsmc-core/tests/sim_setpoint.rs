@@ -4,7 +4,8 @@ use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
 use nnftsmc_core::plant::EulerPlant;
 use nnftsmc_core::scenario::paper;
 use nnftsmc_core::sim::{run, SimConfig};
-use nnftsmc_core::{QuadrotorParams, Real};
+use nnftsmc_core::trajectory::Trajectory;
+use nnftsmc_core::{QuadrotorParams, Real, Vec3};
 
 #[test]
 fn take_off_reference_starts_at_the_initial_state_and_rises_smoothly() {
@@ -41,4 +42,35 @@ fn take_off_reference_starts_at_the_initial_state_and_rises_smoothly() {
     // smooth: no jump larger than a few mm per millisecond, and most of the way there after 5 s
     assert!(largest_step < 5e-3, "largest step {largest_step}");
     assert!((last - 0.6).abs() < 0.05, "reference at 5 s: {last}");
+}
+
+/// A yaw set-point across the ±π cut is approached the short way: from 3.0 rad to −3.0 rad is a turn of
+/// 2π − 6 ≈ 0.28 rad through π, not 6 rad back through 0 (SPEC §2.7).
+#[test]
+fn a_yaw_set_point_across_the_cut_is_smoothed_the_short_way_round() {
+    let nominal = QuadrotorParams::default();
+    let mut scenario = paper(1).unwrap();
+    scenario.trajectory = Trajectory::hold(Vec3::new(0.0, 0.0, 1.0), -3.0);
+    scenario.initial.position = Vec3::new(0.0, 0.0, 1.0);
+    scenario.initial.attitude.z = 3.0;
+    scenario.disturbance = Default::default();
+    let mut plant = EulerPlant::new(nominal).unwrap();
+    let mut controller = NnNftsmc::new(&nominal, &NnNftsmcGains::default()).unwrap();
+    let config = SimConfig {
+        duration: Some(3.0),
+        ..SimConfig::default()
+    };
+    let (mut lowest, mut highest): (Real, Real) = (Real::INFINITY, Real::NEG_INFINITY);
+    let mut last_yaw = 0.0;
+    run(&mut plant, &mut controller, &scenario, &config, |s| {
+        lowest = lowest.min(s.controller_reference.yaw);
+        highest = highest.max(s.controller_reference.yaw);
+        last_yaw = s.state.attitude.z;
+    })
+    .unwrap();
+    // the smoothed yaw rises from 3.0 towards 2π − 3.0 ≈ 3.28 and never swings down through 0
+    assert!(lowest > 2.9, "lowest {lowest}");
+    assert!(highest < 3.35, "highest {highest}");
+    let error = nnftsmc_core::math::wrap_angle(last_yaw + 3.0);
+    assert!(error.abs() < 0.02, "yaw {last_yaw}");
 }
