@@ -671,7 +671,12 @@ DEVIATIONS = """\
   `5.567e-4 / 6.354e-4`): the seed's own Ref. [24] could not be obtained. Set C (Xiong/Zheng family) gives no
   `b`, `d`: Set A's are used with it.
 - The rigid-body plant (quaternions, motor lag `τ_m = 0.02 s`, rotor speeds in `[0, √3 ω_hover]` ≈
-  `[0, 346] rad/s` for Set A) is beyond the paper, which never models rotor limits or motor lag.
+  `[0, 346] rad/s` for Set A) is beyond the paper, which never models rotor limits or motor lag. Since
+  2026-12-18 it turns commands into rotor speeds with the allocation with priorities of a flight stack (roll
+  and pitch first, the collective thrust shifted by at most 10 % of its range, yaw last; SPEC §2.7) instead of
+  clipping each rotor: every rigid-body row changed then (the paper's NN-NFTSMC gains, which diverged there,
+  complete sims 2 and 3), while the paper-plant rows, the verdicts and the golden record did not. Its flight
+  gains (`nnftsmc.flight_gains`) are not in this report: see `docs/FLIGHT.md` and `docs/FLIGHT_RIGID.md`.
 - The plants integrate with classical RK4 under a zero-order hold at 1 kHz (the seed gives no integrator or
   step).
 
