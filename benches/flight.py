@@ -639,8 +639,19 @@ def machine() -> Dict[str, Any]:
             "numpy": np.__version__,
             "scipy": version("scipy"),
         },
-        "nnftsmc_path": str(Path(nnftsmc.__file__).resolve().parent),
+        "commit": _commit(),
     }
+
+
+def _commit() -> str:
+    """The repository's commit (short), or "unknown" outside a git checkout."""
+    import subprocess
+
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
 
 
 def render_report(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]]) -> str:
@@ -663,7 +674,7 @@ def render_report(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]])
         f"- **Run**: {meta['date']}; {meta['wall_time']:.0f} s wall on {meta['jobs']} process(es), "
         f"{sum(f['cpu_time'] for f in flights):.0f} s of flight CPU time.",
         f"- **Machine**: {m['platform']}, {m['cpu']}, {m['cpu_count']} CPUs (`os.cpu_count()`), Python {m['python']}.",
-        f"- **Versions**: nnftsmc {v['nnftsmc']} (imported from `{m['nnftsmc_path']}`), rotorpy {v['rotorpy']}, "
+        f"- **Versions**: nnftsmc {v['nnftsmc']} (commit {m.get('commit', 'unknown')}), rotorpy {v['rotorpy']}, "
         f"numpy {v['numpy']}, scipy {v['scipy']}.",
         "",
         "## Summary (computed)",

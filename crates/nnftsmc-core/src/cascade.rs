@@ -443,6 +443,8 @@ pub struct Cascade<P, A> {
     sent: Command,
     /// The rotors' lagged response to `sent` (motor-lag model).
     lagged: Command,
+    /// `(dt, e^(−dt/τ), (τ/dt)(1 − e^(−dt/τ)))` of the motor-lag model for the last `dt`.
+    lag_weights: (Real, Real, Real),
     /// The attitude loop's `G u` sent on the last call.
     applied_attitude: Vec3,
     /// The plant said the actuators saturated on its last step.
@@ -491,6 +493,7 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             last_time: None,
             sent: Command::default(),
             lagged: Command::default(),
+            lag_weights: (0.0, 1.0, 1.0),
             applied_attitude: Vec3::zeros(),
             plant_saturated: false,
             limited: false,
@@ -580,9 +583,13 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             return self.sent;
         };
         // Exact over the step with the command held: x(dt) = c − (c − x0) e^(−dt/τ), and its mean over the
-        // step c − (c − x0) (τ/dt)(1 − e^(−dt/τ)).
-        let decay = math::exp(-dt / tau);
-        let mean_weight = tau / dt * (1.0 - decay);
+        // step c − (c − x0) (τ/dt)(1 − e^(−dt/τ)). The weights are kept for the last dt (a fixed loop rate
+        // computes them once).
+        if dt != self.lag_weights.0 {
+            let decay = math::exp(-dt / tau);
+            self.lag_weights = (dt, decay, tau / dt * (1.0 - decay));
+        }
+        let (_, decay, mean_weight) = self.lag_weights;
         let (c, x0) = (self.sent, self.lagged);
         self.lagged = Command {
             thrust: c.thrust - (c.thrust - x0.thrust) * decay,
@@ -681,9 +688,9 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
             };
         }
         if let Some(a) = &self.actuators {
-            let allocation = a.mixer.allocate(&command);
-            command = allocation.realised;
-            self.limited = cut || allocation.saturated;
+            let (realised, saturated) = a.mixer.realise(&command);
+            command = realised;
+            self.limited = cut || saturated;
         }
         if first {
             // The rotors are taken to be delivering the first command already.

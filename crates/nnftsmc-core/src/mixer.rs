@@ -263,24 +263,52 @@ impl Mixer {
         64.0 * Real::EPSILON * self.speed_max * self.speed_max
     }
 
-    /// Allocation with priorities (module docs, SPEC §2.7): roll/pitch first, scaled down together only if
-    /// their spread exceeds the rotors' range; the collective thrust shifted to bring every rotor into its
-    /// range; yaw last, into the room left. Never fails; a non-finite command gives NaN speeds (for the
-    /// caller's finiteness check) and `saturated`.
+    /// Allocation with priorities (module docs, SPEC §2.7): roll/pitch first, the collective thrust shifted
+    /// (by at most [`THRUST_SHIFT`] of its range) to bring every rotor into its range, roll and pitch scaled
+    /// down together if that is not enough; yaw last, into the room left. Never fails; a non-finite command
+    /// gives NaN speeds (for the caller's finiteness check) and `saturated`.
     #[inline]
     pub fn allocate(&self, command: &Command) -> Allocation {
+        let (squares, saturated) = self.allocated_squares(command);
+        let speeds = squares.map(math::sqrt);
+        Allocation {
+            speeds,
+            realised: self.forward(&speeds),
+            saturated,
+        }
+    }
+
+    /// What [`Mixer::allocate`] realises, `(U, τ)`, and whether it differs from `command`, without the rotor
+    /// speeds (no square roots): for a controller that bounds its own command by the rotors.
+    #[inline]
+    pub fn realise(&self, command: &Command) -> (Command, bool) {
+        let (sq, saturated) = self.allocated_squares(command);
+        let (roll, pitch) = match self.frame {
+            Frame::Plus => (sq[3] - sq[1], sq[2] - sq[0]),
+            Frame::X => (sq[0] - sq[1] - sq[2] + sq[3], sq[2] + sq[3] - sq[0] - sq[1]),
+        };
+        let realised = Command {
+            thrust: self.thrust_coefficient * (sq[0] + sq[1] + sq[2] + sq[3]),
+            torque: Vec3::new(
+                self.arm_thrust * roll,
+                self.arm_thrust * pitch,
+                self.drag_coefficient * (sq[1] - sq[0] + sq[3] - sq[2]),
+            ),
+        };
+        (realised, saturated)
+    }
+
+    /// The squared rotor speeds of the allocation with priorities, inside `[ω_min², ω_max²]`, and whether the
+    /// command had to be cut.
+    #[inline]
+    fn allocated_squares(&self, command: &Command) -> ([Real; 4], bool) {
         let (lo, hi) = (
             self.speed_min * self.speed_min,
             self.speed_max * self.speed_max,
         );
         let finite = command.thrust.is_finite() && command.torque.iter().all(|v| v.is_finite());
         if !finite {
-            let speeds = [Real::NAN; 4];
-            return Allocation {
-                speeds,
-                realised: self.forward(&speeds),
-                saturated: true,
-            };
+            return ([Real::NAN; 4], true);
         }
         let tol = self.round_off();
         let mut saturated = false;
@@ -290,14 +318,15 @@ impl Mixer {
         let (tmin, tmax) = min_max(&tilt);
         let wanted = command.thrust * self.per_thrust;
         let delta = THRUST_SHIFT * (hi - lo);
+        // Each bound divides only when it binds (the common, unsaturated case divides nothing).
         let mut k: Real = 1.0;
-        if tmax - tmin > 0.0 {
+        if tmax - tmin > hi - lo {
             k = k.min((hi - lo) / (tmax - tmin));
         }
-        if tmin < 0.0 {
+        if -tmin > wanted + delta - lo {
             k = k.min((wanted + delta - lo) / -tmin);
         }
-        if tmax > 0.0 {
+        if tmax > hi - wanted + delta {
             k = k.min((hi - wanted + delta) / tmax);
         }
         let k = k.max(0.0);
@@ -327,14 +356,9 @@ impl Mixer {
         }
         let yaw = wanted_yaw.max(-down).min(up);
         saturated |= math::abs(yaw - wanted_yaw) > tol;
-        let speeds: [Real; 4] = core::array::from_fn(|i| {
-            math::sqrt((base[i] + self.signs.yaw[i] * yaw).max(lo).min(hi))
-        });
-        Allocation {
-            speeds,
-            realised: self.forward(&speeds),
-            saturated,
-        }
+        let squares: [Real; 4] =
+            core::array::from_fn(|i| (base[i] + self.signs.yaw[i] * yaw).max(lo).min(hi));
+        (squares, saturated)
     }
 
     /// What these rotors give at the collective thrust `thrust` [N] (see [`Authority`]).
@@ -598,6 +622,24 @@ mod tests {
             torque: Vec3::zeros(),
         });
         assert!(bad.saturated && bad.speeds[0].is_nan());
+    }
+
+    proptest! {
+        #[test]
+        fn realise_is_what_allocate_realises(
+            thrust in 0.0..20.0 as Real,
+            torque in proptest::array::uniform3(-1.5..1.5 as Real),
+            x_frame in proptest::bool::ANY,
+        ) {
+            let (p, m) = if x_frame { x_mixer() } else { mixer() };
+            let c = Command { thrust, torque: Vec3::new(torque[0], torque[1], torque[2] * 0.05) };
+            let a = m.allocate(&c);
+            let (r, saturated) = m.realise(&c);
+            prop_assert_eq!(saturated, a.saturated);
+            let scale = p.thrust_coefficient * p.rotor_speed_max * p.rotor_speed_max;
+            prop_assert!((r.thrust - a.realised.thrust).abs() <= 64.0 * REL * scale);
+            prop_assert!((r.torque - a.realised.torque).amax() <= 64.0 * REL * scale);
+        }
     }
 
     #[test]
