@@ -122,8 +122,8 @@ def _mixed_jobs():
          "inertia_error": [0.1, 0.0, 0.2]},
         {"scenario": 1, "controller": "pid", "duration": 6.0},  # set-point steps: overshoot from the samples
         {"scenario": 3, "controller": "nn-nftsmc", "plant": "rigid-body", "duration": 2.0, "mass_error": 0.8,
-         "gains": nnftsmc.paper_gains("nn-nftsmc", {"position.observer.r": 5000.0})},  # the paper's law with a
-        # position observer far too fast for the step (R dt = 5): tilts over at 0.41 s
+         "gains": nnftsmc.paper_gains("nn-nftsmc", {"attitude.observer.r": 1000.0})},  # the paper's law with an
+        # attitude observer past its discrete stability limit (R dt = 1): tilts over at 0.61 s
         {"scenario": short, "controller": "sosmc", "dt": 2e-3, "gains": {"altitude.k1": 3.0},
          "params": nnftsmc.QuadrotorParams.preset("B").to_dict()},
         {"scenario": 3, "controller": "gftsmc", "duration": 2.0, "initial_position": [0.3, -0.2, 0.1]},
