@@ -56,7 +56,11 @@
 //! and the position loop's saturated flips straight into the attitude loop: the Hummingbird's circle with
 //! a forward-facing yaw in gusts at 100 Hz went from 2.7 mm to 38 mm RMS (0.2 m at worst). Limiting the
 //! differentiator's acceleration to the torque authority instead fixed that flight and broke the raw step
-//! (0.3 → 5.4 mm, or a divergence at half the authority): neither is adopted.
+//! (0.3 → 5.4 mm, or a divergence at half the authority). Computing eq. 10 in the measured heading (so the
+//! thrust points right while the yaw lags) with the unfiltered angles while the demand is within the limits
+//! (filtered while it is cut) passed every Crazyflie cell of `docs/FLIGHT.md` (its calm circle 0.74–0.84 mm)
+//! and that gusty Hummingbird flight at 100 Hz (1.4 mm), but failed it at 200 Hz (97 mm) and lost the
+//! Hummingbird's raw step in a constant wind at 100 Hz (3.4 m off): none of these is adopted.
 //!
 //! With the paper's `η̂0` of 10 % the adaptive law is inert at these noise levels (its leakage outweighs
 //! `λ |s| |ė|^(γ2−1)`), and the switching term added little gain near the surface.
