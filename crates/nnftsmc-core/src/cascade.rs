@@ -23,8 +23,8 @@
 //! after keeping `vz + g ≥ min_lift · g` and limiting the tilt of the thrust vector to `max_tilt` (the
 //! horizontal part of `v` is scaled down). `φ_d, θ_d` pass through the tanh tracking differentiator
 //! ([`TrackingDifferentiator`], its own gains), whose outputs `(z1, z2, ż2)` are the attitude loop's
-//! reference, rate and acceleration (with [`CascadeGains::filtered_attitude_reference`] off, the reference
-//! is `φ_d, θ_d` themselves and the differentiator gives only `z2, ż2`); `ψ_d, ψ̇_d, ψ̈_d` come from the reference. The yaw error is wrapped to
+//! reference, rate and acceleration (with [`CascadeGains::attitude_reference_lead`] `c > 0` the reference is
+//! `z1 + c T z2`, part of the filter's lag behind a ramp taken out); `ψ_d, ψ̇_d, ψ̈_d` come from the reference. The yaw error is wrapped to
 //! `(−π, π]`. The attitude loop's `G u` gives the torque `τ = J0 ∘ (G u)`.
 //!
 //! Observers inside the laws are told the input actually realised over the step just ended
@@ -124,10 +124,11 @@ pub struct CascadeGains {
     /// With `motor_lag`: the lead `g ≥ 1` that makes the modelled rotor response `g` times faster (module
     /// docs; 1 = none).
     pub motor_lead: Real,
-    /// The attitude loop tracks the differentiator's filtered angles (`true`, the paper's cascade) or the
-    /// commanded angles themselves, with the differentiator giving only their rate and acceleration (`false`:
-    /// no filter lag in the reference, the commanded angles' noise in it).
-    pub filtered_attitude_reference: bool,
+    /// The share `c ∈ [0, 1]` of the commanded-angle differentiator's ramp lag taken out of the attitude
+    /// reference: the loop tracks `z1 + c T z2` with `T = a2 b2 / (a1 b1 R)`, the lag of the linearised filter
+    /// behind a ramp (0 = its filtered angles, the paper's cascade; 1 = no lag behind a ramp, an overshoot
+    /// after a step).
+    pub attitude_reference_lead: Real,
 }
 
 impl Default for CascadeGains {
@@ -146,7 +147,7 @@ impl Default for CascadeGains {
             thrust_headroom: 0.2,
             motor_lag: false,
             motor_lead: 1.0,
-            filtered_attitude_reference: true,
+            attitude_reference_lead: 0.0,
         }
     }
 }
@@ -172,6 +173,14 @@ impl CascadeGains {
                 name: "min_lift",
                 value: self.min_lift,
                 rule: "0 < min_lift <= 1",
+            });
+        }
+        error::finite("attitude_reference_lead", self.attitude_reference_lead)?;
+        if !(0.0..=1.0).contains(&self.attitude_reference_lead) {
+            return Err(Error::OutOfRange {
+                name: "attitude_reference_lead",
+                value: self.attitude_reference_lead,
+                rule: "0 <= attitude_reference_lead <= 1",
             });
         }
         error::finite("motor_lead", self.motor_lead)?;
@@ -211,9 +220,9 @@ impl Tunable for CascadeGains {
             }
             "motor_lag" => gains::set_flag(&mut self.motor_lag, "motor_lag", value),
             "motor_lead" => gains::set_scalar(&mut self.motor_lead, "motor_lead", value),
-            "filtered_attitude_reference" => gains::set_flag(
-                &mut self.filtered_attitude_reference,
-                "filtered_attitude_reference",
+            "attitude_reference_lead" => gains::set_scalar(
+                &mut self.attitude_reference_lead,
+                "attitude_reference_lead",
                 value,
             ),
             _ => match key.strip_prefix("attitude_filter.") {
@@ -233,9 +242,7 @@ impl Tunable for CascadeGains {
             "thrust_headroom" => gains::get_scalar(self.thrust_headroom, out),
             "motor_lag" => gains::get_scalar(flag(self.motor_lag), out),
             "motor_lead" => gains::get_scalar(self.motor_lead, out),
-            "filtered_attitude_reference" => {
-                gains::get_scalar(flag(self.filtered_attitude_reference), out)
-            }
+            "attitude_reference_lead" => gains::get_scalar(self.attitude_reference_lead, out),
             _ => self
                 .attitude_filter
                 .get(key.strip_prefix("attitude_filter.")?, out),
@@ -256,7 +263,7 @@ pub const CASCADE_KEYS: [&str; 12] = [
     "thrust_headroom",
     "motor_lag",
     "motor_lead",
-    "filtered_attitude_reference",
+    "attitude_reference_lead",
 ];
 
 /// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
@@ -435,6 +442,8 @@ pub struct Cascade<P, A> {
     model: NominalModel,
     tan_max_tilt: Real,
     filter: TrackingDifferentiator,
+    /// `c T` of [`CascadeGains::attitude_reference_lead`] [s].
+    reference_lead_time: Real,
     actuators: Option<Actuators>,
     /// `τ_m` [s] when the observers see the motor lag.
     motor_time_constant: Option<Real>,
@@ -488,6 +497,10 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             model,
             tan_max_tilt: math::tan(gains.max_tilt),
             filter: TrackingDifferentiator::new(gains.attitude_filter)?,
+            reference_lead_time: {
+                let f = &gains.attitude_filter;
+                gains.attitude_reference_lead * f.a2 * f.b2 / (f.a1 * f.b1 * f.r)
+            },
             actuators,
             motor_time_constant: gains.motor_lag.then_some(nominal.motor_time_constant),
             last_time: None,
@@ -652,10 +665,11 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
 
         // Attitude loop (G = J0⁻¹) on the filtered commanded angles and the reference yaw.
         let (angle, rate, acceleration) = self.filter.step(&Vec3::new(phi_d, theta_d, 0.0), dt);
-        let desired = if self.gains.filtered_attitude_reference {
-            Vec3::new(angle.x, angle.y, reference.yaw)
+        let desired = if self.reference_lead_time > 0.0 {
+            let t = self.reference_lead_time;
+            Vec3::new(angle.x + t * rate.x, angle.y + t * rate.y, reference.yaw)
         } else {
-            Vec3::new(phi_d, theta_d, reference.yaw)
+            Vec3::new(angle.x, angle.y, reference.yaw)
         };
         let desired_rate = Vec3::new(rate.x, rate.y, reference.yaw_rate);
         let desired_acceleration =
@@ -886,12 +900,53 @@ mod tests {
         let seen = c.attitude_law().last.applied_input.x * p.inertia.x;
         assert!(seen > want && seen < second.command.torque.x, "{seen}");
         assert!(third.command.torque.x < second.command.torque.x);
-        // the flag that hands the attitude loop the unfiltered angles
         let mut g = gains;
-        g.set("filtered_attitude_reference", &[0.0]).unwrap();
-        assert!(!g.filtered_attitude_reference);
         g.motor_lead = 0.5;
         assert_eq!(g.validate().unwrap_err().parameter(), "motor_lead");
+        g.motor_lead = 1.0;
+        g.set("attitude_reference_lead", &[1.5]).unwrap();
+        assert_eq!(
+            g.validate().unwrap_err().parameter(),
+            "attitude_reference_lead"
+        );
+    }
+
+    #[test]
+    fn the_reference_lead_takes_the_filter_lag_out_of_a_ramp() {
+        // a slowly tilting command: v_y ramps, so φ_d ramps; the attitude loop's error is −(its reference)
+        let lag_behind = |lead: Real| {
+            let gains = CascadeGains {
+                attitude_reference_lead: lead,
+                ..CascadeGains::default()
+            };
+            let mut c = Cascade::from_laws(
+                "test",
+                &QuadrotorParams::default(),
+                &gains,
+                Fixed::new(Vec3::zeros()),
+                Fixed::new(Vec3::zeros()),
+            )
+            .unwrap();
+            let dt = 1e-3;
+            let mut last = (0.0, 0.0);
+            for k in 0..2000 {
+                c.position.output = Vec3::new(0.0, -0.5 * k as Real * dt, 0.0);
+                let out = c.update(k as Real * dt, &State::default(), &Reference::default());
+                last = (
+                    out.diagnostics.attitude_command.x,
+                    -c.attitude_law().last.error.x,
+                );
+            }
+            last.0 - last.1
+        };
+        let (plain, half, full) = (lag_behind(0.0), lag_behind(0.5), lag_behind(1.0));
+        assert!(plain > 1e-4, "the filter lags the ramp: {plain}");
+        assert!(
+            (half - 0.5 * plain).abs() < 0.05 * plain,
+            "{half} vs {plain}"
+        );
+        // the linearised lag, on the discrete tanh filter: at least 90 % of it is gone
+        assert!(full.abs() < 0.1 * plain, "{full} vs {plain}");
     }
 
     #[test]

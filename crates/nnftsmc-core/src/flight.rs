@@ -90,6 +90,8 @@ const MAX_TILT: Real = 35.0 * math::PI / 180.0;
 /// `γ1`, `γ2` of the flight surfaces.
 const GAMMA1: Real = 2.0;
 const GAMMA2: Real = 1.25;
+/// Share of the commanded-angle differentiator's ramp lag taken out of the attitude reference (module docs).
+const REFERENCE_LEAD: Real = 0.5;
 /// Largest motor-lag lead (module docs).
 const MAX_LEAD: Real = 3.0;
 /// `η̂0` as a share of its bound (module docs).
@@ -176,6 +178,7 @@ impl FlightDesign {
             actuator_limits: true,
             motor_lag: true,
             motor_lead: self.motor_lead,
+            attitude_reference_lead: REFERENCE_LEAD,
             ..CascadeGains::default()
         }
     }

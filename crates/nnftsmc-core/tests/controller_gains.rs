@@ -199,7 +199,6 @@ fn round_trip(g: &mut impl Tunable) {
             "freeze_when_saturated",
             "actuator_limits",
             "motor_lag",
-            "filtered_attitude_reference",
         ];
         let expected = if flag.iter().any(|f| key.ends_with(f)) {
             [1.0; 3]
