@@ -24,7 +24,7 @@
 //! horizontal part of `v` is scaled down). `φ_d, θ_d` pass through the tanh tracking differentiator
 //! ([`TrackingDifferentiator`], its own gains), whose outputs `(z1, z2, ż2)` are the attitude loop's
 //! reference, rate and acceleration (with [`CascadeGains::attitude_reference_lead`] `c > 0` the reference is
-//! `z1 + c T z2`, part of the filter's lag behind a ramp taken out); `ψ_d, ψ̇_d, ψ̈_d` come from the reference. The yaw error is wrapped to
+//! `z1 + c T z2`, part of the filter's lag behind a ramp taken out, except while the demand is cut); `ψ_d, ψ̇_d, ψ̈_d` come from the reference. The yaw error is wrapped to
 //! `(−π, π]`. The attitude loop's `G u` gives the torque `τ = J0 ∘ (G u)`.
 //!
 //! Observers inside the laws are told the input actually realised over the step just ended
@@ -127,7 +127,8 @@ pub struct CascadeGains {
     /// The share `c ∈ [0, 1]` of the commanded-angle differentiator's ramp lag taken out of the attitude
     /// reference: the loop tracks `z1 + c T z2` with `T = a2 b2 / (a1 b1 R)`, the lag of the linearised filter
     /// behind a ramp (0 = its filtered angles, the paper's cascade; 1 = no lag behind a ramp, an overshoot
-    /// after a step).
+    /// after a step). The lead is off while the position demand is cut (lift, tilt or, with the actuator
+    /// limits, thrust and allocation) and comes back over 0.5 s.
     pub attitude_reference_lead: Real,
 }
 
@@ -460,7 +461,13 @@ pub struct Cascade<P, A> {
     plant_saturated: bool,
     /// The cascade cut the demand or the allocation could not realise it on the last call.
     limited: bool,
+    /// How much of the reference lead is in force: 0 while the demand is cut, back to 1 over
+    /// [`LEAD_RECOVERY`].
+    lead_weight: Real,
 }
+
+/// Time [s] over which the attitude reference lead comes back after the demand was cut.
+const LEAD_RECOVERY: Real = 0.5;
 
 impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
     /// A cascade called `name` flying the `nominal` model with the given loop laws.
@@ -510,6 +517,7 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             applied_attitude: Vec3::zeros(),
             plant_saturated: false,
             limited: false,
+            lead_weight: 1.0,
         })
     }
 
@@ -666,7 +674,13 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         // Attitude loop (G = J0⁻¹) on the filtered commanded angles and the reference yaw.
         let (angle, rate, acceleration) = self.filter.step(&Vec3::new(phi_d, theta_d, 0.0), dt);
         let desired = if self.reference_lead_time > 0.0 {
-            let t = self.reference_lead_time;
+            // Off while the demand is cut (a saturated command is no ramp to lead), back in over LEAD_RECOVERY.
+            if cut || self.limited {
+                self.lead_weight = 0.0;
+            } else if dt > 0.0 {
+                self.lead_weight = (self.lead_weight + dt / LEAD_RECOVERY).min(1.0);
+            }
+            let t = self.reference_lead_time * self.lead_weight;
             Vec3::new(angle.x + t * rate.x, angle.y + t * rate.y, reference.yaw)
         } else {
             Vec3::new(angle.x, angle.y, reference.yaw)
@@ -733,6 +747,7 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         self.applied_attitude = Vec3::zeros();
         self.plant_saturated = false;
         self.limited = false;
+        self.lead_weight = 1.0;
     }
 
     fn set_saturated(&mut self, saturated: bool) {

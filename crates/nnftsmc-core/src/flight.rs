@@ -21,7 +21,8 @@
 //!   estimate reaches the vehicle through the attitude loop, so `ω_a`, not `ω_p`, is what bounds its use;
 //! - **commanded-angle differentiator** `R = min(0.3 rate, 30)` (`R dt ≤ 0.3`, as the observers): its lag
 //!   adds straight to the attitude loop's, and its `R²` turns the noise of the commanded angles into the
-//!   angular-acceleration reference; the attitude loop tracks its filtered angles (the paper's cascade);
+//!   angular-acceleration reference; the attitude loop tracks its filtered angles with half their ramp lag
+//!   taken out while the demand is within the limits ([`CascadeGains::attitude_reference_lead`] `= 1/2`);
 //! - **surface and reaching law** per loop of bandwidth `ω`: `β = 1/ω` and `K1 = ω²/γ2`, so that around unit
 //!   rates the surface's pole and the reaching rate `βγ2 K1 |ė|^(γ2−1)` are both `ω` (a critically damped
 //!   loop); `α = 0.25` (the fast term adds a quarter of the stiffness at an error of 1 m or 1 rad);
@@ -46,21 +47,23 @@
 //! | and the differentiator at `R = 30`, the attitude observer at `4 ω_a` | 1.3–1.9 mm | 97 % |
 //! | and the position observer at `4 ω_a` too | 0.9–1.3 mm | 100 % |
 //! | and `η̂0` = half the bound, `ε = η̂0/K1` | 0.55–0.86 mm (1 kHz, 200 Hz, 100 Hz) | 99.5 % |
-//! | and the motor-lag lead (ω_a = 21 rad/s at 1 kHz; none at 100 Hz): the rule | 0.25–0.80 mm | 100 % (median 0.72 mm) |
-//! | and the commanded angles unfiltered (not adopted) | 0.12–0.66 mm | 100 % (median 2.0 mm) |
+//! | and the motor-lag lead (ω_a = 21 rad/s at 1 kHz; none at 100 Hz) | 0.25–0.80 mm | 100 % (median 0.72 mm) |
+//! | and the attitude reference `z1 + T z2/2` while the demand is not cut (the rule) | 0.18–0.70 mm | 100 % (median 0.72 mm) |
 //!
-//! The lead is what flies the Crazyflie (72 ms motors) in RotorPy: its 0.5 m circle at 100 Hz had a 6.5 mm
-//! RMS error without it (attitude bandwidth 4.2 rad/s) and 1.8–1.9 mm with it (10 rad/s; SE3Control: 6.2 mm).
-//! Tracking the commanded angles unfiltered ([`CascadeGains::filtered_attitude_reference`] off) took that
-//! circle to 0.8–1.0 mm, but it carries the sensor noise (the Monte Carlo's median rose from 0.7 to 2.0 mm)
-//! and the position loop's saturated flips straight into the attitude loop: the Hummingbird's circle with
-//! a forward-facing yaw in gusts at 100 Hz went from 2.7 mm to 38 mm RMS (0.2 m at worst). Limiting the
-//! differentiator's acceleration to the torque authority instead fixed that flight and broke the raw step
-//! (0.3 → 5.4 mm, or a divergence at half the authority). Computing eq. 10 in the measured heading (so the
-//! thrust points right while the yaw lags) with the unfiltered angles while the demand is within the limits
-//! (filtered while it is cut) passed every Crazyflie cell of `docs/FLIGHT.md` (its calm circle 0.74–0.84 mm)
-//! and that gusty Hummingbird flight at 100 Hz (1.4 mm), but failed it at 200 Hz (97 mm) and lost the
-//! Hummingbird's raw step in a constant wind at 100 Hz (3.4 m off): none of these is adopted.
+//! The lead and the reference lead are what fly the Crazyflie (72 ms motors) in RotorPy: its 0.5 m circle at
+//! 100 Hz had a 6.5 mm RMS error without the motor lead (attitude bandwidth 4.2 rad/s), 1.9 mm with it
+//! (10 rad/s; SE3Control: 6.2 mm) and 0.97 mm with half the differentiator's lag taken out of the reference
+//! while the demand is within the limits (taken out also while it is cut, the Hummingbird's circle in a
+//! constant wind at 100 Hz left the trajectory by 0.5 m at the wind's onset).
+//! The alternatives measured on the way, none adopted: the unfiltered commanded angles as the reference
+//! (0.8–1.0 mm there, but the Hummingbird's circle with a forward-facing yaw in gusts at 100 Hz went from 2.7
+//! to 38 mm, and the Monte Carlo median from 0.7 to 2.0 mm: it carries the sensor noise and the position
+//! loop's saturated flips); the same with eq. 10 in the measured heading and the filtered angles while the
+//! demand is cut (every Crazyflie cell passed, but the Hummingbird's gusty forward-yaw circle at 200 Hz went to
+//! 97 mm and its raw step in a constant wind at 100 Hz flew 3.4 m off); the whole ramp lag taken out
+//! (`c = 1`: that gusty forward-yaw circle at 100 Hz 280 mm; with the measured heading too, the raw step in a
+//! constant wind 0.4 m off); an acceleration-limited
+//! differentiator (the raw step 0.3 → 5.4 mm, or a divergence at half the authority).
 //!
 //! With the paper's `η̂0` of 10 % the adaptive law is inert at these noise levels (its leakage outweighs
 //! `λ |s| |ė|^(γ2−1)`), and the switching term added little gain near the surface.
