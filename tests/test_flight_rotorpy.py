@@ -40,27 +40,12 @@ DURATION = 6.0  # s: 4 s measured after the 2 s transient
 CASES = [
     ("hummingbird", "forward", "gusty", 100),
     ("hummingbird", "step", "none", 100),
-    pytest.param(
-        "crazyflie",
-        "circle",
-        "none",
-        100,
-        marks=pytest.mark.xfail(
-            strict=True,
-            reason="known gap (issue 11 stays open): with the Crazyflie's 72 ms motors the flight rule's attitude "
-            "loop (10 rad/s with the motor-lag lead) and its commanded-angle filter leave 1.8 mm RMS on the circle "
-            "against SE3Control's 6.2 mm: a third, not the fifth asked (docs/FLIGHT.md)",
-        ),
-    ),
+    ("crazyflie", "circle", "none", 100),
     ("crazyflie", "forward", "constant", 200),
     ("hummingbird", "circle", "gusty", 500),
     ("crazyflie", "step", "gusty", 200),
 ]
 
-
-def _case_id(case) -> str:
-    values = case.values if hasattr(case, "values") else case
-    return "-".join(map(str, values))
 
 
 def _describe(f: dict) -> str:
@@ -72,7 +57,7 @@ def _describe(f: dict) -> str:
     )
 
 
-@pytest.mark.parametrize(("vehicle", "trajectory", "wind", "rate"), CASES, ids=[_case_id(c) for c in CASES])
+@pytest.mark.parametrize(("vehicle", "trajectory", "wind", "rate"), CASES, ids=["-".join(map(str, c)) for c in CASES])
 def test_flight_study_cell(vehicle, trajectory, wind, rate):
     flights = [flight.fly(vehicle, trajectory, wind, rate, c, DURATION) for c in (flight.STUDIED, flight.BASELINE)]
     (cell,) = flight.verdicts(flights)
