@@ -135,6 +135,30 @@ pub(crate) fn flight_gains<'py>(
     gains_dict(py, &g)
 }
 
+/// The gains a run of `name` on `plant` at period `dt` [s] flies with `gains` over them, and where they started
+/// (`"flight"` or `"default"`): the rule of `simulate`, for other loops that fly our plants (the gym
+/// environment).
+#[pyfunction]
+#[pyo3(name = "run_gains", signature = (name, plant, dt, params = None, gains = None))]
+pub(crate) fn run_gains_dict<'py>(
+    py: Python<'py>,
+    name: &str,
+    plant: &str,
+    dt: Real,
+    params: Option<PyRef<'py, PyQuadrotorParams>>,
+    gains: Option<&Bound<'py, PyDict>>,
+) -> PyResult<(Bound<'py, PyDict>, &'static str)> {
+    let dt = error::positive("dt", dt).py()?;
+    let (g, set) = run_gains(
+        kind(name)?,
+        gains,
+        crate::plant::model(plant)?,
+        &nominal(params),
+        dt,
+    )?;
+    Ok((gains_dict(py, &g)?, set))
+}
+
 /// The controllers `flight_gains` has a rule for.
 #[pyfunction]
 pub(crate) fn flight_controllers() -> Vec<&'static str> {

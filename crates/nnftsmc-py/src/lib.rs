@@ -42,6 +42,7 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(controller::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(controller::flight_gains, m)?)?;
     m.add_function(wrap_pyfunction!(controller::flight_controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::run_gains_dict, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(memory::memory_limit, m)?)?;

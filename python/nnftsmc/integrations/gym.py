@@ -69,7 +69,7 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("nnftsmc.integrations.gym needs gymnasium: pip install 'nnftsmc[gym]'") from e
 
-from .._nnftsmc import Controller, Plant, QuadrotorParams, flight_controllers, flight_gains
+from .._nnftsmc import Controller, Plant, QuadrotorParams, run_gains
 from ..simulation import ScenarioLike, as_scenario
 
 __all__ = ["TrackingEnv", "ENV_ID", "OBSERVATION_NAMES", "ACTION_NAMES"]
@@ -169,13 +169,13 @@ class TrackingEnv(gymnasium.Env):
         self.plant = Plant(self.true_params, plant)
         # As `simulate`: flight gains for the nominal vehicle at 1/dt on the rigid body (for the laws the rule
         # covers), the defaults elsewhere; `gains` go over them.
-        self.gain_set = "flight" if plant == "rigid-body" and controller in flight_controllers() else "default"
-        base = flight_gains(controller, self.nominal, 1.0 / dt) if self.gain_set == "flight" else {}
-        self.law: Optional[Controller] = (
-            Controller(controller, self.nominal, {**base, **dict(gains or {})}) if mode == "residual" else None
+        #: every gain the base law flies with (residual mode), and where they started
+        self.gains, self.gain_set = run_gains(
+            controller, plant, float(dt), self.nominal, dict(gains) if gains is not None else None
         )
-        #: every gain the base law flies with (residual mode), ``gain_set`` where they started
-        self.gains = self.law.gains if self.law is not None else None
+        self.law: Optional[Controller] = (
+            Controller(controller, self.nominal, self.gains) if mode == "residual" else None
+        )
         self.dt = float(dt)
         self.action_repeat = action_repeat
         self.duration = float(duration) if duration is not None else sc.duration
