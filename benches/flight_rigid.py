@@ -36,10 +36,9 @@ BASELINE_FACTOR = 10.0  # steady-state RMS at least this much below PID's and SE
 
 
 def yaw_authority(params: nnftsmc.QuadrotorParams) -> float:
-    """The yaw torque [N m] the rotors have at hover: `4 d Δ`, `Δ = min(ω_h² − ω_min², ω_max² − ω_h²)`."""
-    w2 = params.hover_rotor_speed**2
-    delta = min(w2 - params.rotor_speed_min**2, params.rotor_speed_max**2 - w2)
-    return 4.0 * params.drag_coefficient * delta
+    """The yaw torque [N m] the rotors have at hover (the core's authority: `4 d Δ`,
+    `Δ = min(ω_h² − ω_min², ω_max² − ω_h²)`)."""
+    return params.authority()["torque"][2]
 
 
 def sim1_scaled(params: nnftsmc.QuadrotorParams) -> Tuple[Any, float, float]:

@@ -88,6 +88,18 @@ def test_x_frames_round_trip_and_have_more_roll_authority():
     assert gx["attitude.beta"][0] <= gp["attitude.beta"][0]
 
 
+def test_the_authority_is_the_cores():
+    a = SET_A.authority()
+    w2 = SET_A.hover_rotor_speed**2  # Set A: ω_max² = 3 ω_h², ω_min = 0, so every rotor moves by ω_h²
+    assert a["thrust_max"] == pytest.approx(3 * SET_A.hover_thrust, rel=1e-12) and a["thrust_min"] == 0.0
+    assert a["torque"][0] == pytest.approx(2 * SET_A.arm_length * SET_A.thrust_coefficient * w2, rel=1e-12)
+    assert a["torque"][2] == pytest.approx(4 * SET_A.drag_coefficient * w2, rel=1e-12)
+    assert SET_A.replace(frame="x").authority()["torque"][0] == pytest.approx(math.sqrt(2) * a["torque"][0])
+    with pytest.raises(nnftsmc.ParameterError) as e:
+        SET_A.replace(rotor_speed_max=0.5 * SET_A.hover_rotor_speed).authority()
+    assert e.value.parameter == "rotor_speed_max"
+
+
 @pytest.mark.parametrize("rate", [0, -100, math.nan, math.inf])
 def test_bad_rates_are_named(rate):
     with pytest.raises(nnftsmc.ParameterError) as e:

@@ -186,6 +186,18 @@ impl PyQuadrotorParams {
         })
     }
 
+    /// What the rotors can give (the core's `mixer::Authority`): `thrust_min`, `thrust_max` [N] and `torque`
+    /// `(τφ, τθ, τψ)` [N m], each axis alone at the hover thrust. Raises `ParameterError` naming
+    /// `rotor_speed_max` (or `rotor_speed_min`) when the rotors cannot hover.
+    fn authority<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let a = nnftsmc_core::mixer::Authority::new(&self.inner).py()?;
+        let d = PyDict::new(py);
+        d.set_item("thrust_min", a.thrust_min)?;
+        d.set_item("thrust_max", a.thrust_max)?;
+        d.set_item("torque", tuple3(&a.torque))?;
+        Ok(d)
+    }
+
     /// Every field as a dict (vectors as tuples), suitable for `QuadrotorParams(**d)`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
