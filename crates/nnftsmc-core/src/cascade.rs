@@ -611,15 +611,14 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             self.lag_weights = (dt, decay, tau / dt * (1.0 - decay));
         }
         let (_, decay, mean_weight) = self.lag_weights;
+        // c − (c − x0) k: what is left of the gap after a share k of it remains.
         let (c, x0) = (self.sent, self.lagged);
-        self.lagged = Command {
-            thrust: c.thrust - (c.thrust - x0.thrust) * decay,
-            torque: c.torque - (c.torque - x0.torque) * decay,
+        let short_of = |k: Real| Command {
+            thrust: c.thrust - (c.thrust - x0.thrust) * k,
+            torque: c.torque - (c.torque - x0.torque) * k,
         };
-        Command {
-            thrust: c.thrust - (c.thrust - x0.thrust) * mean_weight,
-            torque: c.torque - (c.torque - x0.torque) * mean_weight,
-        }
+        self.lagged = short_of(decay);
+        short_of(mean_weight)
     }
 }
 
@@ -689,9 +688,7 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         let desired_acceleration =
             Vec3::new(acceleration.x, acceleration.y, reference.yaw_acceleration);
         let mut error = state.attitude - desired;
-        if math::abs(error.z) > math::PI {
-            error.z = math::wrap_angle(error.z);
-        }
+        error.z = math::shortest_angle(error.z);
         let attitude_input = LoopInput {
             error,
             error_rate: state.attitude_rate - desired_rate,

@@ -177,6 +177,17 @@ pub fn wrap_angle(a: Real) -> Real {
     atan2(sin(a), cos(a))
 }
 
+/// An angle difference the short way round: `a` itself within `[−π, π]` (to the last bit: [`wrap_angle`]'s
+/// `atan2(sin, cos)` would round it), [`wrap_angle`]`(a)` beyond.
+#[inline]
+pub fn shortest_angle(a: Real) -> Real {
+    if abs(a) > PI {
+        wrap_angle(a)
+    } else {
+        a
+    }
+}
+
 /// `f64` kernels of [`exp`] and [`tanh`] (see the module's policy).
 ///
 /// Math note — exp: `x = (64k' + j) ln2/64 + r` with `k = 64k' + j = round(64x/ln2)` and `|r| ≤ ln2/128`,

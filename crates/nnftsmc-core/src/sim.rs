@@ -342,9 +342,7 @@ where
 
         let error = state.position - reference.position;
         let mut attitude_error = state.attitude - output.diagnostics.attitude_command;
-        if math::abs(attitude_error.z) > math::PI {
-            attitude_error.z = math::wrap_angle(attitude_error.z);
-        }
+        attitude_error.z = math::shortest_angle(attitude_error.z);
         let u = [
             output.command.thrust,
             output.command.torque.x,
@@ -416,6 +414,7 @@ impl SetpointSmoother {
         // long way round through 2π; its output may leave (−π, π], which the controllers' wrapped yaw error
         // does not mind.
         let current = self.yaw.output().0.x;
+        // (the set-point itself unless it is more than π away: `current + (raw − current)` would round it)
         let mut target = raw.yaw;
         if math::abs(target - current) > math::PI {
             target = current + math::wrap_angle(target - current);
