@@ -67,7 +67,7 @@ use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics}
 use crate::error::{self, Error, Result};
 use crate::gains::{self, Tunable};
 use crate::mixer::Mixer;
-use crate::observer::{TanhGains, TrackingDifferentiator};
+use crate::observer::{ReferenceSmoother, TanhGains, TrackingDifferentiator};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
 use crate::{math, Real, Vec3};
@@ -130,6 +130,11 @@ pub struct CascadeGains {
     /// after a step). The lead is off while the position demand is cut (lift, tilt or, with the actuator
     /// limits, thrust and allocation) and comes back over 0.5 s.
     pub attitude_reference_lead: Real,
+    /// The pole `p` [1/s] of the [`ReferenceSmoother`] the position and yaw reference pass through before
+    /// the loops see them (0 = the raw reference, the paper's cascade): each segment change of the reference
+    /// (a jump of the position or of the rate) becomes a continuous transition with continuous acceleration,
+    /// decaying with the triple pole `−p`, while a smooth reference passes unchanged.
+    pub reference_smoothing: Real,
 }
 
 impl Default for CascadeGains {
@@ -149,6 +154,7 @@ impl Default for CascadeGains {
             motor_lag: false,
             motor_lead: 1.0,
             attitude_reference_lead: 0.0,
+            reference_smoothing: 0.0,
         }
     }
 }
@@ -184,6 +190,7 @@ impl CascadeGains {
                 rule: "0 <= attitude_reference_lead <= 1",
             });
         }
+        error::non_negative("reference_smoothing", self.reference_smoothing)?;
         error::finite("motor_lead", self.motor_lead)?;
         if self.motor_lead < 1.0 {
             return Err(Error::OutOfRange {
@@ -226,6 +233,9 @@ impl Tunable for CascadeGains {
                 "attitude_reference_lead",
                 value,
             ),
+            "reference_smoothing" => {
+                gains::set_scalar(&mut self.reference_smoothing, "reference_smoothing", value)
+            }
             _ => match key.strip_prefix("attitude_filter.") {
                 Some(k) => (self.attitude_filter.set(k, value))
                     .map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS)),
@@ -244,6 +254,7 @@ impl Tunable for CascadeGains {
             "motor_lag" => gains::get_scalar(flag(self.motor_lag), out),
             "motor_lead" => gains::get_scalar(self.motor_lead, out),
             "attitude_reference_lead" => gains::get_scalar(self.attitude_reference_lead, out),
+            "reference_smoothing" => gains::get_scalar(self.reference_smoothing, out),
             _ => self
                 .attitude_filter
                 .get(key.strip_prefix("attitude_filter.")?, out),
@@ -252,7 +263,7 @@ impl Tunable for CascadeGains {
 }
 
 /// The keys of [`CascadeGains`].
-pub const CASCADE_KEYS: [&str; 12] = [
+pub const CASCADE_KEYS: [&str; 13] = [
     "max_tilt",
     "min_lift",
     "attitude_filter.r",
@@ -265,6 +276,7 @@ pub const CASCADE_KEYS: [&str; 12] = [
     "motor_lag",
     "motor_lead",
     "attitude_reference_lead",
+    "reference_smoothing",
 ];
 
 /// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
@@ -289,6 +301,7 @@ macro_rules! gain_keys {
             $crate::cascade::CASCADE_KEYS[9],
             $crate::cascade::CASCADE_KEYS[10],
             $crate::cascade::CASCADE_KEYS[11],
+            $crate::cascade::CASCADE_KEYS[12],
         ];
     };
 }
@@ -443,6 +456,8 @@ pub struct Cascade<P, A> {
     model: NominalModel,
     tan_max_tilt: Real,
     filter: TrackingDifferentiator,
+    /// [`CascadeGains::reference_smoothing`]'s smoother, when on.
+    smoother: Option<ReferenceSmoother>,
     /// `c T` of [`CascadeGains::attitude_reference_lead`] [s].
     reference_lead_time: Real,
     actuators: Option<Actuators>,
@@ -504,6 +519,11 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             model,
             tan_max_tilt: math::tan(gains.max_tilt),
             filter: TrackingDifferentiator::new(gains.attitude_filter)?,
+            smoother: if gains.reference_smoothing > 0.0 {
+                Some(ReferenceSmoother::new(gains.reference_smoothing)?)
+            } else {
+                None
+            },
             reference_lead_time: {
                 let f = &gains.attitude_filter;
                 gains.attitude_reference_lead * f.a2 * f.b2 / (f.a1 * f.b1 * f.r)
@@ -634,6 +654,14 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         };
         let first = self.last_time.is_none();
         self.last_time = Some(t);
+        let smoothed;
+        let reference = match &mut self.smoother {
+            Some(smoother) => {
+                smoothed = smoother.step(reference, dt);
+                &smoothed
+            }
+            None => reference,
+        };
         if self.actuators.is_some() {
             let saturated = self.plant_saturated || self.limited;
             self.position.set_saturated(saturated);
@@ -738,6 +766,9 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         self.position.reset();
         self.attitude.reset();
         self.filter.reset();
+        if let Some(smoother) = &mut self.smoother {
+            smoother.reset();
+        }
         self.last_time = None;
         self.sent = Command::default();
         self.lagged = Command::default();

@@ -79,6 +79,7 @@ use crate::error::{self, Error, Result};
 use crate::mixer::Authority;
 use crate::nftsmc::{NftsmcGains, NftsmcLoopGains};
 use crate::nn_nftsmc::{NnLoopGains, NnNftsmcGains};
+use crate::nn_nftsmc_st::NnNftsmcStGains;
 use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
 use crate::rbf::{EtaGains, RbfGains};
@@ -270,6 +271,7 @@ impl NnNftsmcGains {
                     per_channel: true,
                 },
                 freeze_when_saturated: true,
+                twisting_rate: Vec3::zeros(),
             }
         };
         let [position, attitude] = design.loops(params.gravity);
@@ -350,12 +352,15 @@ impl AnyGains {
             ControllerKind::NnNftsmc => {
                 AnyGains::NnNftsmc(NnNftsmcGains::for_vehicle(params, rate_hz)?)
             }
+            ControllerKind::NnNftsmcSt => {
+                AnyGains::NnNftsmcSt(NnNftsmcStGains::for_vehicle(params, rate_hz)?)
+            }
             ControllerKind::Nftsmc => AnyGains::Nftsmc(NftsmcGains::for_vehicle(params, rate_hz)?),
             ControllerKind::Gftsmc => AnyGains::Gftsmc(GftsmcGains::for_vehicle(params, rate_hz)?),
             _ => {
                 return Err(Error::Inconsistent {
                     name: "controller",
-                    rule: "flight gains exist for nn-nftsmc, nftsmc and gftsmc",
+                    rule: "flight gains exist for nn-nftsmc, nn-nftsmc-st, nftsmc and gftsmc",
                 })
             }
         })
@@ -365,7 +370,10 @@ impl AnyGains {
     pub fn has_flight_rule(kind: ControllerKind) -> bool {
         matches!(
             kind,
-            ControllerKind::NnNftsmc | ControllerKind::Nftsmc | ControllerKind::Gftsmc
+            ControllerKind::NnNftsmc
+                | ControllerKind::NnNftsmcSt
+                | ControllerKind::Nftsmc
+                | ControllerKind::Gftsmc
         )
     }
 }

@@ -76,6 +76,7 @@ pub mod mixer;
 pub mod montecarlo;
 pub mod nftsmc;
 pub mod nn_nftsmc;
+pub mod nn_nftsmc_st;
 pub mod noise;
 pub mod observer;
 pub mod params;

@@ -29,7 +29,7 @@ use crate::observer::{DisturbanceObserver, TanhGains};
 use crate::params::QuadrotorParams;
 use crate::rbf::{AdaptiveGain, EtaGains, RbfGains, RbfNetwork, DEFAULT_NEURONS};
 use crate::surface::{self, Surface, SurfaceGains};
-use crate::{Real, Vec3};
+use crate::{math, Real, Vec3};
 use nalgebra::SMatrix;
 
 /// Gains of one NN-NFTSMC loop.
@@ -49,6 +49,10 @@ pub struct NnLoopGains {
     pub eta: EtaGains,
     /// Freeze `Ŵ` and `η̂` while the actuators saturate (anti-windup; off = the paper's law).
     pub freeze_when_saturated: bool,
+    /// Super-twisting rate `ω` [1/s] per channel (0 = off, the paper's switching term): where `ω > 0` the
+    /// term `η̂ sign(s)` becomes the continuous super-twisting pair `η̂ sig^½(s/ε) + w`, `ẇ = ω η̂ sign(s)`
+    /// (`ε` the channel's `boundary_layer`, which must then be positive); see [`NnNftsmcLaw`].
+    pub twisting_rate: Vec3,
 }
 
 impl NnLoopGains {
@@ -63,6 +67,16 @@ impl NnLoopGains {
         self.surface.validate()?;
         error::positive3("k1", &self.k1)?;
         error::non_negative3("boundary_layer", &self.boundary_layer)?;
+        error::non_negative3("twisting_rate", &self.twisting_rate)?;
+        for i in 0..3 {
+            if self.twisting_rate[i] > 0.0 && self.boundary_layer[i] <= 0.0 {
+                return Err(crate::Error::OutOfRange {
+                    name: "boundary_layer",
+                    value: self.boundary_layer[i],
+                    rule: "boundary_layer > 0 where twisting_rate > 0 (the super-twisting term's scale)",
+                });
+            }
+        }
         let keys = NN_LOOP_KEYS;
         (self.observer.validate()).map_err(|e| e.within("observer.", keys))?;
         (self.rbf.validate()).map_err(|e| e.within("rbf.", keys))?;
@@ -97,6 +111,7 @@ gain_keys!(
         "eta.bound",
         "eta.per_channel",
         "freeze_when_saturated",
+        "twisting_rate",
     ]
 );
 
@@ -109,6 +124,7 @@ impl Tunable for NnLoopGains {
         match key {
             "k1" => gains::set_vec3(&mut self.k1, "k1", value),
             "boundary_layer" => gains::set_vec3(&mut self.boundary_layer, "boundary_layer", value),
+            "twisting_rate" => gains::set_vec3(&mut self.twisting_rate, "twisting_rate", value),
             "freeze_when_saturated" => gains::set_flag(
                 &mut self.freeze_when_saturated,
                 "freeze_when_saturated",
@@ -133,6 +149,7 @@ impl Tunable for NnLoopGains {
         match key {
             "k1" => gains::get_vec3(&self.k1, out),
             "boundary_layer" => gains::get_vec3(&self.boundary_layer, out),
+            "twisting_rate" => gains::get_vec3(&self.twisting_rate, out),
             "freeze_when_saturated" => {
                 gains::get_scalar(Real::from(u8::from(self.freeze_when_saturated)), out)
             }
@@ -161,6 +178,9 @@ pub struct NnNftsmcLaw<const N: usize = DEFAULT_NEURONS> {
     observer: DisturbanceObserver,
     network: RbfNetwork<N>,
     eta: AdaptiveGain,
+    twisting_rate: Vec3,
+    /// The super-twisting integral `w` per channel (zero where it is off).
+    twist: Vec3,
     saturated: bool,
     /// `F + D̂` of the last step: with the realised `G u` it is the observer's model acceleration.
     last_model: Vec3,
@@ -181,6 +201,8 @@ impl<const N: usize> NnNftsmcLaw<N> {
             observer: DisturbanceObserver::new(gains.observer)?,
             network: RbfNetwork::new(gains.rbf)?,
             eta: AdaptiveGain::new(gains.eta)?,
+            twisting_rate: gains.twisting_rate,
+            twist: Vec3::zeros(),
             saturated: false,
             last_model: Vec3::zeros(),
         })
@@ -206,6 +228,24 @@ impl<const N: usize> NnNftsmcLaw<N> {
         self.eta.value()
     }
 
+    /// The super-twisting integral `w` per channel (zero where the term is off).
+    pub fn twist(&self) -> Vec3 {
+        self.twist
+    }
+
+    /// What multiplies `η̂` in the reaching law: `sig^½(s/ε)` where the super-twisting term is on, else
+    /// [`surface::switching`] (`sign(s)` or `tanh(s/ε)`).
+    #[inline]
+    fn switching_function(&self, s: &Vec3) -> Vec3 {
+        let mut f = surface::switching(s, &self.boundary_layer);
+        for i in 0..3 {
+            if self.twisting_rate[i] > 0.0 {
+                f[i] = math::sig(s[i] / self.boundary_layer[i], 0.5);
+            }
+        }
+        f
+    }
+
     /// The observer's estimate `d̂`.
     pub fn observer_estimate(&self) -> Vec3 {
         self.observer.estimate()
@@ -215,6 +255,7 @@ impl<const N: usize> NnNftsmcLaw<N> {
 impl<const N: usize> LoopLaw for NnNftsmcLaw<N> {
     fn step(&mut self, input: &LoopInput, dt: Real) -> LoopDiagnostics {
         let terms = self.surface.evaluate(&input.error, &input.error_rate);
+        let eta_before = self.eta.value();
         let d_hat = self
             .observer
             .step(&input.rate, &(self.last_model + input.applied_input), dt);
@@ -228,13 +269,20 @@ impl<const N: usize> LoopLaw for NnNftsmcLaw<N> {
                 &beta.component_mul(&terms.s.abs().component_mul(&terms.rate_power)),
                 dt,
             );
+            // ẇ = ω η̂ sign(s), with the η̂ the step started from
+            self.twist += self
+                .twisting_rate
+                .component_mul(&eta_before)
+                .component_mul(&math::sign3(&terms.s))
+                * dt;
         }
         let d_nn = self.network.estimate();
         let eta = self.eta.value();
         let equivalent = -(input.model_acceleration + d_nn + d_hat - input.reference_acceleration
             + terms.equivalent);
         let switching = -(self.k1.component_mul(&terms.s)
-            + eta.component_mul(&surface::switching(&terms.s, &self.boundary_layer)));
+            + eta.component_mul(&self.switching_function(&terms.s))
+            + self.twist);
         self.last_model = input.model_acceleration + d_nn;
         LoopDiagnostics {
             error: input.error,
@@ -252,6 +300,7 @@ impl<const N: usize> LoopLaw for NnNftsmcLaw<N> {
         self.observer.reset();
         self.network.reset();
         self.eta.reset();
+        self.twist = Vec3::zeros();
         self.saturated = false;
         self.last_model = Vec3::zeros();
     }
@@ -323,6 +372,7 @@ impl Default for NnNftsmcGains {
                 rbf: rbf(0.5, 1.0),
                 eta: eta(0.003125, 0.0125),
                 freeze_when_saturated: false,
+                twisting_rate: Vec3::zeros(),
             },
             attitude: NnLoopGains {
                 surface: SurfaceGains {
@@ -336,6 +386,7 @@ impl Default for NnNftsmcGains {
                 rbf: rbf(0.2, 2.0),
                 eta: eta(0.1, 0.1),
                 freeze_when_saturated: false,
+                twisting_rate: Vec3::zeros(),
             },
             cascade: CascadeGains::default(),
         }

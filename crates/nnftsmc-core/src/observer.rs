@@ -5,7 +5,9 @@
 //! States advance with semi-implicit Euler over each control period, which is stable for `R √(a1 b1) dt < 2`.
 
 use crate::error::{self, Result};
+use crate::state::Reference;
 use crate::{math, Real, Vec3};
+use nalgebra::Vector4;
 
 /// Gains of the tanh law (per loop, the same on its three channels).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,6 +122,102 @@ impl TrackingDifferentiator {
     /// The last `(z1, z2, ż2)`.
     pub fn output(&self) -> (Vec3, Vec3, Vec3) {
         (self.z1, self.z2, self.z2_dot)
+    }
+}
+
+/// Takes the jumps out of a reference, keeping it exact wherever it is smooth: the output is the raw reference
+/// plus an offset `δ` that absorbs each discontinuity of the position or yaw or of their rates (so the output
+/// and its rate are continuous) and then decays as a critically damped third-order system (triple pole `−p`),
+///
+/// ```text
+/// r = x_d + δ,   ṙ = ẋ_d + δ̇,   r̈ = ẍ_d + δ̈,   d³δ/dt³ = −p³ δ − 3p² δ̇ − 3p δ̈
+/// ```
+///
+/// (four channels: `x, y, z, ψ`). `δ̈` never jumps, so the output's acceleration jumps only where the raw
+/// acceleration does: a position step `Δ` reaches the loop as a transition of acceleration at most
+/// `0.23 p² |Δ|`. A jump is what the raw reference does beyond its own trapezoidal prediction from the previous
+/// step, `x⁻ + dt (ẋ⁻ + ẋ)/2` and `ẋ⁻ + dt (ẍ⁻ + ẍ)/2`; on a smooth reference that residual is `O(dt³)` per
+/// step and the offset it leaves is far below a micrometre at 1 kHz, so a smooth reference is tracked as it
+/// is. The yaw's jump is taken the short way round. A sliding surface built on `r` does not jump at a
+/// segment change of the reference.
+///
+/// Semi-implicit Euler (stable for `p dt` well below 1); the first step after a reset passes the reference
+/// through.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceSmoother {
+    pole: Real,
+    offset: Vector4<Real>,
+    offset_rate: Vector4<Real>,
+    offset_acceleration: Vector4<Real>,
+    last: Option<(Vector4<Real>, Vector4<Real>, Vector4<Real>)>,
+}
+
+/// `(x, y, z, ψ)` of a reference's position, rate and acceleration.
+fn channels(r: &Reference) -> (Vector4<Real>, Vector4<Real>, Vector4<Real>) {
+    let four = |v: &Vec3, yaw: Real| Vector4::new(v.x, v.y, v.z, yaw);
+    (
+        four(&r.position, r.yaw),
+        four(&r.velocity, r.yaw_rate),
+        four(&r.acceleration, r.yaw_acceleration),
+    )
+}
+
+impl ReferenceSmoother {
+    /// A smoother with the triple pole at `−pole` [1/s].
+    ///
+    /// # Errors
+    /// [`crate::Error`] naming `reference_smoothing` when `pole` is not positive and finite.
+    pub fn new(pole: Real) -> Result<Self> {
+        error::positive("reference_smoothing", pole)?;
+        Ok(Self {
+            pole,
+            offset: Vector4::zeros(),
+            offset_rate: Vector4::zeros(),
+            offset_acceleration: Vector4::zeros(),
+            last: None,
+        })
+    }
+
+    /// Forgets the offset and the last reference.
+    pub fn reset(&mut self) {
+        self.offset = Vector4::zeros();
+        self.offset_rate = Vector4::zeros();
+        self.offset_acceleration = Vector4::zeros();
+        self.last = None;
+    }
+
+    /// The offset `(δ, δ̇, δ̈)` now, channels `(x, y, z, ψ)`.
+    pub fn offset(&self) -> (Vector4<Real>, Vector4<Real>, Vector4<Real>) {
+        (self.offset, self.offset_rate, self.offset_acceleration)
+    }
+
+    /// Advances by `dt` and returns the smoothed reference for the raw `reference`.
+    pub fn step(&mut self, reference: &Reference, dt: Real) -> Reference {
+        let (x, v, a) = channels(reference);
+        if let Some((x0, v0, a0)) = self.last.filter(|_| dt > 0.0) {
+            let p = self.pole;
+            // advance the offset over the step, then absorb what the raw reference jumped by
+            let jerk = -(self.offset * (p * p * p)
+                + self.offset_rate * (3.0 * p * p)
+                + self.offset_acceleration * (3.0 * p));
+            self.offset_acceleration += jerk * dt;
+            self.offset_rate += self.offset_acceleration * dt;
+            self.offset += self.offset_rate * dt;
+            let mut jump = x - (x0 + (v0 + v) * (0.5 * dt));
+            jump[3] = math::shortest_angle(jump[3]);
+            self.offset -= jump;
+            self.offset_rate -= v - (v0 + (a0 + a) * (0.5 * dt));
+        }
+        self.last = Some((x, v, a));
+        let (d, dv, da) = (self.offset, self.offset_rate, self.offset_acceleration);
+        Reference {
+            position: reference.position + d.xyz(),
+            velocity: reference.velocity + dv.xyz(),
+            acceleration: reference.acceleration + da.xyz(),
+            yaw: reference.yaw + d[3],
+            yaw_rate: reference.yaw_rate + dv[3],
+            yaw_acceleration: reference.yaw_acceleration + da[3],
+        }
     }
 }
 

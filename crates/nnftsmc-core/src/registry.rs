@@ -122,6 +122,7 @@ macro_rules! registry {
 
 registry! {
     NnNftsmc => "nn-nftsmc", crate::nn_nftsmc::NnNftsmc, crate::nn_nftsmc::NnNftsmcGains;
+    NnNftsmcSt => "nn-nftsmc-st", crate::nn_nftsmc_st::NnNftsmcSt, crate::nn_nftsmc_st::NnNftsmcStGains;
     Nftsmc => "nftsmc", crate::nftsmc::Nftsmc, crate::nftsmc::NftsmcGains;
     Gftsmc => "gftsmc", crate::baselines::Gftsmc, crate::baselines::GftsmcGains;
     Sosmc => "sosmc", crate::baselines::Sosmc, crate::baselines::SosmcGains;
