@@ -78,7 +78,7 @@ use crate::cascade::CascadeGains;
 use crate::error::{self, Error, Result};
 use crate::mixer::Authority;
 use crate::nftsmc::{NftsmcGains, NftsmcLoopGains};
-use crate::nn_nftsmc::{NnLoopGains, NnNftsmcGains};
+use crate::nn_nftsmc::{NetworkInput, NnLoopGains, NnNftsmcGains};
 use crate::nn_nftsmc_st::NnNftsmcStGains;
 use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
@@ -272,6 +272,7 @@ impl NnNftsmcGains {
                 },
                 freeze_when_saturated: true,
                 twisting_rate: Vec3::zeros(),
+                network_input: NetworkInput::Error,
             }
         };
         let [position, attitude] = design.loops(params.gravity);

@@ -53,6 +53,51 @@ pub struct NnLoopGains {
     /// term `η̂ sign(s)` becomes the continuous super-twisting pair `η̂ sig^½(s/ε) + w`, `ẇ = ω η̂ sign(s)`
     /// (`ε` the channel's `boundary_layer`, which must then be positive); see [`NnNftsmcLaw`].
     pub twisting_rate: Vec3,
+    /// What the network sees (see [`NetworkInput`]; the default is the error and its rate).
+    pub network_input: NetworkInput,
+}
+
+/// The input of each channel's RBF network (our choice among the options the seed's `r = [x, ẋ, ẍ]` leaves
+/// open, compared by measurement in `docs/REPRODUCTION.md`, *What the network adds*). Gain key
+/// `network_input`: 0, 1 or 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NetworkInput {
+    /// 0: `[e_i / E, ė_i / Ė]`, the channel's error and error rate (the default since the reproduction).
+    #[default]
+    Error,
+    /// 1: the measured rate `ẋ_i / Ė` alone (both coordinates of the basis), so the network is a function of
+    /// the velocity — the form of a drag.
+    Rate,
+    /// 2: the reference's rate `ẋ_d,i / Ė` alone: a function of where the trajectory goes, not of the error.
+    ReferenceRate,
+}
+
+impl NetworkInput {
+    fn code(self) -> Real {
+        match self {
+            NetworkInput::Error => 0.0,
+            NetworkInput::Rate => 1.0,
+            NetworkInput::ReferenceRate => 2.0,
+        }
+    }
+
+    fn set(&mut self, value: &[Real]) -> Result<()> {
+        let mut v = 0.0;
+        gains::set_scalar(&mut v, "network_input", value)?;
+        *self = match v {
+            x if x == 0.0 => NetworkInput::Error,
+            x if x == 1.0 => NetworkInput::Rate,
+            x if x == 2.0 => NetworkInput::ReferenceRate,
+            _ => {
+                return Err(crate::Error::OutOfRange {
+                    name: "network_input",
+                    value: v,
+                    rule: "network_input is 0 (error), 1 (rate) or 2 (reference rate)",
+                })
+            }
+        };
+        Ok(())
+    }
 }
 
 impl NnLoopGains {
@@ -112,6 +157,7 @@ gain_keys!(
         "eta.per_channel",
         "freeze_when_saturated",
         "twisting_rate",
+        "network_input",
     ]
 );
 
@@ -125,6 +171,7 @@ impl Tunable for NnLoopGains {
             "k1" => gains::set_vec3(&mut self.k1, "k1", value),
             "boundary_layer" => gains::set_vec3(&mut self.boundary_layer, "boundary_layer", value),
             "twisting_rate" => gains::set_vec3(&mut self.twisting_rate, "twisting_rate", value),
+            "network_input" => self.network_input.set(value),
             "freeze_when_saturated" => gains::set_flag(
                 &mut self.freeze_when_saturated,
                 "freeze_when_saturated",
@@ -150,6 +197,7 @@ impl Tunable for NnLoopGains {
             "k1" => gains::get_vec3(&self.k1, out),
             "boundary_layer" => gains::get_vec3(&self.boundary_layer, out),
             "twisting_rate" => gains::get_vec3(&self.twisting_rate, out),
+            "network_input" => gains::get_scalar(self.network_input.code(), out),
             "freeze_when_saturated" => {
                 gains::get_scalar(Real::from(u8::from(self.freeze_when_saturated)), out)
             }
@@ -179,6 +227,9 @@ pub struct NnNftsmcLaw<const N: usize = DEFAULT_NEURONS> {
     network: RbfNetwork<N>,
     eta: AdaptiveGain,
     twisting_rate: Vec3,
+    network_input: NetworkInput,
+    /// `E / Ė` of the network's spans (a rate input enters as `(ẋ E/Ė, ẋ)`, both coordinates `ẋ / Ė`).
+    span_ratio: Real,
     /// The super-twisting integral `w` per channel (zero where it is off).
     twist: Vec3,
     saturated: bool,
@@ -202,6 +253,8 @@ impl<const N: usize> NnNftsmcLaw<N> {
             network: RbfNetwork::new(gains.rbf)?,
             eta: AdaptiveGain::new(gains.eta)?,
             twisting_rate: gains.twisting_rate,
+            network_input: gains.network_input,
+            span_ratio: gains.rbf.error_span / gains.rbf.rate_span,
             twist: Vec3::zeros(),
             saturated: false,
             last_model: Vec3::zeros(),
@@ -259,7 +312,16 @@ impl<const N: usize> LoopLaw for NnNftsmcLaw<N> {
         let d_hat = self
             .observer
             .step(&input.rate, &(self.last_model + input.applied_input), dt);
-        self.network.set_input(&input.error, &input.error_rate);
+        match self.network_input {
+            NetworkInput::Error => self.network.set_input(&input.error, &input.error_rate),
+            NetworkInput::Rate => self
+                .network
+                .set_input(&(input.rate * self.span_ratio), &input.rate),
+            NetworkInput::ReferenceRate => {
+                let r = input.rate - input.error_rate;
+                self.network.set_input(&(r * self.span_ratio), &r)
+            }
+        }
         if dt > 0.0 && !(self.freeze_when_saturated && self.saturated) {
             // eq. 36: the weight law is driven by γ2 β|ė|^(γ2−1) s, the gain law by β|s||ė|^(γ2−1).
             self.network
@@ -373,6 +435,7 @@ impl Default for NnNftsmcGains {
                 eta: eta(0.003125, 0.0125),
                 freeze_when_saturated: false,
                 twisting_rate: Vec3::zeros(),
+                network_input: NetworkInput::Error,
             },
             attitude: NnLoopGains {
                 surface: SurfaceGains {
@@ -387,6 +450,7 @@ impl Default for NnNftsmcGains {
                 eta: eta(0.1, 0.1),
                 freeze_when_saturated: false,
                 twisting_rate: Vec3::zeros(),
+                network_input: NetworkInput::Error,
             },
             cascade: CascadeGains::default(),
         }

@@ -168,3 +168,52 @@ fn adaptation_freezes_while_saturated_only_when_asked() {
         assert_eq!(law.eta_hat(), Vec3::repeat(g.eta.initial));
     }
 }
+
+#[test]
+fn the_network_input_options_evaluate_the_basis_where_they_say() {
+    use nnftsmc_core::gains::Tunable;
+    use nnftsmc_core::nn_nftsmc::NetworkInput;
+    let (e, ed) = (Vec3::new(0.2, -0.1, 0.05), Vec3::new(-0.3, 0.4, 0.0));
+    let x = input(e, ed, Vec3::zeros());
+    for (mode, u, w) in [
+        (NetworkInput::Error, e, ed),
+        (NetworkInput::Rate, x.rate, x.rate),
+        (NetworkInput::ReferenceRate, x.rate - ed, x.rate - ed),
+    ] {
+        let mut g = gains();
+        g.network_input = mode;
+        let mut law = NnNftsmcLaw::<N>::new(&g).unwrap();
+        law.step(&x, 0.0);
+        for i in 0..3 {
+            // the rate modes put ẋ / Ė on both coordinates: (ẋ E/Ė) / E = ẋ / Ė
+            let (ui, wi) = if mode == NetworkInput::Error {
+                (u[i], w[i])
+            } else {
+                (u[i] * g.rbf.error_span / g.rbf.rate_span, w[i])
+            };
+            let h = basis(&g, ui, wi);
+            for j in 0..N {
+                let got = law.network().basis()[(j, i)];
+                assert!(
+                    (got - h[j]).abs() < tol(),
+                    "{mode:?} {i} {j}: {got} vs {}",
+                    h[j]
+                );
+            }
+        }
+    }
+    let mut g = NnNftsmcGains::default();
+    g.set("position.network_input", &[1.0]).unwrap();
+    assert_eq!(g.position.network_input, NetworkInput::Rate);
+    let mut out = [0.0; 3];
+    assert_eq!(g.get("position.network_input", &mut out), Some(1));
+    assert_eq!(out[0], 1.0);
+    for bad in [0.5, 3.0, -1.0, Real::NAN] {
+        assert_eq!(
+            g.set("attitude.network_input", &[bad])
+                .unwrap_err()
+                .parameter(),
+            "attitude.network_input"
+        );
+    }
+}
