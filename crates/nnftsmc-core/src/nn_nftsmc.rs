@@ -84,17 +84,18 @@ impl NetworkInput {
     fn set(&mut self, value: &[Real]) -> Result<()> {
         let mut v = 0.0;
         gains::set_scalar(&mut v, "network_input", value)?;
-        *self = match v {
-            x if x == 0.0 => NetworkInput::Error,
-            x if x == 1.0 => NetworkInput::Rate,
-            x if x == 2.0 => NetworkInput::ReferenceRate,
-            _ => {
-                return Err(crate::Error::OutOfRange {
-                    name: "network_input",
-                    value: v,
-                    rule: "network_input is 0 (error), 1 (rate) or 2 (reference rate)",
-                })
-            }
+        *self = if v == 0.0 {
+            NetworkInput::Error
+        } else if v == 1.0 {
+            NetworkInput::Rate
+        } else if v == 2.0 {
+            NetworkInput::ReferenceRate
+        } else {
+            return Err(crate::Error::OutOfRange {
+                name: "network_input",
+                value: v,
+                rule: "network_input is 0 (error), 1 (rate) or 2 (reference rate)",
+            });
         };
         Ok(())
     }
