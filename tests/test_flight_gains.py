@@ -13,7 +13,7 @@ import nnftsmc
 SET_A = nnftsmc.QuadrotorParams.preset("A")
 
 
-@pytest.mark.parametrize("name", ["nn-nftsmc", "nftsmc", "gftsmc"])
+@pytest.mark.parametrize("name", ["nn-nftsmc", "nn-nftsmc-st", "nftsmc", "gftsmc"])
 def test_flight_gains_are_a_gains_dict_every_entry_point_accepts(name):
     g = nnftsmc.flight_gains(name, SET_A, 100)
     assert set(g) == set(nnftsmc.default_gains(name))
