@@ -343,8 +343,9 @@ impl Outcome {
 }
 
 /// Shared by a batch's workers and a thread that watches them: the flag that stops the batch and the count
-/// of jobs finished so far (for a progress bar). Atomics only: share it by reference; use a fresh one per
-/// batch.
+/// of jobs finished so far (for a progress bar). Atomics only: share it by reference. The count runs on over
+/// every batch the watch is given, so a study cut into consecutive batches (to bound what it holds at once)
+/// keeps one watch and one count; once cancelled, every later batch stops before its first job.
 #[derive(Debug, Default)]
 pub struct Watch {
     /// Set it ([`Cancel::cancel`]) to stop the batch: running jobs stop within one step, the others do not
@@ -362,8 +363,8 @@ impl Watch {
         }
     }
 
-    /// Jobs finished so far (run to their end, diverged or failed validation; cancelled ones are not
-    /// counted).
+    /// Jobs finished so far, over every batch run with this watch (run to their end, diverged or failed
+    /// validation; cancelled ones are not counted).
     pub fn done(&self) -> usize {
         self.done.load(Ordering::Relaxed)
     }
@@ -396,11 +397,14 @@ pub fn run_watched(
 ) -> core::result::Result<(), BatchError> {
     check(jobs, summaries, &trajectories)?;
     let mut outcome = Outcome::NONE;
+    let before = watch.done();
     // one writer: a store, not a read-modify-write (which some no_std targets lack)
     let mut finish = |i: usize, result: Result<bool>| {
         let o = Outcome::of(i, result);
         outcome = outcome.and(o);
-        watch.done.store(outcome.finished, Ordering::Relaxed);
+        watch
+            .done
+            .store(before + outcome.finished, Ordering::Relaxed);
     };
     match trajectories {
         None => {

@@ -18,7 +18,8 @@
 //! so the comparison between controllers is paired.
 //!
 //! **A run** ([`run_draw`]) flies one draw with one controller on one plant model and keeps its status and
-//! metrics ([`RunResult`]). **Converged** means: the run completed (never left the envelope) and its
+//! metrics ([`RunResult`]). It is the batch job of the draw ([`Draw::job`], run by [`Job::run`]), so a study
+//! run through [`crate::batch`]'s runners — on any number of threads — gives the same results bit for bit. **Converged** means: the run completed (never left the envelope) and its
 //! steady-state RMS position error `√(mean ‖e‖²)` over the scenario's final window is below a stated
 //! threshold ([`RunResult::converged`]). [`summarize`] gives the success rate, the count of each divergence
 //! reason and percentiles of the RMSE and of the steady-state RMS over the completed runs.
@@ -26,15 +27,16 @@
 //! Everything here is allocation-free: a study writes into a caller's slice ([`run_study`]), percentiles
 //! sort a caller's scratch slice.
 
+use crate::batch::Job;
 use crate::error::{self, Error, Result};
 use crate::math::PI;
 use crate::metrics::Metrics;
 use crate::noise::{Rng, SensorNoise};
 use crate::params::QuadrotorParams;
-use crate::plant::{AnyPlant, PlantModel};
-use crate::registry::{AnyController, AnyGains};
+use crate::plant::PlantModel;
+use crate::registry::AnyGains;
 use crate::scenario::Scenario;
-use crate::sim::{self, Divergence, SimConfig, Status};
+use crate::sim::{Divergence, SimConfig, Status, Summary};
 use crate::trajectory::{Segment, Signal, MAX_SEGMENTS};
 use crate::{Real, Vec3};
 
@@ -96,6 +98,24 @@ impl Draw {
         SimConfig {
             noise: self.noise,
             ..*base
+        }
+    }
+
+    /// The batch job that flies this draw with the controller `gains` are for, built from `nominal`, on a
+    /// `model` plant; `config` must be [`Draw::config`] of the study's configuration (the job borrows it).
+    pub fn job<'a>(
+        &'a self,
+        nominal: &'a QuadrotorParams,
+        model: PlantModel,
+        gains: &'a AnyGains,
+        config: &'a SimConfig,
+    ) -> Job<'a> {
+        Job {
+            nominal,
+            plant: model,
+            gains,
+            scenario: &self.scenario,
+            config,
         }
     }
 }
@@ -201,6 +221,16 @@ pub struct RunResult {
 }
 
 impl RunResult {
+    /// What a study keeps of the run of the draw seeded `seed`.
+    pub fn new(seed: u64, summary: &Summary) -> Self {
+        Self {
+            seed,
+            status: summary.status,
+            steps: summary.steps,
+            metrics: summary.metrics,
+        }
+    }
+
     /// Completed, and the steady-state RMS of `‖e‖` below `threshold` [m].
     pub fn converged(&self, threshold: Real) -> bool {
         self.status == Status::Completed && self.metrics.steady_state_rms_norm < threshold
@@ -211,7 +241,7 @@ impl RunResult {
 /// the draw's true parameters, with `config` and the draw's noise.
 ///
 /// # Errors
-/// [`Error`] from the plant's or the controller's construction or from [`sim::run`] (never a divergence:
+/// [`Error`] from the plant's or the controller's construction or from [`crate::sim::run`] (never a divergence:
 /// that is the result's status).
 pub fn run_draw(
     nominal: &QuadrotorParams,
@@ -220,21 +250,9 @@ pub fn run_draw(
     draw: &Draw,
     config: &SimConfig,
 ) -> Result<RunResult> {
-    let mut plant = AnyPlant::new(model, draw.scenario.plant_params(nominal)?)?;
-    let mut controller = AnyController::new(nominal, gains)?;
-    let summary = sim::run(
-        &mut plant,
-        &mut controller,
-        &draw.scenario,
-        &draw.config(config),
-        |_| {},
-    )?;
-    Ok(RunResult {
-        seed: draw.seed,
-        status: summary.status,
-        steps: summary.steps,
-        metrics: summary.metrics,
-    })
+    let config = draw.config(config);
+    let summary = draw.job(nominal, model, gains, &config).run(|_| {})?;
+    Ok(RunResult::new(draw.seed, &summary))
 }
 
 /// Runs `results.len()` draws of a study sequentially, run `i` from the seed [`run_seed`]`(study_seed, i)`,

@@ -7,7 +7,7 @@ use nnftsmc_core::montecarlo::{self, Perturbation, RunResult, CONVERGENCE_THRESH
 use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::registry::{AnyGains, ControllerKind};
 use nnftsmc_core::scenario;
-use nnftsmc_core::sim::{SimConfig, Status};
+use nnftsmc_core::sim::{SimConfig, Status, Summary};
 use nnftsmc_core::{QuadrotorParams, Real};
 
 const RUNS: usize = 4;
@@ -98,4 +98,77 @@ fn every_controller_flies_the_same_draws() {
     }
     let m: Real = d.scenario.mass_error;
     assert!(m.abs() <= 0.3 && m != base.mass_error);
+}
+
+/// A study through the batch runner — its draws cut into two consecutive batches under one watch, as the
+/// Python binding runs it — gives `run_study`'s results bit for bit, whatever the thread count, and the
+/// watch counts the runs of both batches.
+#[test]
+fn a_study_in_batches_under_one_watch_is_run_study() {
+    use nnftsmc_core::batch::{self, Watch};
+    let (nominal, kind) = (QuadrotorParams::default(), ControllerKind::NnNftsmc);
+    let gains = AnyGains::default_for(kind);
+    let base = scenario::paper(3).unwrap();
+    let p = Perturbation::default();
+    let config = SimConfig {
+        duration: Some(1.0),
+        ..SimConfig::default()
+    };
+    let mut expected = [RunResult {
+        seed: 0,
+        status: Status::Completed,
+        steps: 0,
+        metrics: Default::default(),
+    }; RUNS];
+    montecarlo::run_study(
+        &nominal,
+        PlantModel::Paper,
+        &gains,
+        &base,
+        &p,
+        &config,
+        7,
+        &mut expected,
+    )
+    .unwrap();
+    let draws: Vec<_> = (0..RUNS)
+        .map(|i| p.draw(&base, montecarlo::run_seed(7, i)).unwrap())
+        .collect();
+    let configs: Vec<_> = draws.iter().map(|d| d.config(&config)).collect();
+    let jobs: Vec<_> = draws
+        .iter()
+        .zip(&configs)
+        .map(|(d, c)| d.job(&nominal, PlantModel::Paper, &gains, c))
+        .collect();
+    let blank = Summary {
+        status: Status::Completed,
+        steps: 0,
+        metrics: Default::default(),
+    };
+    let watch = Watch::new();
+    let mut summaries = vec![blank; RUNS];
+    let (first, second) = summaries.split_at_mut(RUNS / 2);
+    batch::run_watched(&jobs[..RUNS / 2], first, None, &watch).unwrap();
+    assert_eq!(watch.done(), RUNS / 2);
+    batch::run_watched(&jobs[RUNS / 2..], second, None, &watch).unwrap();
+    assert_eq!(watch.done(), RUNS);
+    let got: Vec<_> = summaries
+        .iter()
+        .zip(&draws)
+        .map(|(s, d)| RunResult::new(d.seed, s))
+        .collect();
+    assert!(got.iter().zip(&expected).all(|(x, y)| same_bits(x, y)));
+    assert_eq!(got[..], expected[..]);
+    #[cfg(feature = "parallel")]
+    for threads in [1, 2] {
+        let watch = Watch::new();
+        let mut summaries = vec![blank; RUNS];
+        let (first, second) = summaries.split_at_mut(1);
+        batch::run_parallel_watched(&jobs[..1], first, None, threads, &watch).unwrap();
+        batch::run_parallel_watched(&jobs[1..], second, None, threads, &watch).unwrap();
+        assert_eq!(watch.done(), RUNS);
+        for ((s, d), e) in summaries.iter().zip(&draws).zip(&expected) {
+            assert!(same_bits(&RunResult::new(d.seed, s), e));
+        }
+    }
 }
