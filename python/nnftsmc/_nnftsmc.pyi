@@ -8,6 +8,7 @@ import numpy.typing as npt
 __version__: str
 MAX_SEGMENTS: int
 TRAJECTORY_COLUMNS: Tuple[str, ...]
+CONVERGENCE_THRESHOLD: float
 
 _Vec = Union[Sequence[float], npt.NDArray[np.float64]]
 _Gains = Mapping[str, Union[float, Sequence[float]]]
@@ -154,6 +155,26 @@ def simulate_batch(
     noise: Optional[Mapping[str, float]] = None,
     keep_trajectories: bool = False,
     sample_every: int = 1,
+    threads: int = 0,
+    max_memory: Optional[int] = None,
+    on_progress: Optional[Callable[[int, int], Any]] = None,
+) -> Dict[str, Any]: ...
+def montecarlo(
+    scenario: Mapping[str, Any],
+    controllers: Sequence[Tuple[str, Optional[_Gains]]],
+    runs: int,
+    seed: int = 0,
+    plant: str = "paper",
+    dt: float = 1e-3,
+    *,
+    params: Optional[QuadrotorParams] = None,
+    perturbation: Optional[Mapping[str, Any]] = None,
+    gain_set: str = "auto",
+    duration: Optional[float] = None,
+    envelope: Optional[Mapping[str, float]] = None,
+    settling_band: Optional[float] = None,
+    setpoint_filter: Optional[Mapping[str, float]] = None,
+    threshold: float = 0.02,
     threads: int = 0,
     max_memory: Optional[int] = None,
     on_progress: Optional[Callable[[int, int], Any]] = None,

@@ -82,6 +82,14 @@ def _pandas():
     return pandas
 
 
+def require_pyarrow() -> None:
+    """Raises ``ImportError`` naming what to install when pyarrow (Parquet) is missing."""
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("Parquet needs pyarrow: pip install 'nnftsmc[export]'") from e
+
+
 def _xarray():
     try:
         import xarray
@@ -251,10 +259,7 @@ def write(obj: Any, path: Union[str, "os.PathLike[str]"]) -> Path:
     if suffix == ".csv":
         frame.to_csv(path, index=not isinstance(frame.index, _pandas().RangeIndex))
     elif suffix in (".parquet", ".pq"):
-        try:
-            import pyarrow  # noqa: F401
-        except ImportError as e:  # pragma: no cover - depends on the environment
-            raise ImportError("Parquet needs pyarrow: pip install 'nnftsmc[export]'") from e
+        require_pyarrow()
         frame.to_parquet(path)
     else:
         raise ValueError(f"path: expected a .csv or .parquet file, got {str(path)!r}")
@@ -289,10 +294,7 @@ class StreamWriter:
         if self.format is None:
             raise ValueError(f"path: expected a .csv or .parquet file, got {str(self.path)!r}")
         if self.format == "parquet":
-            try:
-                import pyarrow  # noqa: F401
-            except ImportError as e:  # pragma: no cover - depends on the environment
-                raise ImportError("Parquet needs pyarrow: pip install 'nnftsmc[export]'") from e
+            require_pyarrow()
         self.rows = 0
         self._parquet: Any = None
         self._csv: Optional[IO[str]] = None

@@ -15,7 +15,7 @@ from ._nnftsmc import QuadrotorParams
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
 
-__all__ = ["simulate", "SimulationResult", "ScenarioLike", "HIGH_FREQUENCY_CUTOFF", "COMMAND_CHANNELS"]
+__all__ = ["simulate", "SimulationResult", "ScenarioLike", "HIGH_FREQUENCY_CUTOFF", "COMMAND_CHANNELS", "metric_columns"]
 
 #: What ``simulate`` accepts as a scenario: a :class:`~nnftsmc.scenarios.Scenario`, the number of one of the
 #: paper's simulations, or the path of a TOML file.
@@ -126,6 +126,28 @@ def simulate(
         chunk_size=chunk_size,
     )
     return SimulationResult(raw, scenario=sc, controller=controller, plant=plant, dt=dt, sample_every=sample_every)
+
+
+def metric_columns(metrics: Mapping[str, Any], runs: bool = False) -> Dict[str, Any]:
+    """``metrics`` as flat columns, the names of :meth:`SimulationResult.summary`: a metric per axis becomes
+    ``key_x, key_y, key_z`` (``key_phi, key_theta, key_psi`` for attitude metrics), one per command channel
+    ``key_U, key_tau_phi, …`` (:data:`COMMAND_CHANNELS`), a scalar stays ``key``. With ``runs``, every value
+    has a leading axis over runs (a :class:`~nnftsmc.BatchResult`'s ``(n, 3)``, ``(n, 4)``, ``(n,)``)."""
+    out: Dict[str, Any] = {}
+    lead = 1 if runs else 0
+    for key, value in metrics.items():
+        arr = np.asarray(value)
+        per = arr.shape[lead:]
+        if per == (3,):
+            axes = ("phi", "theta", "psi") if key.startswith("attitude") else ("x", "y", "z")
+        elif per == (4,):
+            axes = COMMAND_CHANNELS
+        else:
+            out[key] = arr
+            continue
+        for k, name in enumerate(axes):
+            out[f"{key}_{name}"] = arr[..., k]
+    return out
 
 
 def paper_gains(
@@ -296,17 +318,7 @@ class SimulationResult:
             "diverged_at": self.diverged_at if self.diverged_at is not None else math.nan,
             "divergence": self.divergence or "",
         }
-        for key, value in self.metrics.items():
-            arr = np.asarray(value)
-            if arr.shape == (3,):
-                axes = ("phi", "theta", "psi") if key.startswith("attitude") else ("x", "y", "z")
-                for name, v in zip(axes, arr):
-                    row[f"{key}_{name}"] = float(v)
-            elif arr.shape == (4,):
-                for name, v in zip(COMMAND_CHANNELS, arr):
-                    row[f"{key}_{name}"] = float(v)
-            else:
-                row[key] = float(arr)
+        row.update((k, float(v)) for k, v in metric_columns(self.metrics).items())
         return row
 
     def to_pandas(self) -> "pandas.DataFrame":

@@ -46,7 +46,7 @@ const SCALARS: [&str; 7] = [
 
 /// About the bytes a run costs besides its trajectory: its summary, configuration and job, and its share of the
 /// result arrays (twice: they are gathered before they become numpy arrays).
-const RUN_BYTES: usize = size_of::<Summary>()
+pub(crate) const RUN_BYTES: usize = size_of::<Summary>()
     + size_of::<SimConfig>()
     + size_of::<Job<'_>>()
     + 2 * (3 * VEC3.len() + 4 * CHANNELS.len() + SCALARS.len() + 3) * size_of::<Real>();
@@ -325,6 +325,25 @@ pub(crate) fn simulate_batch<'py>(
     })?;
 
     let out = PyDict::new(py);
+    outcomes_into(&out, &summaries)?;
+    let sets: Vec<&str> = which.iter().map(|&k| gain_sets[k]).collect();
+    out.set_item("gain_set", PyList::new(py, sets)?)?;
+
+    if keep_trajectories {
+        out.set_item(
+            "trajectories",
+            PyArray1::from_vec(py, data).reshape([n, rows_per_run, WIDTH])?,
+        )?;
+    }
+    Ok(out)
+}
+
+/// Sets `out["status"]` (`completed` `(n,)` bool, `diverged_at` `(n,)` [s] (NaN unless diverged), `reason`
+/// (`n` strings, `""` unless diverged), `steps` `(n,)`) and `out["metrics"]` (`(n, 3)`, `(n, 4)` and `(n,)`
+/// arrays under the keys of `simulate`'s core metrics) from the summaries of `n` runs.
+pub(crate) fn outcomes_into(out: &Bound<'_, PyDict>, summaries: &[Summary]) -> PyResult<()> {
+    let py = out.py();
+    let n = summaries.len();
     let status = PyDict::new(py);
     let completed: Vec<bool> = summaries
         .iter()
@@ -350,8 +369,6 @@ pub(crate) fn simulate_batch<'py>(
     status.set_item("reason", PyList::new(py, reasons)?)?;
     status.set_item("steps", PyArray1::from_vec(py, steps))?;
     out.set_item("status", status)?;
-    let sets: Vec<&str> = which.iter().map(|&k| gain_sets[k]).collect();
-    out.set_item("gain_set", PyList::new(py, sets)?)?;
 
     let metrics = PyDict::new(py);
     let per_job_vec3: Vec<[[Real; 3]; 7]> = summaries.iter().map(vec3_metrics).collect();
@@ -377,11 +394,5 @@ pub(crate) fn simulate_batch<'py>(
     }
     out.set_item("metrics", metrics)?;
 
-    if keep_trajectories {
-        out.set_item(
-            "trajectories",
-            PyArray1::from_vec(py, data).reshape([n, rows_per_run, WIDTH])?,
-        )?;
-    }
-    Ok(out)
+    Ok(())
 }

@@ -11,6 +11,7 @@ mod controller;
 mod convert;
 mod errors;
 mod memory;
+mod montecarlo;
 mod params;
 mod plant;
 mod scenario;
@@ -45,6 +46,11 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(controller::run_gains_dict, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo::montecarlo, m)?)?;
+    m.add(
+        "CONVERGENCE_THRESHOLD",
+        nnftsmc_core::montecarlo::CONVERGENCE_THRESHOLD,
+    )?;
     m.add_function(wrap_pyfunction!(memory::memory_limit, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::paper_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::reference, m)?)?;

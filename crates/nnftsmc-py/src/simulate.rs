@@ -278,7 +278,7 @@ pub(crate) fn config(
 
 /// Sensor noise from `{position, velocity, attitude, attitude_rate, seed}` (standard deviations per sample in
 /// m, m/s, rad, rad/s, each ≥ 0, default 0; `seed` an integer, default 0); none when absent.
-fn noise(obj: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
+pub(crate) fn noise(obj: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
     let mut n = SensorNoise::none();
     if let Some(obj) = obj {
         let keys = ["position", "velocity", "attitude", "attitude_rate", "seed"];
@@ -413,7 +413,7 @@ fn chunk_size_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
     positive_integer(obj, "chunk_size")
 }
 
-fn positive_integer(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
+pub(crate) fn positive_integer(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     obj.extract::<i64>()
         .ok()
         .and_then(|e| usize::try_from(e).ok())
