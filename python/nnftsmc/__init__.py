@@ -9,6 +9,8 @@ A Rust core (plants, controllers, the closed loop, metrics) with the paper's sce
   :func:`simulate` uses by default on the rigid-body plant;
 - :func:`simulate` — one closed-loop run in Rust → :class:`SimulationResult` (numpy arrays, metrics);
 - :func:`simulate_batch` — many runs at once on every core (Monte Carlo draws, sweeps) → :class:`BatchResult`;
+- :func:`montecarlo` — the core's Monte Carlo robustness study, controllers compared on the same draws →
+  :class:`MonteCarloResult` (a table per run, a summary per controller);
 - :mod:`nnftsmc.scenarios` — the paper's simulations 1–3 and TOML scenario files;
 - :mod:`nnftsmc.plotting` — figures like the paper's; ``nnftsmc reproduce`` on the command line.
 
@@ -35,11 +37,13 @@ from ._nnftsmc import (
     plants,
 )
 from .batch import BatchResult, simulate_batch
+from .monte_carlo import MonteCarloResult, montecarlo
 from .simulation import SimulationResult, paper_gains, simulate, simulate_all
 
 __all__ = [
     "BatchResult",
     "ControlOutput",
+    "MonteCarloResult",
     "Controller",
     "ParameterError",
     "Plant",
@@ -51,6 +55,7 @@ __all__ = [
     "flight_controllers",
     "flight_gains",
     "memory_limit",
+    "montecarlo",
     "paper_gains",
     "plants",
     "scenarios",

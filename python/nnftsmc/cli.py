@@ -7,6 +7,8 @@
   ``--write-golden PATH`` also writes the golden-test record. See :mod:`nnftsmc.report`.
 - ``nnftsmc tune``: the NN-NFTSMC gain search of :mod:`nnftsmc.tuning`; prints the best gains and their table.
 - ``nnftsmc simulate FILE.toml``: a scenario file of yours with every controller: figures and tables.
+- ``nnftsmc montecarlo SCENARIO``: the Monte Carlo robustness study of :func:`nnftsmc.montecarlo` (controllers
+  on the same perturbed draws): a progress bar, the summary table, and one row per run into ``--out``.
 - ``nnftsmc controllers``: the controller and plant names.
 
 Ctrl-C stops any command within a few hundredths of a second (the runs in Rust poll for it): it prints
@@ -181,8 +183,173 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--out", type=Path, default=Path("simulate-out"), help="output directory (default: simulate-out)")
     _add_run_options(sim)
 
+    _add_montecarlo(sub)
     sub.add_parser("controllers", help="list the controller and plant names")
     return parser
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return v
+
+
+def _seed(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 0 <= v < 2**64:
+        raise argparse.ArgumentTypeError(f"must be in [0, 2**64), got {text}")
+    return v
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+
+
+_NOISE = ("position", "velocity", "attitude", "attitude_rate")
+
+
+def _noise_entry(text: str) -> Any:
+    key, sep, value = text.partition("=")
+    if not sep or key not in _NOISE:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE with KEY one of {', '.join(_NOISE)}, got {text!r}")
+    return key, _number(value)
+
+
+def _table_path(text: str) -> Path:
+    path = Path(text)
+    if path.suffix.lower() not in (".csv", ".parquet"):
+        raise argparse.ArgumentTypeError(f"expected a .csv or .parquet file, got {text!r}")
+    return path
+
+
+def _add_montecarlo(sub: Any) -> None:
+    mc = sub.add_parser(
+        "montecarlo",
+        help="Monte Carlo robustness study: controllers on the same perturbed draws of a scenario",
+        description="Flies RUNS random variations of SCENARIO (mass and inertia errors, disturbance amplitudes and "
+        "phases, sensor noise; the core's default study unless changed below) with every controller on the same "
+        "draws (nnftsmc.montecarlo), prints the summary per controller and writes one row per run to --out. "
+        "The same --seed gives the same draws as the Rust example and the Python API, on any number of threads.",
+    )
+    mc.add_argument("scenario", metavar="SCENARIO", help="1, 2, 3 (the paper's simulations) or a scenario TOML file")
+    mc.add_argument(
+        "--controllers",
+        nargs="+",
+        metavar="NAME",
+        help=f"controllers to compare (default: all of {', '.join(_nnftsmc.controllers())})",
+    )
+    mc.add_argument("--runs", type=_positive_int, default=100, help="draws per controller (default: 100)")
+    mc.add_argument("--seed", type=_seed, default=0, help="the study's seed: run i flies the draw of seed + i (default: 0)")
+    mc.add_argument("--plant", default="paper", choices=_nnftsmc.plants(), help="plant model (default: paper)")
+    mc.add_argument("--dt", type=_positive_float, default=1e-3, help="control and integration period [s] (default: 1e-3)")
+    mc.add_argument("--duration", type=_positive_float, metavar="S", help="simulate S seconds of each draw")
+    mc.add_argument("--preset", default="A", choices=["A", "B", "C"], help="nominal parameter set (default: A)")
+    mc.add_argument("--gain-set", default="auto", choices=["auto", "default"],
+                    help="auto: the gains simulate starts from on --plant; default: the paper defaults (default: auto)")
+    mc.add_argument("--threshold", type=_number, default=_nnftsmc.CONVERGENCE_THRESHOLD,
+                    help="convergence threshold on the steady-state RMS of the position error [m] (default: 0.02)")
+    mc.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")
+    mc.add_argument("--out", type=_table_path, metavar="FILE.csv|FILE.parquet", help="write one row per run")
+    g = mc.add_argument_group("perturbation (default: the core's study, docs/RELIABILITY.md)")
+    g.add_argument("--mass-error", type=_number, metavar="M", help="relative mass error uniform in ±M (default: 0.3)")
+    g.add_argument("--inertia-error", type=_number, metavar="J", help="relative inertia errors uniform in ±J (default: 0.3)")
+    g.add_argument("--amplitude-spread", type=_number, metavar="A",
+                   help="disturbance amplitudes scaled by 1 ± A (default: 0.5)")
+    g.add_argument("--no-random-phase", action="store_true", help="keep the disturbance phases")
+    for key in _NOISE:
+        g.add_argument(f"--noise-{key.replace('_', '-')}", type=_number, metavar="STD",
+                       help=f"sensor noise std of {key.replace('_', ' ')}")
+    g.add_argument("--noise", type=_noise_entry, action="append", metavar="KEY=VALUE", default=[],
+                   help="sensor noise std, e.g. position=0.002. Any noise option replaces the default noise: the "
+                   "components not given are 0")
+    mc.add_argument("--quiet", action="store_true", help="no progress bar")
+    mc.set_defaults(subparser=mc)
+
+
+#: The flag of each parameter a ``ParameterError`` of the study may name.
+_FLAGS = {
+    "perturbation.mass_error": "--mass-error",
+    "perturbation.inertia_error": "--inertia-error",
+    "perturbation.amplitude_spread": "--amplitude-spread",
+    "threshold": "--threshold",
+    "scenario": "SCENARIO",
+    "controller": "--controllers",
+    "controllers": "--controllers",
+    "runs": "--runs",
+    "duration": "--duration",
+}
+
+
+def _montecarlo(args: argparse.Namespace, out: IO[str]) -> int:
+    from .monte_carlo import montecarlo
+
+    perturbation: Dict[str, Any] = {}
+    for key in ("mass_error", "inertia_error", "amplitude_spread"):
+        if getattr(args, key) is not None:
+            perturbation[key] = getattr(args, key)
+    if args.no_random_phase:
+        perturbation["random_phase"] = False
+    noise = dict(args.noise)
+    noise.update({k: getattr(args, f"noise_{k}") for k in _NOISE if getattr(args, f"noise_{k}") is not None})
+    if noise:
+        perturbation["noise"] = noise
+    scenario: Any = int(args.scenario) if args.scenario in ("1", "2", "3") else args.scenario
+    controllers = args.controllers or _nnftsmc.controllers()
+    bar = Progress(args.runs * len(controllers), enabled=not args.quiet, every=max(1, args.runs // 20))
+    try:
+        result = montecarlo(
+            scenario,
+            controllers,
+            args.runs,
+            perturbation,
+            seed=args.seed,
+            plant=args.plant,
+            dt=args.dt,
+            params=QuadrotorParams.preset(args.preset),
+            gain_set=args.gain_set,
+            threshold=args.threshold,
+            threads=args.threads,
+            progress=bar.runs,
+            duration=args.duration,
+        )
+    except _nnftsmc.ParameterError as e:
+        name = getattr(e, "parameter", "")
+        flag = _FLAGS.get(name)
+        if flag is None and name.startswith("noise."):
+            key = name[len("noise.") :]
+            flag = f"--noise-{key.replace('_', '-')}" if getattr(args, f"noise_{key}", None) is not None else "--noise"
+        if flag is None:
+            raise
+        args.subparser.error(f"argument {flag}: {e}")
+    summary = result.summary()
+    reasons = [c[len("diverged_") :] for c in summary.columns if c.startswith("diverged_")]
+    print(f"{result.scenario.name}, {args.plant} plant, {args.runs} runs per controller, seed {args.seed}; "
+          f"converged: completed and steady-state RMS of ‖e‖ below {args.threshold:g} m", file=out)
+    print(f"| controller | converged (95 % CI) | diverged ({', '.join(reasons)}) | RMSE p50 / p90 / p99 / max [m] "
+          "| steady-state RMS p50 / p90 / p99 / max [m] |\n|---|---|---|---|---|", file=out)
+    for label, row in summary.iterrows():
+        q = lambda m: " / ".join(f"{row[f'{m}_{p}']:.2e}" for p in ("p50", "p90", "p99", "max"))  # noqa: E731
+        print(f"| {label} | {row['converged']}/{row['runs']} ({100 * row['success_rate']:.1f} %, "
+              f"{100 * row['success_low']:.1f}–{100 * row['success_high']:.1f} %) | "
+              f"{' / '.join(str(row[f'diverged_{r}']) for r in reasons)} | {q('rmse')} | {q('steady_state_rms')} |",
+              file=out)
+    if args.out is not None:
+        if args.out.suffix.lower() == ".csv":
+            result.to_csv(args.out)
+        else:
+            result.to_parquet(args.out)
+        print(f"wrote {len(result)} runs to {args.out}", file=out)
+    return 0
 
 
 def _duration(args: argparse.Namespace, scenario: "_scenarios.Scenario") -> Optional[float]:
@@ -360,6 +527,8 @@ def main(argv: Optional[Sequence[str]] = None, out: Optional[IO[str]] = None) ->
             return _reproduce(args, out)
         if args.command == "tune":
             return _tune(args, out)
+        if args.command == "montecarlo":
+            return _montecarlo(args, out)
         scenario = _scenarios.load(args.file)
         title = f"{scenario.name} ({args.plant} plant, dt = {args.dt:g} s)"
         return _run(args, [scenario], [scenario.name], title, out)
