@@ -236,3 +236,21 @@ def test_a_failing_job_raises_what_it_raises_alone():
     with pytest.raises(ValueError, match="threads"):
         sweep.run_jobs([good], threads=-1)
     assert sweep.run_jobs([]) == []
+
+
+def test_sensor_noise_passes_through_as_simulate_batch_seeds_it():
+    jobs = sweep.grid_jobs({"scenario": 3, "duration": 1.0}, controller=["nn-nftsmc", "nftsmc"])
+    noise = {"position": 0.01, "velocity": 0.02, "seed": 7}
+    quiet = sweep.run_jobs(jobs)
+    noisy = sweep.run_jobs(jobs, noise=noise)
+    again = sweep.run_jobs(jobs, noise=noise)
+    other = sweep.run_jobs(jobs, noise={**noise, "seed": 8})
+    rmse = lambda records: [r["summary"]["rmse_norm"] for r in records]  # noqa: E731
+    assert rmse(noisy) != rmse(quiet)
+    assert rmse(noisy) == rmse(again)
+    assert rmse(noisy) != rmse(other)
+    # run r draws from seed + r: as simulate_batch does, as run_job with that seed, and however chunked
+    batch = nnftsmc.simulate_batch([3, 3], ["nn-nftsmc", "nftsmc"], duration=1.0, noise=noise)
+    assert rmse(noisy) == list(batch.metrics["rmse_norm"])
+    assert rmse(noisy)[1] == sweep.run_job(jobs[1], noise={**noise, "seed": 8}).metrics["rmse_norm"]
+    assert rmse(sweep.run_chunk(1, jobs[1:], noise=noise)) == rmse(noisy)[1:]

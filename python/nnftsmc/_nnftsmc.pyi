@@ -174,7 +174,7 @@ def montecarlo(
     envelope: Optional[Mapping[str, float]] = None,
     settling_band: Optional[float] = None,
     setpoint_filter: Optional[Mapping[str, float]] = None,
-    threshold: float = 0.02,
+    threshold: Optional[float] = None,
     threads: int = 0,
     max_memory: Optional[int] = None,
     on_progress: Optional[Callable[[int, int], Any]] = None,

@@ -184,7 +184,10 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> Tup
     z2 = z * z
     centre = (p + z2 / (2 * n)) / (1 + z2 / n)
     half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # at 0 % (100 %) the bound is exactly 0 (1); computed, it would be off by rounding
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == n else min(1.0, centre + half)
+    return (low, high)
 
 
 def _pandas():

@@ -276,9 +276,10 @@ fn runs_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// module docs). `perturbation` is a dict over the core's default (`mass_error`, `inertia_error`,
 /// `amplitude_spread`, `random_phase`, `noise`: `simulate`'s noise dict without `seed`). `gain_set="auto"`
 /// starts each controller's gains as `simulate` does (`run_gains`), `"default"` from the paper defaults on any
-/// plant; the pairs' gains go over them. The other keyword options are `simulate`'s; `threshold` [m] is the
-/// convergence threshold on the steady-state RMS; `threads` 0 uses every core. Memory, Ctrl-C and
-/// `on_progress(done, total)` (`total = runs × controllers`) are as for `simulate_batch`.
+/// plant; the pairs' gains go over them. The other keyword options are `simulate`'s; `threshold` [m]
+/// (default the core's `CONVERGENCE_THRESHOLD`) is the convergence threshold on the steady-state RMS;
+/// `threads` 0 uses every core. Memory, Ctrl-C and `on_progress(done, total)` (`total = runs ×
+/// controllers`) are as for `simulate_batch`.
 ///
 /// Returns a dict: `status` and `metrics` as `simulate_batch`'s over the `controllers × runs` runs
 /// (controller-major), `converged` (bool per run), `seed`, `mass_error`, `inertia_error` `(runs, 3)` and
@@ -288,7 +289,7 @@ fn runs_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 #[pyfunction]
 #[pyo3(signature = (scenario, controllers, runs, seed = 0, plant = "paper", dt = 1e-3, *, params = None,
     perturbation = None, gain_set = "auto", duration = None, envelope = None, settling_band = None,
-    setpoint_filter = None, threshold = CONVERGENCE_THRESHOLD, threads = 0, max_memory = None,
+    setpoint_filter = None, threshold = None, threads = 0, max_memory = None,
     on_progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn montecarlo<'py>(
@@ -306,7 +307,7 @@ pub(crate) fn montecarlo<'py>(
     envelope: Option<&Bound<'py, PyAny>>,
     settling_band: Option<Real>,
     setpoint_filter: Option<&Bound<'py, PyAny>>,
-    threshold: Real,
+    threshold: Option<Real>,
     threads: i64,
     #[pyo3(from_py_with = max_memory_arg)] max_memory: Option<u64>,
     on_progress: Option<&Bound<'py, PyAny>>,
@@ -314,7 +315,8 @@ pub(crate) fn montecarlo<'py>(
     let base = scenario::from_py(scenario)?;
     let config = config(dt, duration, envelope, settling_band, setpoint_filter, None)?;
     let perturbation = self::perturbation(perturbation)?;
-    let threshold = error::positive("threshold", threshold).py()?;
+    let threshold =
+        error::positive("threshold", threshold.unwrap_or(CONVERGENCE_THRESHOLD)).py()?;
     let threads = usize::try_from(threads).map_err(|_| {
         invalid(
             "threads",

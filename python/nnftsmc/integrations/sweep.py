@@ -227,14 +227,28 @@ def _prepare(job: Job) -> _Prepared:
     )
 
 
-def run_job(job: Mapping[str, Any], *, sample_every: int = 10) -> SimulationResult:
+def run_job(
+    job: Mapping[str, Any], *, sample_every: int = 10, noise: Optional[Mapping[str, Any]] = None
+) -> SimulationResult:
     """The :class:`~nnftsmc.SimulationResult` of one job, every ``sample_every``-th step recorded. The core's
     metrics use every step; ``overshoot`` uses the recorded samples and ``high_frequency_share`` is NaN unless
-    ``sample_every == 1`` (see :class:`~nnftsmc.SimulationResult`)."""
-    return _simulate(_prepare(make_job(job)), sample_every)
+    ``sample_every == 1`` (see :class:`~nnftsmc.SimulationResult`). ``noise`` is :func:`nnftsmc.simulate`'s."""
+    return _simulate(_prepare(make_job(job)), sample_every, noise)
 
 
-def _simulate(p: _Prepared, sample_every: int) -> SimulationResult:
+def _seeded(noise: Optional[Mapping[str, Any]], run: int) -> Optional[Dict[str, Any]]:
+    """``noise`` for run ``run`` of a sweep: its seed (default 0) plus ``run``, as :func:`nnftsmc.simulate_batch`
+    seeds its runs (``None`` stays ``None``; a bad seed is left for :func:`nnftsmc.simulate` to name)."""
+    if noise is None:
+        return None
+    out = dict(noise)
+    seed = out.get("seed", 0)
+    if isinstance(seed, int) and not isinstance(seed, bool) and 0 <= seed < 2**64:
+        out["seed"] = (seed + run) % 2**64
+    return out
+
+
+def _simulate(p: _Prepared, sample_every: int, noise: Optional[Mapping[str, Any]] = None) -> SimulationResult:
     return simulate(
         p.scenario,
         p.controller,
@@ -243,6 +257,7 @@ def _simulate(p: _Prepared, sample_every: int) -> SimulationResult:
         params=p.params,
         gains=p.gains,
         duration=p.duration,
+        noise=noise,
         sample_every=sample_every,
     )
 
@@ -360,6 +375,7 @@ def run_jobs(
     first_run: int = 0,
     threads: int = 0,
     on_progress: Optional[Callable[[int, int], None]] = None,
+    noise: Optional[Mapping[str, Any]] = None,
 ) -> List[Record]:
     """Runs ``jobs`` here and returns their records in job order (``run`` counts from ``first_run``).
 
@@ -373,6 +389,11 @@ def run_jobs(
 
     A job that fails raises the error :func:`run_job` raises for it: when a batch fails, its jobs are run one
     by one with :func:`run_job` (the records then come from those runs if none fails).
+
+    ``noise`` is sensor noise as for :func:`nnftsmc.simulate_batch`: the standard deviations are shared and run
+    ``r`` (the record's ``run``, counted from ``first_run``) draws from seed ``noise["seed"] + r`` (default seed
+    0) — the record :func:`run_job` gives with that seed, and the same records however the jobs are cut into
+    chunks (Dask included). Batches then hold consecutive runs only.
 
     ``on_progress(done, total)`` is called as jobs finish, ``total = len(jobs)`` (the progress callback of
     :func:`nnftsmc.simulate_batch`, over every batch). Ctrl-C stops the runs within a few hundredths of a
@@ -389,11 +410,13 @@ def run_jobs(
     results: Dict[int, SimulationResult] = {}
     for (dt, _, keep), members in groups.items():
         for batch in _within_budget(members, prepared, sample_every, keep):
-            report = None
-            if on_progress is not None:
-                report = _offset(on_progress, len(results), len(jobs))
-            runs = _run_batch([prepared[i] for i in batch], dt, keep, sample_every, threads, report)
-            results.update(zip(batch, runs))
+            for part in _consecutive(batch) if noise is not None else [batch]:
+                report = None
+                if on_progress is not None:
+                    report = _offset(on_progress, len(results), len(jobs))
+                seeded = _seeded(noise, first_run + part[0])
+                runs = _run_batch([prepared[i] for i in part], dt, keep, sample_every, threads, report, seeded)
+                results.update(zip(part, runs))
     return [_record(first_run + i, job, results[i], keep_trajectories) for i, job in enumerate(jobs)]
 
 
@@ -416,6 +439,17 @@ def _within_budget(members: List[int], prepared: List[_Prepared], sample_every: 
     return batches
 
 
+def _consecutive(batch: List[int]) -> List[List[int]]:
+    """``batch`` cut where its indices stop being consecutive (a batch seeds its runs' noise in order)."""
+    parts: List[List[int]] = []
+    for i in batch:
+        if parts and parts[-1][-1] + 1 == i:
+            parts[-1].append(i)
+        else:
+            parts.append([i])
+    return parts
+
+
 def _offset(progress: Callable[[int, int], None], before: int, total: int) -> Callable[[int, int], None]:
     """A batch's ``progress(done, n)`` as the sweep's: ``before`` jobs already done, ``total`` in all."""
     return lambda done, _n: progress(before + done, total)
@@ -428,6 +462,7 @@ def _run_batch(
     sample_every: int,
     threads: int,
     progress: Optional[Callable[[int, int], None]] = None,
+    noise: Optional[Mapping[str, Any]] = None,
 ) -> List[SimulationResult]:
     try:
         out = simulate_batch(
@@ -438,6 +473,7 @@ def _run_batch(
             params=[p.params for p in batch],
             gains=[p.gains for p in batch],
             duration=batch[0].duration,
+            noise=noise,
             keep="trajectories" if keep else "metrics",
             sample_every=sample_every,
             threads=threads,
@@ -446,8 +482,8 @@ def _run_batch(
     except (ValueError, TypeError, OverflowError):
         # the failing job raises its own error, as it would alone
         alone = []
-        for p in batch:
-            alone.append(_simulate(p, sample_every))
+        for k, p in enumerate(batch):
+            alone.append(_simulate(p, sample_every, _seeded(noise, k)))
             if progress is not None:
                 progress(len(alone), len(batch))
         return alone
@@ -467,8 +503,14 @@ def run_chunk(
     keep_trajectories: bool = False,
     sample_every: int = 10,
     threads: int = 0,
+    noise: Optional[Mapping[str, Any]] = None,
 ) -> List[Record]:
     """:func:`run_jobs` of one chunk whose first job is run ``first_run`` (what a Dask worker calls)."""
     return run_jobs(
-        chunk, keep_trajectories=keep_trajectories, sample_every=sample_every, first_run=first_run, threads=threads
+        chunk,
+        keep_trajectories=keep_trajectories,
+        sample_every=sample_every,
+        first_run=first_run,
+        threads=threads,
+        noise=noise,
     )
