@@ -1,0 +1,212 @@
+"""The flying: :class:`Options` says what runs, :func:`reproduce` flies it and returns the
+:class:`Reproduction` every section renders from (metrics rows, convergence steps, the ablation, the Lyapunov
+case, the tuning searches, the figures' paths)."""
+
+from __future__ import annotations
+
+import datetime
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+from .. import _nnftsmc
+from .. import scenarios as _scenarios
+from .._nnftsmc import QuadrotorParams
+from ..simulation import SimulationResult, paper_gains, simulate
+from .constants import PROPOSED, RIGID_LABEL
+from .lyapunov import Lyapunov, _lyapunov, _plot_lyapunov
+from .settling import convergence
+from .tables import _report_row
+
+
+@dataclass
+class Options:
+    """What :func:`reproduce` runs. The defaults are the full reproduction."""
+
+    sims: Sequence[int] = _scenarios.PAPER
+    controllers: Optional[Sequence[str]] = None
+    """All of :func:`nnftsmc.controllers` by default."""
+    plant: str = "paper"
+    dt: float = 1e-3
+    duration: Optional[float] = None
+    """Overrides every scenario's duration [s] (a quick look; the verdicts then mean little)."""
+    duration_scale: Optional[float] = None
+    preset: str = "A"
+    gains: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """Per controller, over its defaults."""
+    figures: bool = True
+    rigid_body: bool = True
+    """Also fly the scenarios on the rigid-body plant (when ``plant`` is ``"paper"``)."""
+    lyapunov: bool = True
+    ablation: bool = True
+    """Sims with the NN learning rate set to 0."""
+    tune: bool = True
+    """Run the tuning searches of :mod:`nnftsmc.tuning` (minutes)."""
+
+    def duration_of(self, scenario: "_scenarios.Scenario") -> Optional[float]:
+        if self.duration is not None:
+            return self.duration
+        if self.duration_scale is not None:
+            return scenario.duration * self.duration_scale
+        return None
+
+    @property
+    def full_length(self) -> bool:
+        return self.duration is None and self.duration_scale is None
+
+
+@dataclass
+class Reproduction:
+    """Everything the report shows. ``main[n]`` and ``rigid[n]``: the metrics rows (:func:`_report_row`) of
+    simulation ``n`` per controller; ``figures[n]``: written later by :func:`write_reproduction` from the
+    results kept in ``_results`` while running."""
+
+    options: Options
+    main: Dict[int, List[Dict[str, Any]]] = field(default_factory=dict)
+    steps: Dict[int, Dict[str, List[Tuple[float, float, float]]]] = field(default_factory=dict)
+    rigid: Dict[int, List[Dict[str, Any]]] = field(default_factory=dict)
+    lyapunov: Optional[Lyapunov] = None
+    ablation: Dict[int, Dict[str, float]] = field(default_factory=dict)
+    tuning: Dict[str, Any] = field(default_factory=dict)
+    defaults_cost: Optional[Any] = None
+    figures: Dict[str, List[Path]] = field(default_factory=dict)
+    elapsed: float = 0.0
+    started: str = ""
+
+    def row(self, n: int, controller: str, table: str = "main") -> Optional[Dict[str, Any]]:
+        for r in getattr(self, table).get(n, []):
+            if r["controller"] == controller:
+                return r
+        return None
+
+
+Progress = Optional[Callable[[str], None]]
+
+
+def reproduce(
+    options: Optional[Options] = None,
+    out_dir: Optional[Union[str, Path]] = None,
+    progress: Progress = None,
+    tuning_progress: Optional[Callable[[int, int, float], None]] = None,
+) -> Reproduction:
+    """Flies everything of ``options`` (the full reproduction by default). Figures of the runs go to
+    ``out_dir`` as they are flown (so that no more than one scenario's runs are held in memory); none if
+    ``out_dir`` is ``None`` or ``options.figures`` is false. ``progress(label)`` is called after each run,
+    ``tuning_progress(count, budget, best_cost)`` after each evaluation of a tuning search."""
+    from .. import plotting, tuning
+
+    opt = options or Options()
+    controllers = list(opt.controllers) if opt.controllers is not None else _nnftsmc.controllers()
+    known = _nnftsmc.controllers()
+    unknown = [c for c in controllers if c not in known]
+    if unknown:
+        raise ValueError(f"controllers: unknown {unknown} (known: {', '.join(known)})")
+    params = QuadrotorParams.preset(opt.preset)
+    rep = Reproduction(options=opt)
+    rep.started = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    start = time.perf_counter()
+    out = Path(out_dir) if out_dir is not None else None
+    draw = out is not None and opt.figures
+    if draw:
+        out.mkdir(parents=True, exist_ok=True)  # type: ignore[union-attr]
+
+    def tick(label: str) -> None:
+        if progress is not None:
+            progress(label)
+
+    def fly(plant: str, n: int, names: Sequence[str], gains: Mapping[str, Mapping[str, Any]], label: str = "") -> List[SimulationResult]:
+        scenario = _scenarios.paper(n)
+        results = []
+        for name in names:
+            # the paper-tuned gains on both plants (simulate would start from the flight gains on the rigid body)
+            g = paper_gains(name, gains.get(name))
+            r = simulate(scenario, name, plant, opt.dt, params=params, gains=g, duration=opt.duration_of(scenario))
+            if label:
+                r.controller = f"{name} {label}"
+            results.append(r)
+            tick(f"{plant} sim {n} {r.controller}" + ("" if r.completed else f"  diverged at {r.diverged_at:.2f} s ({r.divergence})"))
+        return results
+
+    for n in opt.sims:
+        results = fly(opt.plant, n, controllers, opt.gains)
+        rep.main[n] = [_report_row(r) for r in results]
+        rep.steps[n] = {r.controller: convergence(r)["steps"] for r in results}
+        if draw:
+            rep.figures[f"sim{n}"] = plotting.save_figures(results, out, prefix=f"sim{n}")  # type: ignore[arg-type]
+        del results
+
+    if opt.ablation and PROPOSED in controllers:
+        off = {"position.rbf.learning_rate": 0.0, "attitude.rbf.learning_rate": 0.0}
+        for n in opt.sims:
+            scenario = _scenarios.paper(n)
+            base = rep.row(n, PROPOSED)
+            g = paper_gains(PROPOSED, {**opt.gains.get(PROPOSED, {}), **off})
+            r = simulate(scenario, PROPOSED, opt.plant, opt.dt, params=params, gains=g, duration=opt.duration_of(scenario), sample_every=1000)
+            tick(f"{opt.plant} sim {n} {PROPOSED} without learning")
+            rep.ablation[n] = {
+                "status": r.status,  # type: ignore[dict-item]
+                "rmse_norm": float(r.metrics["rmse_norm"]),
+                "steady_state_rms_norm": float(r.metrics["steady_state_rms_norm"]),
+                "chattering_tau": float(sum(r.metrics["chattering"][1:])),
+                "base_rmse_norm": base["rmse_norm"] if base else math.nan,
+                "base_steady_state_rms_norm": base["steady_state_rms_norm"] if base else math.nan,
+                "base_chattering_tau": base["chattering_tau"] if base else math.nan,
+            }
+
+    if opt.lyapunov and PROPOSED in controllers:
+        rep.lyapunov = _lyapunov(opt, params)
+        tick(f"{opt.plant} ideal case (Lyapunov) {PROPOSED}")
+        if draw:
+            path = out / "lyapunov.png"  # type: ignore[operator]
+            _plot_lyapunov(rep.lyapunov).savefig(path, dpi=110)
+            rep.figures["lyapunov"] = [path]
+
+    def on_eval(ev: Any, count: int) -> None:
+        if tuning_progress is not None:
+            tuning_progress(count, tuning.budget(), ev.cost)
+
+    if opt.plant == "paper" and opt.full_length and PROPOSED in controllers and set(opt.sims) == set(_scenarios.PAPER):
+        rep.defaults_cost = tuning.evaluate(tuning.start_point("defaults"), params=params)
+        if opt.tune:
+            for which in tuning.STARTS:
+                rep.tuning[which] = tuning.coordinate_search(tuning.start_point(which), params=params, on_evaluation=on_eval)
+                tick(f"tuning from the {which}: J = {rep.tuning[which].best.cost:.3f}")
+
+    if opt.rigid_body and opt.plant == "paper":
+        rigid_tuned = None
+        cfg = tuning.RIGID_BODY
+        if opt.tune and opt.full_length and PROPOSED in controllers and set(cfg["sims"]) <= set(opt.sims):
+            try:
+                rigid_tuned = tuning.coordinate_search(
+                    tuning.start_point(cfg["start"]),
+                    plant=cfg["plant"],
+                    sims=cfg["sims"],
+                    params=params,
+                    fixed=cfg["fixed"],
+                    on_evaluation=on_eval,
+                )
+            except ValueError as e:  # the start does not complete: reported, no rigid-body set
+                rep.tuning["rigid-body failed"] = str(e)
+            else:
+                rep.tuning["rigid-body"] = rigid_tuned
+                # the same set, boundary layer and all, on the paper plant: does the boundary layer change the
+                # paper-plant picture (chattering)?
+                rep.tuning["rigid-body on paper"] = {
+                    n: tuning.evaluate(rigid_tuned.best.gains, sims=(n,), params=params, fixed=cfg["fixed"]) for n in (1, 2, 3)
+                }
+            tick("tuning for the rigid-body plant" + (f": J = {rigid_tuned.best.cost:.3f}" if rigid_tuned else ": no finite start"))
+        for n in opt.sims:
+            results = fly("rigid-body", n, controllers, opt.gains)
+            if rigid_tuned is not None:
+                g = {PROPOSED: tuning.full_gains(rigid_tuned.best.gains, cfg["fixed"])}
+                results += fly("rigid-body", n, [PROPOSED], g, label=RIGID_LABEL)
+            rep.rigid[n] = [_report_row(r) for r in results]
+            if draw:
+                rep.figures[f"rigid_sim{n}"] = plotting.save_figures(
+                    results, out, prefix=f"rigid_sim{n}", kinds=["position"]  # type: ignore[arg-type]
+                )
+            del results
+    rep.elapsed = time.perf_counter() - start
+    return rep
