@@ -3,8 +3,8 @@
 //! feature `parallel`: `rayon` across jobs).
 //!
 //! A [`Job`] is what [`sim::run`] needs: the nominal parameters (the controller's model), the plant model,
-//! the controller's gains ([`AnyGains`], which also say which controller), the scenario (whose errors make the
-//! true plant, [`Scenario::plant_params`]) and the configuration. Jobs borrow them, so a thousand draws of one
+//! the controller's gains ([`AnyGains`], which also say which controller), the scenario (whose errors and
+//! uncertainty make the true plant, [`Scenario::plant`]) and the configuration. Jobs borrow them, so a thousand draws of one
 //! scenario cost a thousand small jobs, not a thousand scenarios.
 //!
 //! Outputs: one [`Summary`] per job (status, step count, metrics), and optionally [`Trajectories`], a slice
@@ -27,7 +27,7 @@
 use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::params::QuadrotorParams;
-use crate::plant::{AnyPlant, PlantModel};
+use crate::plant::PlantModel;
 use crate::registry::{AnyController, AnyGains};
 use crate::scenario::Scenario;
 use crate::sim::{self, Sample, SimConfig, Status, Summary};
@@ -68,7 +68,7 @@ impl Job<'_> {
         self.steps().div_ceil(every.max(1))
     }
 
-    /// Builds the plant (`nominal` with the scenario's errors) and the controller (from `nominal` and the
+    /// Builds the plant ([`Scenario::plant`]: `nominal` with the scenario's errors and uncertainty) and the controller (from `nominal` and the
     /// gains) and runs [`sim::run`]: what each job of a batch does.
     ///
     /// # Errors
@@ -86,8 +86,7 @@ impl Job<'_> {
         cancel: &Cancel,
         on_sample: F,
     ) -> Result<Summary> {
-        let params = self.scenario.plant_params(self.nominal)?;
-        let mut plant = AnyPlant::new(self.plant, params)?;
+        let mut plant = self.scenario.plant(self.plant, self.nominal)?;
         let mut controller = AnyController::new(self.nominal, self.gains)?;
         sim::run_cancellable(
             &mut plant,

@@ -14,6 +14,7 @@
 //! - [`surface`] (eq. 15), [`observer`] (eq. 28), [`rbf`] (eq. 29–36), [`nftsmc`] (eq. 21), [`nn_nftsmc`]
 //!   (eq. 35), [`cascade`] (eq. 7–10), all behind the [`controller::Controller`] trait;
 //! - [`trajectory`], [`scenario`] (the seed's three simulations), [`sim`] (the closed loop), [`metrics`].
+//! - [`uncertainty`] (drag, ground effect, rotor loss and payload inside the plants' dynamics).
 //! - [`noise`] (seeded sensor noise), [`montecarlo`] (reproducible robustness studies), [`batch`] (many
 //!   runs at once), [`cancel`] (stopping long runs from another thread).
 //!
@@ -88,6 +89,7 @@ pub mod sim;
 pub mod state;
 pub mod surface;
 pub mod trajectory;
+pub mod uncertainty;
 
 pub use controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 pub use error::{Error, Result};
@@ -95,3 +97,4 @@ pub use gains::Tunable;
 pub use params::{Frame, Preset, QuadrotorParams};
 pub use plant::{Plant, StepInfo};
 pub use state::{Command, Disturbance, DisturbanceKind, Reference, State};
+pub use uncertainty::Uncertainty;

@@ -282,20 +282,27 @@ impl Mixer {
     /// speeds (no square roots): for a controller that bounds its own command by the rotors.
     #[inline]
     pub fn realise(&self, command: &Command) -> (Command, bool) {
-        let (sq, saturated) = self.allocated_squares(command);
+        let (squares, saturated) = self.allocated_squares(command);
+        (self.forward_squares(&squares), saturated)
+    }
+
+    /// The forward map on squared speeds `(ω1², ω2², ω3², ω4²)` [rad²/s²]: `(U, τ)` as [`Mixer::forward`]
+    /// gives it, for callers that hold squares (entries may be negative, as from
+    /// [`Mixer::unclipped_speed_squares`], whose exact inverse it is).
+    #[inline]
+    pub fn forward_squares(&self, sq: &[Real; 4]) -> Command {
         let (roll, pitch) = match self.frame {
             Frame::Plus => (sq[3] - sq[1], sq[2] - sq[0]),
             Frame::X => (sq[0] - sq[1] - sq[2] + sq[3], sq[2] + sq[3] - sq[0] - sq[1]),
         };
-        let realised = Command {
+        Command {
             thrust: self.thrust_coefficient * (sq[0] + sq[1] + sq[2] + sq[3]),
             torque: Vec3::new(
                 self.arm_thrust * roll,
                 self.arm_thrust * pitch,
                 self.drag_coefficient * (sq[1] - sq[0] + sq[3] - sq[2]),
             ),
-        };
-        (realised, saturated)
+        }
     }
 
     /// The squared rotor speeds of the allocation with priorities, inside `[ω_min², ω_max²]`, and whether the

@@ -31,7 +31,7 @@ use crate::math::PI;
 use crate::metrics::Metrics;
 use crate::noise::{Rng, SensorNoise};
 use crate::params::QuadrotorParams;
-use crate::plant::{AnyPlant, PlantModel};
+use crate::plant::PlantModel;
 use crate::registry::{AnyController, AnyGains};
 use crate::scenario::Scenario;
 use crate::sim::{self, Divergence, SimConfig, Status};
@@ -220,7 +220,7 @@ pub fn run_draw(
     draw: &Draw,
     config: &SimConfig,
 ) -> Result<RunResult> {
-    let mut plant = AnyPlant::new(model, draw.scenario.plant_params(nominal)?)?;
+    let mut plant = draw.scenario.plant(model, nominal)?;
     let mut controller = AnyController::new(nominal, gains)?;
     let summary = sim::run(
         &mut plant,

@@ -8,8 +8,10 @@
 use crate::error::{self, Result};
 use crate::math::PI;
 use crate::params::QuadrotorParams;
+use crate::plant::{AnyPlant, PlantModel};
 use crate::state::{Disturbance, DisturbanceKind, State};
 use crate::trajectory::{Segment, Signal, Trajectory};
+use crate::uncertainty::Uncertainty;
 use crate::{Real, Vec3};
 
 /// A disturbance as time signals.
@@ -50,6 +52,9 @@ pub struct Scenario {
     pub trajectory: Trajectory,
     /// External disturbance.
     pub disturbance: DisturbanceProfile,
+    /// Uncertainty inside the plant's dynamics: drag, ground effect, rotor loss, payload
+    /// ([`crate::uncertainty`]; default none).
+    pub uncertainty: Uncertainty,
     /// The reference is a sequence of set-points: the simulation smooths it with the tanh tracking
     /// differentiator before the controller sees it (the same for every controller); metrics are taken
     /// against the raw set-points.
@@ -63,13 +68,15 @@ impl Scenario {
     ///
     /// # Errors
     /// [`crate::Error`] naming `duration`, `steady_state_window`, `mass_error`, `inertia_error` (non-finite or
-    /// `≤ −1`, which would make the true mass or inertia non-positive) or a field of the initial state.
+    /// `≤ −1`, which would make the true mass or inertia non-positive), a field of the initial state or of
+    /// the uncertainty (`uncertainty.rotor_loss.rotor`, …, see [`Uncertainty::validate`]).
     pub fn validate(&self) -> Result<()> {
         error::positive("duration", self.duration)?;
         error::non_negative("steady_state_window", self.steady_state_window)?;
         // the same rules as `QuadrotorParams::with_uncertainty`, checked on any valid parameter set
         QuadrotorParams::default().with_uncertainty(self.mass_error, self.inertia_error)?;
-        self.initial.validate()
+        self.initial.validate()?;
+        self.uncertainty.validate()
     }
 
     /// The true plant's parameters: `nominal` with this scenario's mass and inertia errors.
@@ -78,6 +85,16 @@ impl Scenario {
     /// See [`QuadrotorParams::with_uncertainty`].
     pub fn plant_params(&self, nominal: &QuadrotorParams) -> Result<QuadrotorParams> {
         nominal.with_uncertainty(self.mass_error, self.inertia_error)
+    }
+
+    /// The true plant this scenario flies: a `model` plant with [`Scenario::plant_params`] and the scenario's
+    /// [`Uncertainty`] inside its dynamics. Every run of a scenario (a simulation, a batch job, a Monte Carlo
+    /// draw) builds its plant here.
+    ///
+    /// # Errors
+    /// See [`Scenario::plant_params`] and [`Uncertainty::validate`].
+    pub fn plant(&self, model: PlantModel, nominal: &QuadrotorParams) -> Result<AnyPlant> {
+        AnyPlant::new(model, self.plant_params(nominal)?)?.with_uncertainty(self.uncertainty)
     }
 }
 
@@ -127,6 +144,7 @@ fn sim1() -> Scenario {
         },
         setpoint: true,
         steady_state_window: 10.0,
+        uncertainty: Uncertainty::default(),
     }
 }
 
@@ -174,6 +192,7 @@ pub fn sim2(first_altitude: Real) -> Scenario {
         disturbance: sim23_disturbance(),
         setpoint: false,
         steady_state_window: 20.0,
+        uncertainty: Uncertainty::default(),
     }
 }
 
@@ -216,6 +235,7 @@ fn sim3() -> Scenario {
         disturbance: sim23_disturbance(),
         setpoint: false,
         steady_state_window: 20.0,
+        uncertainty: Uncertainty::default(),
     }
 }
 

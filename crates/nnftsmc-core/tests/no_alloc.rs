@@ -1,7 +1,8 @@
 //! The closed loop allocates nothing: a counting global allocator watches 10 000 steps of each controller
 //! (NN-NFTSMC, known-bound NFTSMC) flying sim 3 on the Euler-angle plant (and the rigid-body plant, with the
 //! paper's gains and with the flight gains: bounded law, allocation with priorities), plus a whole `sim::run`,
-//! a cancelled `sim::run_cancellable` and a watched sequential batch (`batch::run_watched`).
+//! a cancelled `sim::run_cancellable` and a watched sequential batch (`batch::run_watched`), also with every
+//! kind of `Uncertainty` on.
 //!
 //! The count is per thread (a const-initialised thread local, which itself never allocates), so the test
 //! harness's own threads cannot disturb it.
@@ -15,8 +16,10 @@ use nnftsmc_core::nftsmc::{Nftsmc, NftsmcGains};
 use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
 use nnftsmc_core::plant::{EulerPlant, PlantModel, RigidBodyPlant};
 use nnftsmc_core::registry::{AnyGains, ControllerKind};
+use nnftsmc_core::scenario::Scenario;
 use nnftsmc_core::sim::{self, SimConfig, Status};
-use nnftsmc_core::{scenario, Controller, Plant, QuadrotorParams, Real};
+use nnftsmc_core::uncertainty::{GroundEffect, Payload, RotorLoss, Uncertainty};
+use nnftsmc_core::{scenario, Controller, Plant, QuadrotorParams, Real, Vec3};
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
@@ -159,4 +162,39 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
     assert_eq!(allocations() - before, 0, "batch::run_watched");
     assert_eq!(watch.done(), 2);
     assert!(summaries.iter().all(|s| s.steps > 0));
+
+    // every uncertainty on (drag and ground effect in each RK4 stage, a rotor lost and a payload picked up
+    // mid-flight), both plants built from the scenario inside the batch
+    let uncertain = Scenario {
+        uncertainty: Uncertainty {
+            quadratic_drag: Vec3::repeat(0.02),
+            parasitic_drag: Vec3::new(0.01, 0.01, 0.03),
+            ground_effect: GroundEffect {
+                gain: 0.1,
+                height: 0.1,
+            },
+            rotor_loss: RotorLoss {
+                time: 3.0,
+                rotor: 1,
+                fraction: 0.1,
+            },
+            payload: Payload {
+                time: 5.0,
+                mass_fraction: 0.1,
+            },
+        },
+        ..scenario
+    };
+    let jobs = [PlantModel::Paper, PlantModel::RigidBody].map(|plant| Job {
+        scenario: &uncertain,
+        ..job(plant, &nn_gains)
+    });
+    let before = allocations();
+    batch::run_watched(&jobs, &mut summaries, None, &Watch::new()).unwrap();
+    assert_eq!(
+        allocations() - before,
+        0,
+        "batch::run_watched, every uncertainty on"
+    );
+    assert!(summaries.iter().all(|s| s.steps == 10_000), "{summaries:?}");
 }

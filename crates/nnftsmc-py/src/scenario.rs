@@ -6,24 +6,36 @@
 //! {"duration": s, "mass_error": Δm/m0, "inertia_error": [3], "setpoint": bool, "steady_state_window": s,
 //!  "initial": {"position": [3], "velocity": [3], "attitude": [3], "attitude_rate": [3]},
 //!  "reference": {"x": signal, "y": signal, "z": signal, "yaw": signal},
-//!  "disturbance": {"kind": "force" | "acceleration", "linear": [signal x3], "angular": [signal x3]}}
+//!  "disturbance": {"kind": "force" | "acceleration", "linear": [signal x3], "angular": [signal x3]},
+//!  "uncertainty": uncertainty}   (optional, default none)
 //! signal  = [segment, ...]   (increasing starts, at most MAX_SEGMENTS)
 //! segment = {"start": s, "poly": [c0, c1, c2], "sin": [A, ω, φ], "exp": [B, k, c]}   (poly/sin/exp default 0)
 //! ```
 //!
 //! A segment is `c0 + c1 t + c2 t² + A sin(ω t + φ) + B exp(k t + c)` from `start` on (`t` is absolute time).
+//!
+//! ```text
+//! uncertainty = {"quadratic_drag": [3] | c, "parasitic_drag": [3] | c,     (N/(m/s)², default 0)
+//!                "ground_effect": {"gain": k, "height": h},                  (default k = 0, h = 0.1 m)
+//!                "rotor_loss": {"time": s, "rotor": 0..3, "fraction": f},   (default 0, 0, 0)
+//!                "payload": {"time": s, "mass_fraction": f}}                 (default 0, 0)
+//! ```
+//!
+//! Every key of `uncertainty` and of its tables is optional (the core's defaults: no uncertainty); the
+//! formulas are `nnftsmc_core::uncertainty`'s.
 
 use crate::convert::{self, dict, disturbance_kind, required, vec3};
 use crate::errors::{invalid, IntoPyResult};
 use nnftsmc_core::scenario::{self, DisturbanceProfile, Scenario};
 use nnftsmc_core::state::State;
 use nnftsmc_core::trajectory::{Segment, Signal, Trajectory, MAX_SEGMENTS};
-use nnftsmc_core::Real;
+use nnftsmc_core::uncertainty::{GroundEffect, Payload, RotorLoss, Uncertainty};
+use nnftsmc_core::{Real, Vec3};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-const SCENARIO_KEYS: [&str; 8] = [
+const SCENARIO_KEYS: [&str; 9] = [
     "duration",
     "mass_error",
     "inertia_error",
@@ -32,6 +44,7 @@ const SCENARIO_KEYS: [&str; 8] = [
     "initial",
     "reference",
     "disturbance",
+    "uncertainty",
 ];
 const AXES: [&str; 3] = ["x", "y", "z"];
 
@@ -92,6 +105,137 @@ fn signals3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[Signal; 3]> {
     Ok(out)
 }
 
+/// Three numbers, or one for the three axes.
+fn broadcast3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec3> {
+    match convert::numbers(obj, name)?[..] {
+        [c] => Ok(Vec3::repeat(c)),
+        [x, y, z] => Ok(Vec3::new(x, y, z)),
+        ref v => Err(invalid(
+            name,
+            format_args!("{name}: expected 1 or 3 numbers, got {}", v.len()),
+        )),
+    }
+}
+
+/// A rotor index: an integer (0 to 3; the core checks the range).
+fn rotor_index(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
+    obj.extract::<bool>()
+        .is_err()
+        .then(|| obj.extract::<usize>().ok())
+        .flatten()
+        .ok_or_else(|| {
+            invalid(
+                name,
+                format_args!("{name}: expected a rotor index 0, 1, 2 or 3"),
+            )
+        })
+}
+
+/// The table `uncertainty.<key>` of `obj`, when present: its keys checked against `numbers` and `others`,
+/// each number read into its slot when given.
+fn uncertainty_table<'py>(
+    obj: &Bound<'py, PyAny>,
+    key: &str,
+    numbers: &mut [(&str, &mut Real)],
+    others: &[&str],
+) -> PyResult<Option<Bound<'py, PyAny>>> {
+    let Some(t) = convert::field(obj, key)? else {
+        return Ok(None);
+    };
+    let what = format!("uncertainty.{key}");
+    let allowed: Vec<&str> = numbers
+        .iter()
+        .map(|(k, _)| *k)
+        .chain(others.iter().copied())
+        .collect();
+    dict(&t, &what, &allowed)?;
+    for (k, slot) in numbers.iter_mut() {
+        if let Some(v) = convert::field(&t, k)? {
+            **slot = convert::real(&v, &format!("{what}.{k}"))?;
+        }
+    }
+    Ok(Some(t))
+}
+
+/// The optional `uncertainty` dict (layout above); absent keys keep the core's defaults. Values are
+/// validated with the scenario.
+fn uncertainty(obj: &Bound<'_, PyAny>) -> PyResult<Uncertainty> {
+    dict(
+        obj,
+        "uncertainty",
+        &[
+            "quadratic_drag",
+            "parasitic_drag",
+            "ground_effect",
+            "rotor_loss",
+            "payload",
+        ],
+    )?;
+    let mut u = Uncertainty::default();
+    if let Some(v) = convert::field(obj, "quadratic_drag")? {
+        u.quadratic_drag = broadcast3(&v, "uncertainty.quadratic_drag")?;
+    }
+    if let Some(v) = convert::field(obj, "parasitic_drag")? {
+        u.parasitic_drag = broadcast3(&v, "uncertainty.parasitic_drag")?;
+    }
+    let GroundEffect { gain, height } = &mut u.ground_effect;
+    uncertainty_table(
+        obj,
+        "ground_effect",
+        &mut [("gain", gain), ("height", height)],
+        &[],
+    )?;
+    let RotorLoss {
+        time,
+        rotor,
+        fraction,
+    } = &mut u.rotor_loss;
+    let loss = uncertainty_table(
+        obj,
+        "rotor_loss",
+        &mut [("time", time), ("fraction", fraction)],
+        &["rotor"],
+    )?;
+    if let Some(v) = loss
+        .map(|t| convert::field(&t, "rotor"))
+        .transpose()?
+        .flatten()
+    {
+        *rotor = rotor_index(&v, "uncertainty.rotor_loss.rotor")?;
+    }
+    let Payload {
+        time,
+        mass_fraction,
+    } = &mut u.payload;
+    uncertainty_table(
+        obj,
+        "payload",
+        &mut [("time", time), ("mass_fraction", mass_fraction)],
+        &[],
+    )?;
+    Ok(u)
+}
+
+fn uncertainty_to_py<'py>(py: Python<'py>, u: &Uncertainty) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("quadratic_drag", u.quadratic_drag.as_slice().to_vec())?;
+    d.set_item("parasitic_drag", u.parasitic_drag.as_slice().to_vec())?;
+    let ground = PyDict::new(py);
+    ground.set_item("gain", u.ground_effect.gain)?;
+    ground.set_item("height", u.ground_effect.height)?;
+    d.set_item("ground_effect", ground)?;
+    let loss = PyDict::new(py);
+    loss.set_item("time", u.rotor_loss.time)?;
+    loss.set_item("rotor", u.rotor_loss.rotor)?;
+    loss.set_item("fraction", u.rotor_loss.fraction)?;
+    d.set_item("rotor_loss", loss)?;
+    let payload = PyDict::new(py);
+    payload.set_item("time", u.payload.time)?;
+    payload.set_item("mass_fraction", u.payload.mass_fraction)?;
+    d.set_item("payload", payload)?;
+    Ok(d)
+}
+
 /// A core scenario from the dict layout above, validated.
 pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     dict(obj, "scenario", &SCENARIO_KEYS)?;
@@ -149,6 +293,10 @@ pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
             .extract()
             .map_err(|_| invalid("setpoint", "setpoint: expected a bool"))?,
         steady_state_window: convert::real(&get("steady_state_window")?, "steady_state_window")?,
+        uncertainty: convert::field(obj, "uncertainty")?
+            .map(|u| uncertainty(&u))
+            .transpose()?
+            .unwrap_or_default(),
     };
     s.validate().py()?;
     Ok(s)
@@ -210,6 +358,7 @@ pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, P
     d.set_item("initial", initial)?;
     d.set_item("reference", reference)?;
     d.set_item("disturbance", dist)?;
+    d.set_item("uncertainty", uncertainty_to_py(py, &s.uncertainty)?)?;
     Ok(d)
 }
 

@@ -521,7 +521,7 @@ pub(crate) fn simulate<'py>(
     let nominal = nominal(params);
     let (gains, gain_set) = controller::run_gains(kind, gains, model, &nominal, dt)?;
     let mut controller = AnyController::new(&nominal, &gains).py()?;
-    let mut plant = AnyPlant::new(model, scenario.plant_params(&nominal).py()?).py()?;
+    let mut plant = scenario.plant(model, &nominal).py()?;
     let steps = sim::steps(duration.unwrap_or(scenario.duration), dt).py()?;
     convert::callable(on_chunk, "on_chunk")?;
     let rows = steps.div_ceil(every);

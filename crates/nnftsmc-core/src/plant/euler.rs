@@ -21,6 +21,9 @@
 //! - Disturbance `d`: [`DisturbanceKind::Force`] is divided by the true `m` (linear) and `I` (angular),
 //!   [`DisturbanceKind::Acceleration`] is added as is.
 //! - The command is applied exactly: [`StepInfo::saturated`] is always false.
+//! - [`EulerPlant::with_uncertainty`] adds drag, ground effect, rotor loss and payload inside the right-hand
+//!   side ([`crate::uncertainty`]): drag and ground effect at every RK4 stage from the stage's state, rotor
+//!   loss and payload from the step's start time on.
 //!
 //! Integration is classical RK4 ([`crate::rk4`]); every stage re-evaluates the attitude's three sine–cosine
 //! pairs ([`math::sin_cos`], one argument reduction each), which is all the trigonometry the model needs.
@@ -28,9 +31,11 @@
 use crate::error::Result;
 use crate::mixer::Mixer;
 use crate::params::QuadrotorParams;
+use crate::plant::rigid_body::quaternion_from_euler;
 use crate::plant::{Plant, StepInfo};
 use crate::rk4::rk4_step;
 use crate::state::{Command, Disturbance, DisturbanceKind, State};
+use crate::uncertainty::Uncertainty;
 use crate::{math, Real, Vec3};
 use nalgebra::SVector;
 
@@ -96,6 +101,9 @@ pub struct EulerPlant {
     params: QuadrotorParams,
     mixer: Mixer,
     coefficients: Coefficients,
+    /// The coefficients with the payload on board (the same as `coefficients` without one).
+    loaded: Coefficients,
+    uncertainty: Uncertainty,
     gyroscopic: bool,
     x: Vector12,
     time: Real,
@@ -112,6 +120,8 @@ impl EulerPlant {
             params,
             mixer,
             coefficients: Coefficients::new(&params),
+            loaded: Coefficients::new(&params),
+            uncertainty: Uncertainty::default(),
             gyroscopic: true,
             x: Vector12::zeros(),
             time: 0.0,
@@ -129,9 +139,45 @@ impl EulerPlant {
         self.gyroscopic
     }
 
-    /// Reduces the held command and disturbance to the accelerations the right-hand side adds.
-    fn held(&self, command: &Command, disturbance: &Disturbance) -> Held {
-        let c = &self.coefficients;
+    /// Flies `uncertainty` inside the dynamics (module docs, [`crate::uncertainty`]).
+    ///
+    /// # Errors
+    /// [`crate::Error`] from [`Uncertainty::validate`], naming the field.
+    pub fn with_uncertainty(mut self, uncertainty: Uncertainty) -> Result<Self> {
+        uncertainty.validate()?;
+        self.loaded = Coefficients::new(
+            &self
+                .params
+                .with_uncertainty(uncertainty.payload.mass_fraction, Vec3::zeros())?,
+        );
+        self.uncertainty = uncertainty;
+        Ok(self)
+    }
+
+    /// The uncertainty the plant flies.
+    pub fn uncertainty(&self) -> &Uncertainty {
+        &self.uncertainty
+    }
+
+    /// Reduces the held command and disturbance to the accelerations the right-hand side adds, with the
+    /// coefficients `c` of the step and the rotor loss of a step starting at `t`.
+    fn held(
+        &self,
+        c: &Coefficients,
+        t: Real,
+        command: &Command,
+        disturbance: &Disturbance,
+    ) -> Held {
+        // The rotors realise the command; a lost rotor's share is scaled on the way (module docs of
+        // `crate::uncertainty`): exact inverse, scale, forward map.
+        let realised = match self.uncertainty.lost_rotor(t) {
+            Some((rotor, kept)) => {
+                let mut squares = self.mixer.unclipped_speed_squares(command);
+                squares[rotor] *= kept;
+                self.mixer.forward_squares(&squares)
+            }
+            None => *command,
+        };
         let (linear, angular) = match disturbance.kind {
             DisturbanceKind::Force => (
                 disturbance.linear * c.inv_mass,
@@ -140,8 +186,8 @@ impl EulerPlant {
             DisturbanceKind::Acceleration => (disturbance.linear, disturbance.angular),
         };
         Held {
-            thrust_acceleration: command.thrust * c.inv_mass,
-            angular_acceleration: command.torque.component_mul(&c.inv_inertia) + angular,
+            thrust_acceleration: realised.thrust * c.inv_mass,
+            angular_acceleration: realised.torque.component_mul(&c.inv_inertia) + angular,
             linear_acceleration: linear,
             residual_speed: if self.gyroscopic {
                 Mixer::residual_speed(&self.mixer.unlimited_speeds(command))
@@ -151,27 +197,44 @@ impl EulerPlant {
         }
     }
 
-    /// The right-hand side `ẋ = f(x)` of SPEC §1.1 with `held` fixed.
+    /// The right-hand side `ẋ = f(x)` of SPEC §1.1 with `held` fixed, and the state-dependent part of `u`.
     #[inline]
-    fn derivative(c: &Coefficients, held: &Held, x: &Vector12) -> Vector12 {
+    fn derivative(c: &Coefficients, held: &Held, u: &Uncertainty, x: &Vector12) -> Vector12 {
         let (sf, cf) = math::sin_cos(x[6]);
         let (st, ct) = math::sin_cos(x[7]);
         let (sp, cp) = math::sin_cos(x[8]);
         let (dphi, dtheta, dpsi) = (x[9], x[10], x[11]);
-        let a = held.thrust_acceleration;
+        let mut a = held.thrust_acceleration;
+        if u.has_ground_effect() {
+            a *= u.ground_effect.thrust_gain(x[2]);
+        }
         let d = &held.linear_acceleration;
         let e = &held.angular_acceleration;
         let kt = &c.translational_drag;
         let kq = &c.quadratic_friction;
         let kl = &c.linear_friction;
         let gyro = held.residual_speed;
+        let mut acceleration = Vec3::new(
+            (cf * st * cp + sf * sp) * a - kt.x * x[3] + d.x,
+            (cf * st * sp - sf * cp) * a - kt.y * x[4] + d.y,
+            cf * ct * a - c.gravity - kt.z * x[5] + d.z,
+        );
+        if u.has_drag() {
+            let v = Vec3::new(x[3], x[4], x[5]);
+            let body_to_world = || {
+                *quaternion_from_euler(&Vec3::new(x[6], x[7], x[8]))
+                    .to_rotation_matrix()
+                    .matrix()
+            };
+            acceleration += u.drag_force(&v, body_to_world) * c.inv_mass;
+        }
         Vector12::from([
             x[3],
             x[4],
             x[5],
-            (cf * st * cp + sf * sp) * a - kt.x * x[3] + d.x,
-            (cf * st * sp - sf * cp) * a - kt.y * x[4] + d.y,
-            cf * ct * a - c.gravity - kt.z * x[5] + d.z,
+            acceleration.x,
+            acceleration.y,
+            acceleration.z,
             dphi,
             dtheta,
             dpsi,
@@ -218,9 +281,14 @@ impl Plant for EulerPlant {
 
     fn step(&mut self, command: &Command, disturbance: &Disturbance, dt: Real) -> StepInfo {
         debug_assert!(dt > 0.0 && dt.is_finite(), "dt = {dt}");
-        let held = self.held(command, disturbance);
-        let c = &self.coefficients;
-        self.x = rk4_step(&self.x, dt, |x| Self::derivative(c, &held, x));
+        let c = if self.uncertainty.loaded(self.time) {
+            &self.loaded
+        } else {
+            &self.coefficients
+        };
+        let held = self.held(c, self.time, command, disturbance);
+        let u = &self.uncertainty;
+        self.x = rk4_step(&self.x, dt, |x| Self::derivative(c, &held, u, x));
         self.time += dt;
         StepInfo { saturated: false }
     }

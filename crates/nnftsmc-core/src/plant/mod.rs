@@ -14,6 +14,7 @@ pub mod rigid_body;
 use crate::error::{Error, Result};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Disturbance, State};
+use crate::uncertainty::Uncertainty;
 use crate::Real;
 
 pub use euler::EulerPlant;
@@ -97,6 +98,25 @@ impl AnyPlant {
             PlantModel::Paper => AnyPlant::Paper(EulerPlant::new(params)?),
             PlantModel::RigidBody => AnyPlant::RigidBody(RigidBodyPlant::new(params)?),
         })
+    }
+
+    /// The plant flying `uncertainty` inside its dynamics ([`crate::uncertainty`]).
+    ///
+    /// # Errors
+    /// [`Error`] from [`Uncertainty::validate`], naming the field.
+    pub fn with_uncertainty(self, uncertainty: Uncertainty) -> Result<Self> {
+        Ok(match self {
+            AnyPlant::Paper(p) => AnyPlant::Paper(p.with_uncertainty(uncertainty)?),
+            AnyPlant::RigidBody(p) => AnyPlant::RigidBody(p.with_uncertainty(uncertainty)?),
+        })
+    }
+
+    /// The uncertainty the plant flies.
+    pub fn uncertainty(&self) -> &Uncertainty {
+        match self {
+            AnyPlant::Paper(p) => p.uncertainty(),
+            AnyPlant::RigidBody(p) => p.uncertainty(),
+        }
     }
 
     /// Which model this is.

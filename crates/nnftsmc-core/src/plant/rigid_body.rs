@@ -23,6 +23,11 @@
 //!   reported as [`StepInfo::saturated`]. The frame (plus or X) is the parameters'. [`RigidBodyPlant::with_motor_lag`]`(false)` makes the rotors jump to
 //!   the clipped command at the start of each step.
 //! - Friction is the Euler plant's, on body rates.
+//! - [`RigidBodyPlant::with_uncertainty`] adds drag, ground effect, rotor loss and payload
+//!   ([`crate::uncertainty`]): drag and ground effect at every RK4 stage from the stage's state; a lost
+//!   rotor's speed enters the forward map scaled by `√(1 − fraction)` (its thrust and reaction torque by
+//!   `1 − fraction`) from the step's start time on, its true speed the gyroscopic term; the payload's mass
+//!   from the step's start time on.
 //! - Disturbance: [`DisturbanceKind::Force`] is a world-frame force [N] and a body-frame moment [N m];
 //!   [`DisturbanceKind::Acceleration`] is multiplied by the true `m` and `J` (per axis) first.
 //!
@@ -40,6 +45,7 @@ use crate::params::QuadrotorParams;
 use crate::plant::{Plant, StepInfo};
 use crate::rk4::rk4_step;
 use crate::state::{Command, Disturbance, DisturbanceKind, State};
+use crate::uncertainty::Uncertainty;
 use crate::{math, Real, Vec3};
 use nalgebra::{Quaternion, SVector, UnitQuaternion};
 
@@ -94,6 +100,8 @@ impl Coefficients {
 struct Held {
     /// Clipped rotor speed commands [rad/s].
     rotor_command: [Real; 4],
+    /// The lost rotor and the factor `√(1 − fraction)` on its speed in the forward map, when lost.
+    lost_rotor: Option<(usize, Real)>,
     /// `f_dist / m`, world frame [m/s²].
     linear_acceleration: Vec3,
     /// `M_dist`, body frame [N m].
@@ -106,6 +114,9 @@ pub struct RigidBodyPlant {
     params: QuadrotorParams,
     mixer: Mixer,
     coefficients: Coefficients,
+    /// The coefficients with the payload on board (the same as `coefficients` without one).
+    loaded: Coefficients,
+    uncertainty: Uncertainty,
     gyroscopic: bool,
     motor_lag: bool,
     priority_allocation: bool,
@@ -125,6 +136,8 @@ impl RigidBodyPlant {
             params,
             mixer,
             coefficients: Coefficients::new(&params),
+            loaded: Coefficients::new(&params),
+            uncertainty: Uncertainty::default(),
             gyroscopic: true,
             motor_lag: true,
             priority_allocation: true,
@@ -159,6 +172,26 @@ impl RigidBodyPlant {
         self
     }
 
+    /// Flies `uncertainty` inside the dynamics (module docs, [`crate::uncertainty`]).
+    ///
+    /// # Errors
+    /// [`crate::Error`] from [`Uncertainty::validate`], naming the field.
+    pub fn with_uncertainty(mut self, uncertainty: Uncertainty) -> Result<Self> {
+        uncertainty.validate()?;
+        self.loaded = Coefficients::new(
+            &self
+                .params
+                .with_uncertainty(uncertainty.payload.mass_fraction, Vec3::zeros())?,
+        );
+        self.uncertainty = uncertainty;
+        Ok(self)
+    }
+
+    /// The uncertainty the plant flies.
+    pub fn uncertainty(&self) -> &Uncertainty {
+        &self.uncertainty
+    }
+
     /// Whether the rotors follow their command with the first-order lag `τ_m`.
     pub fn motor_lag(&self) -> bool {
         self.motor_lag
@@ -186,12 +219,22 @@ impl RigidBodyPlant {
         [r[0], r[1], r[2], r[3]]
     }
 
-    /// The right-hand side of SPEC §1.2 with `held` fixed.
+    /// The right-hand side of SPEC §1.2 with `held` and the step's coefficients `c` fixed.
     #[inline]
-    fn derivative(&self, held: &Held, x: &Vector17) -> Vector17 {
-        let c = &self.coefficients;
+    fn derivative(&self, c: &Coefficients, held: &Held, x: &Vector17) -> Vector17 {
+        let u = &self.uncertainty;
         let rotors = [x[ROTORS], x[ROTORS + 1], x[ROTORS + 2], x[ROTORS + 3]];
-        let wrench = self.mixer.forward(&rotors);
+        let mut wrench = match held.lost_rotor {
+            Some((rotor, speed_factor)) => {
+                let mut effective = rotors;
+                effective[rotor] *= speed_factor;
+                self.mixer.forward(&effective)
+            }
+            None => self.mixer.forward(&rotors),
+        };
+        if u.has_ground_effect() {
+            wrench.thrust *= u.ground_effect.thrust_gain(x[POSITION + 2]);
+        }
         let (qw, qx, qy, qz) = (
             x[QUATERNION],
             x[QUATERNION + 1],
@@ -212,6 +255,14 @@ impl RigidBodyPlant {
         let mut acceleration = body_z * thrust_per_mass - c.translational_drag.component_mul(&v)
             + held.linear_acceleration;
         acceleration.z -= c.gravity;
+        if u.has_drag() {
+            let body_to_world = || {
+                *UnitQuaternion::new_normalize(Quaternion::new(qw, qx, qy, qz))
+                    .to_rotation_matrix()
+                    .matrix()
+            };
+            acceleration += u.drag_force(&v, body_to_world) * c.inv_mass;
+        }
 
         // q̇ = ½ q ⊗ [0, ω] = ½ (−q_v·ω, q_w ω + q_v × ω).
         let qv = Vec3::new(qx, qy, qz);
@@ -310,15 +361,25 @@ impl Plant for RigidBodyPlant {
         } else {
             self.mixer.inverse(command)
         };
-        let c = &self.coefficients;
+        let c = if self.uncertainty.loaded(self.time) {
+            &self.loaded
+        } else {
+            &self.coefficients
+        };
+        let lost_rotor = self
+            .uncertainty
+            .lost_rotor(self.time)
+            .map(|(rotor, kept)| (rotor, math::sqrt(kept)));
         let held = match disturbance.kind {
             DisturbanceKind::Force => Held {
                 rotor_command: allocation.speeds,
+                lost_rotor,
                 linear_acceleration: disturbance.linear * c.inv_mass,
                 moment: disturbance.angular,
             },
             DisturbanceKind::Acceleration => Held {
                 rotor_command: allocation.speeds,
+                lost_rotor,
                 linear_acceleration: disturbance.linear,
                 moment: disturbance.angular.component_mul(&c.inertia),
             },
@@ -328,7 +389,7 @@ impl Plant for RigidBodyPlant {
                 self.x[ROTORS + i] = *s;
             }
         }
-        let next = rk4_step(&self.x, dt, |x| self.derivative(&held, x));
+        let next = rk4_step(&self.x, dt, |x| self.derivative(c, &held, x));
         self.x = next;
         let mut q = self.x.fixed_rows_mut::<4>(QUATERNION);
         let n = math::sqrt(q.norm_squared());

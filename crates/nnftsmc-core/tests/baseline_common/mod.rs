@@ -6,7 +6,7 @@ use nnftsmc_core::plant::EulerPlant;
 use nnftsmc_core::scenario::{self, DisturbanceProfile, Scenario};
 use nnftsmc_core::sim::{self, SimConfig, Status, Summary};
 use nnftsmc_core::trajectory::{Segment, Signal, Trajectory};
-use nnftsmc_core::{Controller, QuadrotorParams, Real, State, Vec3};
+use nnftsmc_core::{Controller, QuadrotorParams, Real, State, Uncertainty, Vec3};
 
 /// Where the quadrotor hovers before the step [m].
 pub const START: [Real; 3] = [1.0, -1.0, 2.0];
@@ -63,6 +63,7 @@ pub fn hover_and_step(controller: &mut dyn Controller) -> StepFlight {
         disturbance: DisturbanceProfile::default(),
         setpoint: true,
         steady_state_window: 2.0,
+        uncertainty: Uncertainty::default(),
     };
     let mut plant = EulerPlant::new(QuadrotorParams::default()).unwrap();
     let (mut hover_error, mut final_error, mut final_yaw_error): (Real, Real, Real) =
