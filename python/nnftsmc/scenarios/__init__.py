@@ -43,6 +43,16 @@ the key.
     linear = { x = 0.1, y = 0.1, z = 0.1 }           # x, y, z: signals as above, missing ones 0
     angular = { roll = 0.0, pitch = 0.0, yaw = { cos = { amplitude = 0.5, frequency = 0.7 } } }
 
+    [uncertainty]                  # inside the plant's dynamics (both plants); every key optional, default none
+    quadratic_drag = 0.02          # c [N/(m/s)²]: world-frame force −c_i |v_i| v_i; one number or [cx, cy, cz]
+    parasitic_drag = [0.01, 0.01, 0.03]  # c_D [N/(m/s)²]: body-frame force −‖v_b‖ c_D ∘ v_b (RotorPy's), rotated
+    ground_effect = { gain = 0.2, height = 0.1 }  # thrust × (1 + gain exp(−max(z, 0)/height)); height [m],
+                                                  # default 0.1; gain 0 = off
+    rotor_loss = { time = 5.0, rotor = 0, fraction = 0.3 }  # from time [s] on, rotor 0..3 gives (1 − fraction)
+                                                  # of its thrust and yaw torque; fraction in [0, 1], 0 = off
+    payload = { time = 8.0, mass_fraction = 0.2 } # from time [s] on the true mass is m (1 + mass_fraction),
+                                                  # inertia unchanged; > −1 (negative: dropped), 0 = off
+
 A segment holds from its ``start`` [s] (default 0) until the next segment's start; the first one also before
 its start, the last one forever. It is the sum of the parts it names, in absolute time ``t``:
 
@@ -50,6 +60,13 @@ its start, the last one forever. It is the sum of the parts it names, in absolut
 - ``sin = { amplitude = A, frequency = ω, phase = φ }`` → ``A sin(ω t + φ)`` (``phase`` default 0), or
   ``cos = {...}`` → ``A cos(ω t + φ)`` (one of the two per segment);
 - ``exp = { amplitude = B, rate = k, shift = c }`` → ``B exp(k t + c)`` (``amplitude`` default 1, ``shift`` 0).
+
+The ``[uncertainty]`` table (:class:`Uncertainty`) acts inside the plant's right-hand side, where disturbance
+signals cannot: drag and ground effect depend on the state at every RK4 stage (``z`` is up, the ground at
+``z = 0``); rotor loss and payload switch on at the first step whose time is ``≥`` their ``time`` and stay on.
+On the "paper" plant, which receives ``(U, τ)``, rotor loss maps the command to the four rotors with the
+vehicle's mixer, scales the lost rotor and maps back. The formulas and their recorded choices are the core's
+``nnftsmc_core::uncertainty``.
 """
 
 from __future__ import annotations
@@ -78,6 +95,10 @@ __all__ = [
     "Trajectory",
     "InitialState",
     "DisturbanceProfile",
+    "GroundEffect",
+    "RotorLoss",
+    "Payload",
+    "Uncertainty",
     "Scenario",
     "paper",
     "load",
@@ -173,6 +194,67 @@ class DisturbanceProfile:
 
 
 @dataclass(frozen=True)
+class GroundEffect:
+    """Thrust × ``(1 + gain exp(−max(z, 0) / height))`` near the ground; ``gain = 0`` is off."""
+
+    gain: float = 0.0
+    height: float = 0.1
+    """[m]."""
+
+
+@dataclass(frozen=True)
+class RotorLoss:
+    """From ``time`` [s] on, rotor ``rotor`` (0..3) gives ``1 − fraction`` of its thrust and yaw torque."""
+
+    time: float = 0.0
+    rotor: int = 0
+    fraction: float = 0.0
+    """In ``[0, 1]``; 0 is off."""
+
+
+@dataclass(frozen=True)
+class Payload:
+    """From ``time`` [s] on, the true mass is ``m (1 + mass_fraction)`` (inertia unchanged); 0 is off."""
+
+    time: float = 0.0
+    mass_fraction: float = 0.0
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Uncertainty inside the plant's dynamics (the module docs' ``[uncertainty]`` table); the default is none."""
+
+    quadratic_drag: Vec3 = (0.0, 0.0, 0.0)
+    """``c`` [N/(m/s)²] per world axis: force ``−c_i |v_i| v_i``."""
+    parasitic_drag: Vec3 = (0.0, 0.0, 0.0)
+    """``c_D`` [N/(m/s)²] per body axis: body-frame force ``−‖v_b‖ c_D ∘ v_b``, rotated to the world."""
+    ground_effect: GroundEffect = field(default_factory=GroundEffect)
+    rotor_loss: RotorLoss = field(default_factory=RotorLoss)
+    payload: Payload = field(default_factory=Payload)
+
+    def to_dict(self) -> Dict[str, Any]:
+        ge, rl, pl = self.ground_effect, self.rotor_loss, self.payload
+        return {
+            "quadratic_drag": list(self.quadratic_drag),
+            "parasitic_drag": list(self.parasitic_drag),
+            "ground_effect": {"gain": ge.gain, "height": ge.height},
+            "rotor_loss": {"time": rl.time, "rotor": rl.rotor, "fraction": rl.fraction},
+            "payload": {"time": pl.time, "mass_fraction": pl.mass_fraction},
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "Uncertainty":
+        """From the binding's normalised layout (every key present, see :meth:`to_dict`)."""
+        return cls(
+            quadratic_drag=_triple(d["quadratic_drag"]),
+            parasitic_drag=_triple(d["parasitic_drag"]),
+            ground_effect=GroundEffect(**d["ground_effect"]),
+            rotor_loss=RotorLoss(**d["rotor_loss"]),
+            payload=Payload(**d["payload"]),
+        )
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One simulation case. Plain data: :meth:`to_dict` is what the core reads (and validates)."""
 
@@ -190,6 +272,8 @@ class Scenario:
     """The reference is a set-point sequence (smoothed before the controller; metrics use the raw one)."""
     steady_state_window: float = 0.0
     """[s] final window of the steady-state metrics."""
+    uncertainty: Uncertainty = field(default_factory=Uncertainty)
+    """Drag, ground effect, rotor loss, payload inside the plant's dynamics (default none)."""
     description: str = ""
 
     def to_dict(self) -> Dict[str, Any]:
@@ -214,6 +298,7 @@ class Scenario:
                 "linear": [sig(s) for s in dist.linear],
                 "angular": [sig(s) for s in dist.angular],
             },
+            "uncertainty": self.uncertainty.to_dict(),
         }
 
     @classmethod
@@ -236,6 +321,7 @@ class Scenario:
                 linear=tuple(_signal_from_list(s) for s in dist["linear"]),  # type: ignore[arg-type]
                 angular=tuple(_signal_from_list(s) for s in dist["angular"]),  # type: ignore[arg-type]
             ),
+            uncertainty=Uncertainty.from_dict(d["uncertainty"]),
         )
 
     def validate(self) -> "Scenario":
@@ -403,6 +489,28 @@ class _Reader:
         a, b, c = (self.signal(t.get(n, 0.0), f"{key}.{n}") for n in names)
         return (a, b, c)
 
+    def uncertainty(self, value: Any) -> Uncertainty:
+        key = "uncertainty"
+        t = self.table(value, key, ("quadratic_drag", "parasitic_drag", "ground_effect", "rotor_loss", "payload"))
+        none = Uncertainty()
+
+        def numbers(name: str, default: Any, keys: Tuple[str, ...], extra: Tuple[str, ...] = ()) -> Dict[str, Any]:
+            k = f"{key}.{name}"
+            sub = self.table(t.get(name, {}), k, keys + extra)
+            return {n: self.number(sub[n], f"{k}.{n}") if n in sub else getattr(default, n) for n in keys}
+
+        loss = numbers("rotor_loss", none.rotor_loss, ("time", "fraction"), ("rotor",))
+        rotor = t.get("rotor_loss", {}).get("rotor", 0)
+        if isinstance(rotor, bool) or not isinstance(rotor, int):
+            raise self.fail(f"{key}.rotor_loss.rotor", f"expected a rotor index 0, 1, 2 or 3, got {rotor!r}")
+        return Uncertainty(
+            quadratic_drag=self.vector(t.get("quadratic_drag", 0.0), f"{key}.quadratic_drag", broadcast=True),
+            parasitic_drag=self.vector(t.get("parasitic_drag", 0.0), f"{key}.parasitic_drag", broadcast=True),
+            ground_effect=GroundEffect(**numbers("ground_effect", none.ground_effect, ("gain", "height"))),
+            rotor_loss=RotorLoss(rotor=rotor, **loss),
+            payload=Payload(**numbers("payload", none.payload, ("time", "mass_fraction"))),
+        )
+
     def scenario(self, doc: Mapping[str, Any], default_name: str) -> Scenario:
         top = self.table(
             doc,
@@ -418,6 +526,7 @@ class _Reader:
                 "initial",
                 "reference",
                 "disturbance",
+                "uncertainty",
             ),
         )
         if "duration" not in top:
@@ -457,6 +566,7 @@ class _Reader:
             initial=initial,
             trajectory=trajectory,
             disturbance=disturbance,
+            uncertainty=self.uncertainty(top.get("uncertainty", {})),
         )
         try:
             return s.validate()
