@@ -116,9 +116,8 @@ impl NnLoopGains {
         error::non_negative3("twisting_rate", &self.twisting_rate)?;
         for i in 0..3 {
             if self.twisting_rate[i] > 0.0 && self.boundary_layer[i] <= 0.0 {
-                return Err(crate::Error::OutOfRange {
+                return Err(crate::Error::Inconsistent {
                     name: "boundary_layer",
-                    value: self.boundary_layer[i],
                     rule: "boundary_layer > 0 where twisting_rate > 0 (the super-twisting term's scale)",
                 });
             }

@@ -137,8 +137,8 @@ impl TrackingDifferentiator {
 /// acceleration does: a position step `Δ` reaches the loop as a transition of acceleration at most
 /// `0.23 p² |Δ|`. A jump is what the raw reference does beyond its own trapezoidal prediction from the previous
 /// step, `x⁻ + dt (ẋ⁻ + ẋ)/2` and `ẋ⁻ + dt (ẍ⁻ + ẍ)/2`; on a smooth reference that residual is `O(dt³)` per
-/// step and the offset it leaves is far below a micrometre at 1 kHz, so a smooth reference is tracked as it
-/// is. The yaw's jump is taken the short way round. A sliding surface built on `r` does not jump at a
+/// step and the offset it leaves is far below a micrometre at 1 kHz (in `f32`, the round-off of the jump test
+/// leaves tens of micrometres), so a smooth reference is tracked as it is. The yaw's jump is taken the short way round. A sliding surface built on `r` does not jump at a
 /// segment change of the reference.
 ///
 /// Semi-implicit Euler (stable for `p dt` well below 1); the first step after a reset passes the reference

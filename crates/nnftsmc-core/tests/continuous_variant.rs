@@ -37,8 +37,12 @@ fn a_smooth_reference_passes_the_smoother_unchanged() {
             .max((out.velocity - raw.velocity).amax())
             .max((out.yaw - raw.yaw).abs());
     }
-    // trapezoid residuals of O(dt³) per step leave far less than a micrometre
-    assert!(worst < 1e-7, "{worst}");
+    // trapezoid residuals of O(dt³) per step leave far less than a micrometre (in f32, the round-off of the
+    // jump test itself leaves tens of micrometres)
+    assert!(
+        worst < if cfg!(feature = "f32") { 1e-4 } else { 1e-7 },
+        "{worst}"
+    );
 }
 
 #[test]
@@ -80,7 +84,8 @@ fn a_step_and_a_kink_become_continuous_transitions_that_decay() {
     assert!(max_acc < 0.3 * p * p * 0.3, "{max_acc}");
     // 14 s after the step (28 time constants) the offset is gone
     let (d, dv, _) = f.offset();
-    assert!(d.amax() < 1e-6 && dv.amax() < 1e-6, "{d:?} {dv:?}");
+    let gone = if cfg!(feature = "f32") { 2e-4 } else { 1e-6 };
+    assert!(d.amax() < gone && dv.amax() < gone, "{d:?} {dv:?}");
     assert_eq!(
         ReferenceSmoother::new(0.0).unwrap_err().parameter(),
         "reference_smoothing"

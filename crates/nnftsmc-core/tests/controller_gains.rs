@@ -191,7 +191,12 @@ fn round_trip(g: &mut impl Tunable) {
         assert_eq!(g.get(key, &mut again), Some(n));
         assert_eq!(out, again, "{key}");
         // a fresh value lands where get reads it
-        let probe: [Real; 3] = [1.25, 1.5, 1.75];
+        // (an enumerated gain takes one of its codes)
+        let probe: [Real; 3] = if key.ends_with("network_input") {
+            [2.0; 3]
+        } else {
+            [1.25, 1.5, 1.75]
+        };
         g.set(key, &probe[..n]).unwrap();
         g.get(key, &mut again).unwrap();
         let flag = [

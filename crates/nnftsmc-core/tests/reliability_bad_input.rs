@@ -262,7 +262,12 @@ fn every_gain_error_names_the_full_key() {
             );
             for bad in [-1.0, 0.0] {
                 let mut g = AnyGains::default_for(kind);
-                g.set(key, &[bad]).unwrap();
+                if let Err(e) = g.set(key, &[bad]) {
+                    // an enumerated gain (network_input) refuses a value outside its codes when set
+                    assert_eq!(e.parameter(), key, "{} {key} = {bad}", kind.name());
+                    refused += 1;
+                    continue;
+                }
                 if let Err(e) = AnyController::new(&nominal, &g) {
                     refused += 1;
                     assert!(
