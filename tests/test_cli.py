@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 import nnftsmc
-from nnftsmc import cli, plotting
+from nnftsmc import cli, plotting, report
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -46,9 +46,10 @@ def test_reproduce_writes_figures_and_tables(tmp_path: Path) -> None:
     assert md.count("| paper") == 3 * len(names) and "RMSE ‖e‖" in md
     assert "metrics.md" in out.getvalue()
     # the progress bar went to stderr: one line per run when stderr is not a terminal (each simulation ×
-    # controller on both plants, the NN ablation per simulation, the Lyapunov run)
+    # controller on both plants, the NN ablation per simulation, the Lyapunov run, the continuous variant's
+    # section)
     progress = err.getvalue().splitlines()
-    runs = 2 * 3 * len(names) + 3 + 1
+    runs = 2 * 3 * len(names) + 3 + 1 + report.continuous.runs((1, 2, 3))
     assert len(progress) == runs and progress[-1].startswith("[" + "#" * 28 + f"] {runs}/{runs}")
 
 
@@ -102,7 +103,8 @@ def test_the_installed_command_runs(tmp_path: Path) -> None:
                           capture_output=True, text=True, check=True)
     assert (tmp_path / "metrics.md").exists() and (tmp_path / "sim3_errors.png").exists()
     n = len(nnftsmc.controllers())
-    runs = 2 * n + 1 + 1  # both plants, the NN ablation, the Lyapunov run
+    # both plants, the NN ablation, the Lyapunov run, the continuous variant's section
+    runs = 2 * n + 1 + 1 + report.continuous.runs((3,))
     assert f"] {runs}/{runs} " in done.stderr  # the progress bar, on stderr
 
 

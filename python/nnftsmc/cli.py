@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import IO, Any, Dict, List, Optional, Sequence
 
 from . import _nnftsmc
-from . import plotting, report, tuning
+from . import nn_study, plotting, report, tuning
 from . import scenarios as _scenarios
 from ._nnftsmc import QuadrotorParams
 from .scenarios import tomllib
@@ -151,6 +151,10 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov evidence")
     rep.add_argument("--no-ablation", action="store_true", help="skip the NN ablation (learning rate 0)")
     rep.add_argument("--no-tune", action="store_true", help="skip the tuning searches (the defaults' objective is still shown)")
+    rep.add_argument("--no-nn-study", action="store_true", help="skip the network's Monte Carlo study (the longest part, ≈ 15 min)")
+    rep.add_argument("--no-continuous", action="store_true", help="skip the continuous variant's section (nn-nftsmc-st)")
+    rep.add_argument("--quick", action="store_true",
+                     help="the network's study on a reduced grid with 8 seeds (seconds; for CI — the committed report is the full one)")
 
     tun = sub.add_parser(
         "tune",
@@ -436,6 +440,9 @@ def _reproduce(args: argparse.Namespace, out: IO[str]) -> int:
         lyapunov=not args.no_lyapunov,
         ablation=not args.no_ablation,
         tune=not args.no_tune,
+        continuous=not args.no_continuous,
+        nn_study=not args.no_nn_study,
+        study_quick=args.quick,
     )
     controllers = options.controllers or _nnftsmc.controllers()
     runs = len(options.sims) * len(controllers) * (2 if options.rigid_body and options.plant == "paper" else 1)
@@ -452,6 +459,10 @@ def _reproduce(args: argparse.Namespace, out: IO[str]) -> int:
     if options.tune and options.full_length and options.rigid_body and options.plant == "paper" and report.PROPOSED in controllers \
             and set(tuning.RIGID_BODY["sims"]) <= set(options.sims):
         runs += 1 + len(options.sims)  # the rigid-body search and the runs of its gain set
+    if options.continuous and options.plant == "paper" and report.continuous.VARIANT in controllers:
+        runs += report.continuous.runs(options.sims)
+    if options.nn_study and options.plant == "paper" and options.preset == "A" and (options.full_length or options.study_quick):
+        runs += nn_study.cells(options.study_quick)
     progress = Progress(runs, enabled=not args.quiet)
     searches: Dict[str, Progress] = {}
 

@@ -64,12 +64,12 @@ DESIGNS: Dict[str, Dict[str, float]] = {
 DESIGN_SCALE = 1.0 / 16.0
 DESIGN_KINDS = ("slow", "drag", "ground")
 
-_NO_DISTURBANCE = {"kind": "acceleration", "linear": [[], [], []], "angular": [[], [], []]}
-
-
 def _constant_disturbance(value: float) -> Dict[str, Any]:
     seg = [{"start": 0.0, "poly": [value, 0.0, 0.0]}]
     return {"kind": "acceleration", "linear": [seg, seg, seg], "angular": [seg, seg, seg]}
+
+
+_NO_DISTURBANCE = _constant_disturbance(0.0)
 
 
 def _kinds(mass: float) -> Dict[str, Tuple[str, Dict[str, Any]]]:
@@ -312,3 +312,43 @@ def heat_maps(study: Study) -> Dict[str, Any]:
         fig.tight_layout()
         figs[kind] = fig
     return figs
+
+
+#: The reduced study of ``--quick`` (CI): three kinds, a 2 × 2 grid, 8 seeds.
+QUICK: Dict[str, Any] = dict(
+    runs=8,
+    kinds=("slow", "drag", "payload"),
+    scales=(1.0, 1.0 / 16.0),
+    noises=("none", "5 mm"),
+    rates=(200, 1000),
+    rate_kinds=("drag",),
+    designs=("tuned (Γ = 4, input [e, ė])", "input ẋ (measured rate)"),
+    design_kinds=("drag",),
+)
+
+
+def configuration(quick: bool = False) -> Dict[str, Any]:
+    """The arguments of :func:`run` for the report: the full study (100 seeds per cell), or :data:`QUICK`."""
+    return dict(QUICK) if quick else dict(runs=100)
+
+
+def cells(quick: bool = False) -> int:
+    """How many cells (progress ticks) :func:`run` flies with :func:`configuration`."""
+    c = {**dict(kinds=KINDS, scales=OBSERVER_SCALES, noises=tuple(NOISE_LEVELS), rates=RATES, plants=PLANTS,
+                rate_kinds=("slow", "drag", "payload"), design_kinds=DESIGN_KINDS), **configuration(quick)}
+    return len(c["kinds"]) * len(c["scales"]) * len(c["noises"]) + len(c["rate_kinds"]) * len(c["plants"]) * len(c["rates"]) + len(c["design_kinds"])
+
+
+def save_heat_maps(study: Study, out_dir: Any) -> List[Any]:
+    """Writes :func:`heat_maps` as ``nn_study_<kind>.png`` into ``out_dir``; returns the paths."""
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for kind, fig in heat_maps(study).items():
+        path = Path(out_dir) / f"nn_study_{kind.replace(' ', '_')}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -12,7 +12,8 @@ Layout. Shared pieces: :mod:`.constants` (names every part uses), :mod:`.settlin
 :mod:`.page` (:func:`render`, :func:`write_reproduction`, the page's header, *Set-up* and *Reproducing this
 page*). One module per section of the page, in the page's order: :mod:`.verdicts`, *Set-up* (in
 :mod:`.page`), :mod:`.simulations`, :mod:`.extras` (with its PID / SE(3) part in :mod:`.flight_stack`),
-:mod:`.rigid_body`, :mod:`.lyapunov`, :mod:`.tuning_section`, :mod:`.deviations`.
+:mod:`.nn_contribution` (the network's study, :mod:`nnftsmc.nn_study`), :mod:`.continuous` (the continuous variant
+``nn-nftsmc-st``), :mod:`.rigid_body`, :mod:`.lyapunov`, :mod:`.tuning_section`, :mod:`.deviations`.
 
 Adding a section: write a module here with a ``section(rep: Reproduction, page: Path) -> str`` that returns
 the section's Markdown (``""`` when it has nothing to show; figure links relative to ``page`` via
@@ -23,6 +24,7 @@ the section's Markdown (``""`` when it has nothing to show; figure links relativ
 
 from __future__ import annotations
 
+from . import continuous, nn_contribution
 from .constants import PAPER_BASELINE, PROPOSED, RIGID_LABEL
 from .deviations import DEVIATIONS
 from .flight_stack import SLIDING

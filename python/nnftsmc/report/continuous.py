@@ -78,6 +78,12 @@ def fly(opt: "Options", params: Any, tick: Callable[[str], None]) -> Dict[str, A
     return out
 
 
+def runs(sims: Any) -> int:
+    """How many runs (progress ticks) :func:`fly` makes for ``sims``."""
+    later = len([n for n in sims if n in (2, 3)])
+    return len(list(sims)) * len(COMPARED) + later * (len(ABLATIONS) + len(RATES) * len(COMPARED))
+
+
 def _cell(m: Optional[Dict[str, Any]], key: str, digits: int = 3) -> str:
     if m is None:
         return "–"

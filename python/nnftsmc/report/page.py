@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _nnftsmc
 from .. import scenarios as _scenarios
-from . import deviations, extras, lyapunov, rigid_body, simulations, tuning_section, verdicts
+from . import continuous, deviations, extras, lyapunov, nn_contribution, rigid_body, simulations, tuning_section, verdicts
 from .run import Reproduction
 from .tables import write_csv, write_markdown
 
@@ -122,6 +122,8 @@ SECTIONS: Tuple[Section, ...] = (
     _setup,
     simulations.section,
     extras.section,
+    nn_contribution.section,
+    continuous.section,
     rigid_body.section,
     lyapunov.section,
     tuning_section.section,

@@ -15,6 +15,8 @@ from .. import _nnftsmc
 from .. import scenarios as _scenarios
 from .._nnftsmc import QuadrotorParams
 from ..simulation import SimulationResult, paper_gains, simulate
+from .. import nn_study
+from . import continuous
 from .constants import PROPOSED, RIGID_LABEL
 from .lyapunov import Lyapunov, _lyapunov, _plot_lyapunov
 from .settling import convergence
@@ -44,6 +46,14 @@ class Options:
     """Sims with the NN learning rate set to 0."""
     tune: bool = True
     """Run the tuning searches of :mod:`nnftsmc.tuning` (minutes)."""
+    continuous: bool = True
+    """The continuous variant's section (:mod:`.continuous`): its runs beside the paper's law and SOSMC (when
+    ``nn-nftsmc-st`` is among the controllers)."""
+    nn_study: bool = True
+    """The network's study (:mod:`nnftsmc.nn_study`, ≈ 15 min on two cores): on full-length runs, or with
+    ``study_quick``."""
+    study_quick: bool = False
+    """The study on a reduced grid with few seeds (for CI; its verdicts mean little)."""
 
     def duration_of(self, scenario: "_scenarios.Scenario") -> Optional[float]:
         if self.duration is not None:
@@ -71,6 +81,8 @@ class Reproduction:
     ablation: Dict[int, Dict[str, float]] = field(default_factory=dict)
     tuning: Dict[str, Any] = field(default_factory=dict)
     defaults_cost: Optional[Any] = None
+    continuous: Dict[Any, Any] = field(default_factory=dict)
+    nn_study: Optional[Any] = None
     figures: Dict[str, List[Path]] = field(default_factory=dict)
     elapsed: float = 0.0
     started: str = ""
@@ -154,6 +166,14 @@ def reproduce(
                 "base_steady_state_rms_norm": base["steady_state_rms_norm"] if base else math.nan,
                 "base_chattering_tau": base["chattering_tau"] if base else math.nan,
             }
+
+    if opt.continuous and opt.plant == "paper" and continuous.VARIANT in controllers:
+        rep.continuous = continuous.fly(opt, params, tick)
+
+    if opt.nn_study and opt.plant == "paper" and opt.preset == "A" and (opt.full_length or opt.study_quick):
+        rep.nn_study = nn_study.run(**nn_study.configuration(opt.study_quick), progress=tick)
+        if draw:
+            rep.figures["nn_study"] = nn_study.save_heat_maps(rep.nn_study, out)  # type: ignore[arg-type]
 
     if opt.lyapunov and PROPOSED in controllers:
         rep.lyapunov = _lyapunov(opt, params)

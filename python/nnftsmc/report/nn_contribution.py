@@ -1,0 +1,146 @@
+"""The section *What the network adds*: the study of :mod:`nnftsmc.nn_study` — NN-NFTSMC with its RBF network
+learning against the same law with ``Γ = 0``, paired on Monte Carlo draws, over uncertainty kinds, observer
+bandwidth, sensor noise, loop rate, plant and the network's design — as heat maps, tables and a verdict."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, List, Sequence
+
+from .. import nn_study
+from .tables import _figures, _g
+
+if TYPE_CHECKING:
+    from .run import Reproduction
+
+#: An effect counts as material when the whole 95 % interval of the median ratio is beyond ±5 %.
+MATERIAL = 0.05
+
+
+def _ci(c: "nn_study.Cell", which: str = "steady") -> str:
+    m, lo, hi = getattr(c, which)
+    if not m == m:
+        return "–"
+    if not lo == lo:
+        return _g(m, 3)
+    return f"{_g(m, 3)} [{_g(lo, 3)}, {_g(hi, 3)}]"
+
+
+def _counts(c: "nn_study.Cell") -> str:
+    s = f"{c.paired}/{c.runs}"
+    if c.diverged_on or c.diverged_off:
+        s += f" (diverged: on {c.diverged_on}, off {c.diverged_off})"
+    return s
+
+
+def _material(cells: Sequence["nn_study.Cell"]) -> List["nn_study.Cell"]:
+    return [c for c in cells if c.steady[2] == c.steady[2] and c.steady[2] < 1.0 - MATERIAL]
+
+
+def section(rep: "Reproduction", page: Path) -> str:
+    study = rep.nn_study
+    if study is None:
+        return ""
+    scales = sorted({c.coords["observer"] for c in study.grid}, reverse=True)
+    noises = list(dict.fromkeys(c.coords["noise"] for c in study.grid))
+    quick = rep.options.study_quick
+    parts = [
+        "## What the network adds\n",
+        ("*A quick run (`--quick`): a reduced grid with few seeds; the intervals are wide and the verdicts below "
+         "mean little. The committed report is the full study.*\n" if quick else ""),
+        f"NN-NFTSMC (the paper's gains, `Γ = 4`) against the same law with `Γ = 0` in both loops (the weights stay "
+        f"zero; everything else equal), on the same draws: {study.runs} seeds per cell (`nnftsmc.montecarlo`, "
+        f"seeds {study.seed} … {study.seed + study.runs - 1}: mass and inertia errors uniform in ±30 %, "
+        "disturbance amplitudes ±50 % with random phases, the noise seed). Every cell flies sim 3's reference "
+        "(spiral climb, ramps, a descent ending near the ground; 80 s at 1 kHz unless stated) with one kind of "
+        "uncertainty:\n",
+        "\n".join(f"- **{k}**: {nn_study.describe(k)}" for k in study.kinds) + "\n",
+        "Observer bandwidth: both loops' observer `R` times the factor (×1 is the tuned ≈ 80 rad/s position, "
+        "57 rad/s attitude). Noise: standard deviations per step on position / attitude (velocity and rate five "
+        "times larger). Each cell: the per-seed ratio NN on / NN off of the steady-state RMS of `‖e‖` (last 20 s) "
+        "and of the ITAE, over the seeds where both runs completed; the median and its distribution-free 95 % "
+        "interval (binomial order statistics). A ratio below 1 means the network helps.\n",
+    ]
+    figs = _figures(rep, "nn_study", page)
+    if figs:
+        parts.append("".join(figs))
+    for kind in study.kinds:
+        cells = {(c.coords["observer"], c.coords["noise"]): c for c in study.grid if c.coords["kind"] == kind}
+        if not cells:
+            continue
+        head = "| noise \\ observer | " + " | ".join(f"×{s:g}" for s in scales) + " |\n|---|" + "--:|" * len(scales)
+        rows = [f"| {nz} | " + " | ".join(_ci(cells[(s, nz)]) if (s, nz) in cells else "–" for s in scales) + " |" for nz in noises]
+        parts.append(f"**{kind}** — steady-state RMS, NN on / off:\n\n{head}\n" + "\n".join(rows) + "\n")
+    full = [
+        f"| {c.coords['kind']} | ×{c.coords['observer']:g} | {c.coords['noise']} | {_counts(c)} | {_ci(c)} | "
+        f"{_ci(c, 'itae')} | {_g(c.steady_off_median, 2)} |"
+        for c in study.grid
+    ]
+    parts.append(
+        "<details><summary>Every cell with its ITAE ratio and run counts</summary>\n\n"
+        "| kind | observer | noise | paired runs | steady RMS on/off | ITAE on/off | steady RMS, NN off (median) [m] |\n"
+        "|---|--:|---|--:|--:|--:|--:|\n" + "\n".join(full) + "\n\n</details>\n"
+    )
+    if study.rates:
+        rows = [
+            f"| {c.coords['kind']} | {c.coords['plant']} | {c.coords['rate']} Hz | {_counts(c)} | {_ci(c)} | {_ci(c, 'itae')} | "
+            f"{_g(c.steady_off_median, 2)} |"
+            for c in study.rates
+        ]
+        parts.append(
+            "Loop rate and plant (tuned observer, no noise; the rigid body flies the flight gains of "
+            "`nnftsmc_core::flight`, whose own `Γ` is 1 with leakage):\n\n"
+            "| kind | plant | rate | paired runs | steady RMS on/off | ITAE on/off | steady RMS, NN off [m] |\n"
+            "|---|---|--:|--:|--:|--:|--:|\n" + "\n".join(rows) + "\n"
+        )
+    if study.designs:
+        rows = [
+            f"| {c.coords['kind']} | {c.coords['design']} | {_counts(c)} | {_ci(c)} | {_ci(c, 'itae')} |" for c in study.designs
+        ]
+        parts.append(
+            f"The network's design, where the observer is weak (×{nn_study.DESIGN_SCALE:g}, no noise), each against "
+            "`Γ = 0` on the same draws: learning rate, input (`network_input`: the error pair, the measured rate "
+            "`ẋ` — the form of a drag —, the reference's rate), width and spans. Neurons stay 5 per channel (a "
+            "compile-time constant of the core):\n\n"
+            "| kind | design | paired runs | steady RMS on/off | ITAE on/off |\n|---|---|--:|--:|--:|\n" + "\n".join(rows) + "\n"
+        )
+    parts.append(_verdict(study))
+    return "\n".join(p for p in parts if p)
+
+
+def _verdict(study: "nn_study.Study") -> str:
+    every = study.grid + study.rates + study.designs
+    judged = [c for c in every if c.verdict != "too few runs"]
+    helps = [c for c in judged if c.verdict == "helps"]
+    hurts = [c for c in judged if c.verdict == "hurts"]
+    material = _material(every)
+    best = min(judged, key=lambda c: c.steady[0]) if judged else None
+    worst = max(judged, key=lambda c: c.steady[0]) if judged else None
+
+    def where(c: "nn_study.Cell") -> str:
+        return ", ".join(f"{k} {('×%g' % v) if k == 'observer' else v}" for k, v in c.coords.items())
+
+    text = (
+        f"**Verdict.** Of {len(judged)} cells with enough paired runs, the network's 95 % interval lies below 1 "
+        f"in {len(helps)} and above 1 in {len(hurts)}; in the rest the difference is within the interval. "
+    )
+    if best is not None and worst is not None:
+        text += (
+            f"The largest median gain is {_g(best.steady[0], 3)} ({where(best)}; interval {_ci(best)}), the largest "
+            f"loss {_g(worst.steady[0], 3)} ({where(worst)}; {_ci(worst)}). "
+        )
+    if material:
+        text += (
+            f"It helps by more than {MATERIAL:.0%} with the whole interval in {len(material)} cells: "
+            + "; ".join(f"{where(c)}: {_ci(c)}" for c in sorted(material, key=lambda c: c.steady[2])[:8])
+            + ("; …" if len(material) > 8 else "")
+            + ". "
+        )
+    else:
+        text += (
+            f"Nowhere does it help by more than {MATERIAL:.0%} with the whole interval: as tuned and in every variant "
+            "tried, the TANH-NTD observer estimates the lumped uncertainty the network is meant to learn, and the "
+            "network's share of the result is within a few per cent — a finding, not a failure of the study. "
+        )
+    return text + "\n"

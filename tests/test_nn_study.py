@@ -1,0 +1,77 @@
+"""The network's study (`nnftsmc.nn_study`): the median's confidence interval, the study's scenarios, a tiny
+paired study end to end, its heat map, and the report section `nnftsmc reproduce --quick` writes."""
+
+from __future__ import annotations
+
+import io
+import math
+
+import numpy as np
+import pytest
+
+import nnftsmc
+from nnftsmc import cli, nn_study
+
+
+def test_the_median_interval_is_the_binomial_order_statistics():
+    # n = 100: ranks 40 and 61 (P(Bin(100, 1/2) < 40) = 0.018 ≤ 0.025 < P(< 41) = 0.028)
+    v = np.arange(1.0, 101.0)
+    m, lo, hi = nn_study.median_ci(v[::-1])
+    assert (m, lo, hi) == (50.5, 40.0, 61.0)
+    # n = 8: ranks 1 and 8 (P(Bin(8, 1/2) < 1) = 0.0039; < 2: 0.035 > 0.025)
+    assert nn_study.median_ci(np.arange(8.0))[1:] == (0.0, 7.0)
+    # too few values for a 95 % interval
+    m, lo, hi = nn_study.median_ci([1.0, 2.0, 3.0, 4.0, 5.0])
+    assert m == 3.0 and math.isnan(lo) and math.isnan(hi)
+    assert all(math.isnan(x) for x in nn_study.median_ci([]))
+
+
+def test_every_kind_is_sim_3_with_its_uncertainty():
+    assert set(nn_study.KINDS) == {"constant", "slow", "drag", "parasitic", "ground", "rotor loss", "payload"}
+    for kind in nn_study.KINDS:
+        sc = nn_study.scenario(kind)
+        assert sc.duration == 80.0
+        assert nn_study.describe(kind)
+    assert nn_study.scenario("payload").to_dict()["uncertainty"]["payload"]["mass_fraction"] == 0.3
+    assert nn_study.scenario("slow").to_dict()["disturbance"] == nnftsmc.scenarios.paper(3).to_dict()["disturbance"]
+    with pytest.raises(ValueError, match="kind"):
+        nn_study.scenario("wind")
+
+
+def test_a_tiny_study_pairs_its_runs_and_draws_a_heat_map():
+    s = nn_study.run(
+        runs=6, kinds=("payload",), scales=(1.0, 1.0 / 16.0), noises=("none",), rates=(), rate_kinds=(),
+        designs=("input ẋ (measured rate)",), design_kinds=("drag",), threads=2,
+    )
+    assert [c.coords for c in s.grid] == [
+        {"kind": "payload", "observer": 1.0, "noise": "none"},
+        {"kind": "payload", "observer": 1.0 / 16.0, "noise": "none"},
+    ]
+    for c in s.grid + s.designs:
+        assert c.runs == 6 and c.paired <= 6
+        m, lo, hi = c.steady
+        assert lo <= m <= hi and np.isfinite(c.itae[0])
+        assert c.verdict in ("helps", "hurts", "no difference")
+    # the same seeds give the same cell
+    again = nn_study.run(runs=6, kinds=("payload",), scales=(1.0,), noises=("none",), rates=(), rate_kinds=(), designs=(), design_kinds=())
+    assert again.grid[0].steady == s.grid[0].steady
+    figs = nn_study.heat_maps(s)
+    assert list(figs) == ["payload"]
+    ax = figs["payload"].axes[0]
+    assert len(ax.texts) == 2 and ax.get_xlabel().startswith("observer")
+
+
+def test_reproduce_quick_writes_the_study_and_the_variant(tmp_path):
+    out = io.StringIO()
+    code = cli.main(
+        ["reproduce", "--out", str(tmp_path), "--sims", "3", "--duration", "2", "--no-rigid-body", "--no-lyapunov",
+         "--no-tune", "--quick", "--quiet"],
+        out=out,
+    )
+    assert code == 0
+    page = (tmp_path / "REPRODUCTION.md").read_text()
+    assert "## What the network adds" in page and "A quick run" in page and "**Verdict.**" in page
+    assert "## A law that does not chatter: `nn-nftsmc-st`" in page
+    for kind in nn_study.QUICK["kinds"]:
+        assert (tmp_path / f"nn_study_{kind}.png").is_file()
+        assert f"nn_study_{kind}.png" in page
