@@ -111,3 +111,12 @@ def test_command_line_with_its_own_local_cluster(tmp_path, capsys):
     table = pd.read_parquet(out)
     assert len(table) == 2 and set(table["status"]) == {"completed"}
     assert "nn-nftsmc: 2/2 completed" in capsys.readouterr().out
+
+
+def test_cluster_sweep_passes_sensor_noise_like_the_local_one(client):
+    noise = {"position": 2e-3, "velocity": 1e-2, "seed": 5}
+    remote = run_sweep(client, jobs(), chunk_size=4, noise=noise)
+    local = sweep.run_jobs(jobs(), noise=noise)
+    quiet = sweep.run_jobs(jobs())
+    pd.testing.assert_frame_equal(export.summary_frame(remote), export.summary_frame(local))
+    assert not export.summary_frame(remote).equals(export.summary_frame(quiet))

@@ -60,9 +60,11 @@ DESIGNS: Dict[str, Dict[str, float]] = {
     "width × 2": {"rbf.width": 2.0},
     "spans × ½": {"rbf.error_span": 0.5, "rbf.rate_span": 0.5},
 }
-#: Where the designs are compared: the observer at this factor, no noise.
-DESIGN_SCALE = 1.0 / 16.0
-DESIGN_KINDS = ("slow", "drag", "ground")
+#: Where the designs are compared: where the observer is weakest and a sensor's noise is on (the cells where
+#: a network can matter), on the abrupt and the near-ground uncertainty.
+DESIGN_SCALE = 1.0 / 32.0
+DESIGN_NOISE = "1 mm"
+DESIGN_KINDS = ("rotor loss", "payload", "ground")
 
 def _constant_disturbance(value: float) -> Dict[str, Any]:
     seg = [{"start": 0.0, "poly": [value, 0.0, 0.0]}]
@@ -263,7 +265,7 @@ def run(
         g = _scaled(base, DESIGN_SCALE)
         labels = {"off": {**g, **OFF}}
         labels.update({d: {**g, **_both(DESIGNS[d])} for d in designs})
-        t = fly(kind, labels)
+        t = fly(kind, labels, noise=NOISE_LEVELS[DESIGN_NOISE])
         for d in designs:
             study.designs.append(_cell(t, d, "off", {"kind": kind, "design": d}))
         if progress:
@@ -323,7 +325,7 @@ QUICK: Dict[str, Any] = dict(
     rates=(200, 1000),
     rate_kinds=("drag",),
     designs=("tuned (Γ = 4, input [e, ė])", "input ẋ (measured rate)"),
-    design_kinds=("drag",),
+    design_kinds=("payload",),
 )
 
 

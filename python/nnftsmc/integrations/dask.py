@@ -53,6 +53,7 @@ def run_sweep(
     keep_trajectories: bool = False,
     sample_every: int = 10,
     threads: int = 1,
+    noise: Optional[Mapping[str, Any]] = None,
     on_progress: Optional[Callable[[int, int], None]] = None,
 ) -> List[Record]:
     """Runs ``jobs`` on ``client``'s cluster; returns their records in run order (``run`` = the job's index).
@@ -63,6 +64,8 @@ def run_sweep(
       back is that much smaller);
     - ``threads``: threads each task's batch runs on (default 1: Dask already runs one task per worker thread,
       so more would oversubscribe the cores; 0 = every core of the worker's machine);
+    - ``noise``: sensor noise as for :func:`nnftsmc.simulate_batch` (run ``r`` draws from seed ``noise["seed"]
+      + r``, the same records as a local :func:`~nnftsmc.integrations.sweep.run_jobs`, however the chunks fall);
     - ``on_progress(done, total)``: called as runs come back.
 
     A job that fails (an invalid parameter, say) raises its error here.
@@ -71,12 +74,12 @@ def run_sweep(
     if not jobs:
         return []
     if chunk_size is None:
-        threads = max(1, sum(client.nthreads().values()))
-        chunk_size = max(1, math.ceil(len(jobs) / (4 * threads)))
+        cluster_threads = max(1, sum(client.nthreads().values()))
+        chunk_size = max(1, math.ceil(len(jobs) / (4 * cluster_threads)))
     parts = chunks(jobs, chunk_size)
     # run_chunk lives in a module the workers import (not in __main__ when this runs as a script)
     task = functools.partial(
-        run_chunk, keep_trajectories=keep_trajectories, sample_every=sample_every, threads=threads
+        run_chunk, keep_trajectories=keep_trajectories, sample_every=sample_every, threads=threads, noise=noise
     )
     futures = client.map(task, [start for start, _ in parts], [c for _, c in parts], pure=False)
     records: List[Record] = []

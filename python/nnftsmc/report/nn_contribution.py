@@ -99,7 +99,8 @@ def section(rep: "Reproduction", page: Path) -> str:
             f"| {c.coords['kind']} | {c.coords['design']} | {_counts(c)} | {_ci(c)} | {_ci(c, 'itae')} |" for c in study.designs
         ]
         parts.append(
-            f"The network's design, where the observer is weak (×{nn_study.DESIGN_SCALE:g}, no noise), each against "
+            f"The network's design, where the observer is weakest (×{nn_study.DESIGN_SCALE:g}, noise "
+            f"{nn_study.DESIGN_NOISE}), each against "
             "`Γ = 0` on the same draws: learning rate, input (`network_input`: the error pair, the measured rate "
             "`ẋ` — the form of a drag —, the reference's rate), width and spans. Neurons stay 5 per channel (a "
             "compile-time constant of the core):\n\n"
@@ -131,11 +132,32 @@ def _verdict(study: "nn_study.Study") -> str:
             f"loss {_g(worst.steady[0], 3)} ({where(worst)}; {_ci(worst)}). "
         )
     if material:
+        by_kind = {}
+        for c in material:
+            by_kind.setdefault(c.coords["kind"], []).append(c)
+        grid_kinds = {c.coords["kind"] for c in study.grid}
+        pieces = []
+        for kind, cs in by_kind.items():
+            of = len([c for c in study.grid if c.coords["kind"] == kind]) if kind in grid_kinds else 0
+            grid_cs = [c for c in cs if "observer" in c.coords]
+            scales = sorted({c.coords["observer"] for c in grid_cs})
+            meds = [c.steady[0] for c in cs]
+            pieces.append(
+                f"{kind}: {len(grid_cs)} of {of} grid cells"
+                + (f" (observer ×{scales[0]:g}" + (f" … ×{scales[-1]:g})" if scales[-1] != scales[0] else ")") if scales else "")
+                + (f" and {len(cs) - len(grid_cs)} design cells" if len(cs) > len(grid_cs) else "")
+                + f", median ratios {_g(min(meds), 2)}–{_g(max(meds), 2)}"
+            )
+        fast = [c for c in study.grid if c.coords["observer"] == max(c2.coords["observer"] for c2 in study.grid)]
+        fast_spread = max(abs(c.steady[0] - 1.0) for c in fast) if fast else math.nan
         text += (
-            f"It helps by more than {MATERIAL:.0%} with the whole interval in {len(material)} cells: "
-            + "; ".join(f"{where(c)}: {_ci(c)}" for c in sorted(material, key=lambda c: c.steady[2])[:8])
-            + ("; …" if len(material) > 8 else "")
-            + ". "
+            f"It helps by more than {MATERIAL:.0%} with the whole interval in {len(material)} cells — "
+            + "; ".join(pieces)
+            + ". With the tuned observer (×1) the median ratio stays within "
+            + f"{_g(100 * fast_spread, 2)} % of 1 in every kind and noise level: there the observer estimates the "
+            "lumped uncertainty before the slowly adapting network can learn it, and the network earns its place "
+            "only where the observer is slowed (as sensor noise forces in practice) and the uncertainty is one the "
+            "observer then lags behind. "
         )
     else:
         text += (

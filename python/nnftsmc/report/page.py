@@ -75,6 +75,7 @@ def _setup(rep: Reproduction, page: Path) -> str:
         "every controller knows only the nominal mass and inertia, the plant flies the scenario's true ones.",
         f"- Control and integration period `dt = {o.dt:g} s` (RK4, zero-order hold); every step is recorded.",
         "- Controllers: " + ", ".join(f"`{n}`" for n in names) + ". `nn-nftsmc` is the paper's NN-NFTSMC, "
+        "`nn-nftsmc-st` our continuous variant of it (*A law that does not chatter*), "
         "`nftsmc` its known-bound ablation (eq. 21), `gftsmc` and `sosmc` the seed's baselines, `pid` and `se3` the "
         "flight-stack references. All fly their default gains (`nnftsmc.default_gains(name)`), which are ours "
         "(see *Tuning* and *Deviations*)" + (" — overridden here by `--gains`." if o.gains else "."),
