@@ -112,8 +112,7 @@ def section(rep: "Reproduction", page: Path) -> str:
         "follows is measured, not proven;",
         "2. **`γ2 = 1.2`** (the paper's 5/3): the equivalent control's `sig^(2−γ2)(ė)` has an unbounded slope at "
         "`ė = 0`, and at 1 kHz the exponent 1/3 sustains a period-two oscillation of the command whatever the "
-        "switching term (with a boundary layer alone, sim 2's roll and pitch torques still vary by 8.8 and "
-        "8.6 N m/s);",
+        "switching term (the variant with `γ2 = 5/3` in the ablation table below);",
         "3. **reference smoothing**: each jump of the position or yaw reference or of their rates (sim 2's circle "
         "starts with a 0.3 m step of `x_d`; sim 3 has kinks at every segment) is absorbed into an offset that "
         "decays as a critically damped third-order system with pole `p = ω_p/2`, half the position loop's "
