@@ -165,4 +165,24 @@ def _verdict(study: "nn_study.Study") -> str:
             "tried, the TANH-NTD observer estimates the lumped uncertainty the network is meant to learn, and the "
             "network's share of the result is within a few per cent — a finding, not a failure of the study. "
         )
+    if study.designs:
+        best = {}
+        for c in study.designs:
+            k = c.coords["kind"]
+            if c.verdict != "too few runs" and (k not in best or c.steady[0] < best[k].steady[0]):
+                best[k] = c
+        tuned = {c.coords["kind"]: c for c in study.designs if c.coords["design"] == next(iter(nn_study.DESIGNS))}
+        text += (
+            f"Where the observer is weakest (×{nn_study.DESIGN_SCALE:g}, noise {nn_study.DESIGN_NOISE}) the design "
+            "matters: the best per kind is "
+            + "; ".join(
+                f"{k}: {c.coords['design']}, {_ci(c)}, a steady error of about {_g(c.steady[0] * c.steady_off_median, 2)} m "
+                f"against {_g(c.steady_off_median, 2)} m without learning"
+                + (f" (the tuned network: {_ci(tuned[k])})" if k in tuned and tuned[k] is not c else "")
+                for k, c in best.items()
+            )
+            + ". "
+            + ("The learning rate is what counts there, more than the input: a network that adapts faster than the "
+               "slowed observer takes over its job. " if best and all("Γ" in c.coords["design"] for c in best.values()) else "")
+        )
     return text + "\n"
