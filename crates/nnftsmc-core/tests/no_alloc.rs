@@ -13,7 +13,8 @@ use std::cell::Cell;
 use nnftsmc_core::batch::{self, Job, Watch};
 use nnftsmc_core::cancel::Cancel;
 use nnftsmc_core::nftsmc::{Nftsmc, NftsmcGains};
-use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
+use nnftsmc_core::nn_nftsmc::{NetworkInput, NnNftsmc, NnNftsmcGains};
+use nnftsmc_core::nn_nftsmc_st::{NnNftsmcSt, NnNftsmcStGains};
 use nnftsmc_core::plant::{EulerPlant, PlantModel, RigidBodyPlant};
 use nnftsmc_core::registry::{AnyGains, ControllerKind};
 use nnftsmc_core::scenario::Scenario;
@@ -113,6 +114,16 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
         count_steps(&mut bounded, &mut rigid, 10_000),
         0,
         "nn-nftsmc (flight gains) + rigid body"
+    );
+
+    // the continuous variant: super-twisting term, reference smoother, a rate-input network
+    let mut st_gains = NnNftsmcStGains::default();
+    st_gains.0.position.network_input = NetworkInput::Rate;
+    let mut st = NnNftsmcSt::new(&nominal, &st_gains).unwrap();
+    assert_eq!(
+        count_steps(&mut st, &mut euler, 10_000),
+        0,
+        "nn-nftsmc-st + euler"
     );
 
     // the simulation loop with its metrics, around the same controller and plant
