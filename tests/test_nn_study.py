@@ -41,19 +41,22 @@ def test_every_kind_is_sim_3_with_its_uncertainty():
 def test_a_tiny_study_pairs_its_runs_and_draws_a_heat_map():
     s = nn_study.run(
         runs=6, kinds=("payload",), scales=(1.0, 1.0 / 16.0), noises=("none",), rates=(), rate_kinds=(),
-        designs=("input ẋ (measured rate)",), design_kinds=("drag",), threads=2,
+        designs=("input ẋ (measured rate)",), design_kinds=("drag",), learning_rates=(40.0,),
+        learning_scales=(1.0 / 32.0,), learning_kinds=("payload",), threads=2,
     )
+    assert [c.coords for c in s.learning] == [{"kind": "payload", "observer": 1.0 / 32.0, "learning_rate": 40.0}]
     assert [c.coords for c in s.grid] == [
         {"kind": "payload", "observer": 1.0, "noise": "none"},
         {"kind": "payload", "observer": 1.0 / 16.0, "noise": "none"},
     ]
-    for c in s.grid + s.designs:
+    for c in s.grid + s.designs + s.learning:
         assert c.runs == 6 and c.paired <= 6
         m, lo, hi = c.steady
         assert lo <= m <= hi and np.isfinite(c.itae[0])
         assert c.verdict in ("helps", "hurts", "no difference")
     # the same seeds give the same cell
-    again = nn_study.run(runs=6, kinds=("payload",), scales=(1.0,), noises=("none",), rates=(), rate_kinds=(), designs=(), design_kinds=())
+    again = nn_study.run(runs=6, kinds=("payload",), scales=(1.0,), noises=("none",), rates=(), rate_kinds=(), designs=(),
+                         design_kinds=(), learning_kinds=())
     assert again.grid[0].steady == s.grid[0].steady
     figs = nn_study.heat_maps(s)
     assert list(figs) == ["payload"]
@@ -71,6 +74,7 @@ def test_reproduce_quick_writes_the_study_and_the_variant(tmp_path):
     assert code == 0
     page = (tmp_path / "REPRODUCTION.md").read_text()
     assert "## What the network adds" in page and "A quick run" in page and "**Verdict.**" in page
+    assert "The learning rate against the observer's bandwidth" in page
     assert "## A law that does not chatter: `nn-nftsmc-st`" in page
     for kind in nn_study.QUICK["kinds"]:
         assert (tmp_path / f"nn_study_{kind}.png").is_file()

@@ -14,7 +14,8 @@ seeds), across the conditions where an observer is weak and a learned model coul
 - **control rate and plant**: 100, 200, 1000 Hz on the paper plant (paper gains) and on the rigid body
   (flight gains);
 - **the network's design** where the observer is weak: learning rate, input (the error pair, the measured
-  rate, the reference's rate: ``network_input``), width and spans.
+  rate, the reference's rate: ``network_input``), width and spans; and the learning rate against the observer's
+  bandwidth.
 
 Each cell gives the per-seed paired ratios NN on / NN off of the steady-state RMS of ``‖e‖`` and of the ITAE
 over the seeds where both runs completed, their median and a distribution-free 95 % confidence interval of
@@ -65,6 +66,11 @@ DESIGNS: Dict[str, Dict[str, float]] = {
 DESIGN_SCALE = 1.0 / 32.0
 DESIGN_NOISE = "1 mm"
 DESIGN_KINDS = ("rotor loss", "payload", "ground")
+#: The learning rate against the observer's bandwidth (noise :data:`DESIGN_NOISE`): both loops' ``Γ`` (the
+#: tuned 4 and ten and a hundred times it) at these observer factors, on these kinds.
+LEARNING_RATES = (4.0, 40.0, 400.0)
+LEARNING_SCALES = (1.0, 0.25, 1.0 / 32.0)
+LEARNING_KINDS = ("rotor loss", "payload")
 
 def _constant_disturbance(value: float) -> Dict[str, Any]:
     seg = [{"start": 0.0, "poly": [value, 0.0, 0.0]}]
@@ -171,6 +177,7 @@ class Study:
     grid: List[Cell] = field(default_factory=list)
     rates: List[Cell] = field(default_factory=list)
     designs: List[Cell] = field(default_factory=list)
+    learning: List[Cell] = field(default_factory=list)
     elapsed: float = 0.0
 
 
@@ -218,6 +225,9 @@ def run(
     rate_kinds: Sequence[str] = ("slow", "drag", "payload"),
     designs: Optional[Sequence[str]] = None,
     design_kinds: Sequence[str] = DESIGN_KINDS,
+    learning_rates: Sequence[float] = LEARNING_RATES,
+    learning_scales: Sequence[float] = LEARNING_SCALES,
+    learning_kinds: Sequence[str] = LEARNING_KINDS,
     threads: Optional[int] = None,
     progress: Optional[Callable[[str], None]] = None,
 ) -> Study:
@@ -270,6 +280,16 @@ def run(
             study.designs.append(_cell(t, d, "off", {"kind": kind, "design": d}))
         if progress:
             progress(f"NN study: designs on {kind}")
+    for kind in learning_kinds:
+        for scale in learning_scales:
+            g = _scaled(base, scale)
+            labels = {"off": {**g, **OFF}}
+            labels.update({f"Γ = {lr:g}": {**g, **_both({"rbf.learning_rate": lr})} for lr in learning_rates})
+            t = fly(kind, labels, noise=NOISE_LEVELS[DESIGN_NOISE])
+            for lr in learning_rates:
+                study.learning.append(_cell(t, f"Γ = {lr:g}", "off", {"kind": kind, "observer": scale, "learning_rate": lr}))
+            if progress:
+                progress(f"NN study: learning rates on {kind}, observer × {scale:g}")
     study.elapsed = time.perf_counter() - start
     return study
 
@@ -326,6 +346,9 @@ QUICK: Dict[str, Any] = dict(
     rate_kinds=("drag",),
     designs=("tuned (Γ = 4, input [e, ė])", "input ẋ (measured rate)"),
     design_kinds=("payload",),
+    learning_rates=(4.0, 400.0),
+    learning_scales=(1.0, 1.0 / 32.0),
+    learning_kinds=("payload",),
 )
 
 
@@ -337,8 +360,14 @@ def configuration(quick: bool = False) -> Dict[str, Any]:
 def cells(quick: bool = False) -> int:
     """How many cells (progress ticks) :func:`run` flies with :func:`configuration`."""
     c = {**dict(kinds=KINDS, scales=OBSERVER_SCALES, noises=tuple(NOISE_LEVELS), rates=RATES, plants=PLANTS,
-                rate_kinds=("slow", "drag", "payload"), design_kinds=DESIGN_KINDS), **configuration(quick)}
-    return len(c["kinds"]) * len(c["scales"]) * len(c["noises"]) + len(c["rate_kinds"]) * len(c["plants"]) * len(c["rates"]) + len(c["design_kinds"])
+                rate_kinds=("slow", "drag", "payload"), design_kinds=DESIGN_KINDS, learning_scales=LEARNING_SCALES,
+                learning_kinds=LEARNING_KINDS), **configuration(quick)}
+    return (
+        len(c["kinds"]) * len(c["scales"]) * len(c["noises"])
+        + len(c["rate_kinds"]) * len(c["plants"]) * len(c["rates"])
+        + len(c["design_kinds"])
+        + len(c["learning_kinds"]) * len(c["learning_scales"])
+    )
 
 
 def save_heat_maps(study: Study, out_dir: Any) -> List[Any]:

@@ -106,12 +106,27 @@ def section(rep: "Reproduction", page: Path) -> str:
             "compile-time constant of the core):\n\n"
             "| kind | design | paired runs | steady RMS on/off | ITAE on/off |\n|---|---|--:|--:|--:|\n" + "\n".join(rows) + "\n"
         )
+    if study.learning:
+        rates = sorted({c.coords["learning_rate"] for c in study.learning})
+        cells = {(c.coords["kind"], c.coords["observer"], c.coords["learning_rate"]): c for c in study.learning}
+        keys = list(dict.fromkeys((c.coords["kind"], c.coords["observer"]) for c in study.learning))
+        rows = [
+            f"| {k} | ×{o:g} | " + " | ".join(_ci(cells[(k, o, lr)]) if (k, o, lr) in cells else "–" for lr in rates)
+            + f" | {_g(cells[(k, o, rates[0])].steady_off_median, 2) if (k, o, rates[0]) in cells else '–'} |"
+            for k, o in keys
+        ]
+        parts.append(
+            f"The learning rate against the observer's bandwidth (noise {nn_study.DESIGN_NOISE}; steady RMS NN on / "
+            "off, each `Γ` against `Γ = 0` on the same draws):\n\n"
+            "| kind | observer | " + " | ".join(f"Γ = {lr:g}" for lr in rates) + " | steady RMS, NN off [m] |\n"
+            "|---|--:|" + "--:|" * len(rates) + "--:|\n" + "\n".join(rows) + "\n"
+        )
     parts.append(_verdict(study))
     return "\n".join(p for p in parts if p)
 
 
 def _verdict(study: "nn_study.Study") -> str:
-    every = study.grid + study.rates + study.designs
+    every = study.grid + study.rates + study.designs + study.learning
     judged = [c for c in every if c.verdict != "too few runs"]
     helps = [c for c in judged if c.verdict == "helps"]
     hurts = [c for c in judged if c.verdict == "hurts"]
@@ -139,13 +154,13 @@ def _verdict(study: "nn_study.Study") -> str:
         pieces = []
         for kind, cs in by_kind.items():
             of = len([c for c in study.grid if c.coords["kind"] == kind]) if kind in grid_kinds else 0
-            grid_cs = [c for c in cs if "observer" in c.coords]
+            grid_cs = [c for c in cs if any(c is g for g in study.grid)]
             scales = sorted({c.coords["observer"] for c in grid_cs})
             meds = [c.steady[0] for c in cs]
             pieces.append(
                 f"{kind}: {len(grid_cs)} of {of} grid cells"
                 + (f" (observer ×{scales[0]:g}" + (f" … ×{scales[-1]:g})" if scales[-1] != scales[0] else ")") if scales else "")
-                + (f" and {len(cs) - len(grid_cs)} design cells" if len(cs) > len(grid_cs) else "")
+                + (f" and {len(cs) - len(grid_cs)} design or learning-rate cells" if len(cs) > len(grid_cs) else "")
                 + f", median ratios {_g(min(meds), 2)}–{_g(max(meds), 2)}"
             )
         fast = [c for c in study.grid if c.coords["observer"] == max(c2.coords["observer"] for c2 in study.grid)]
