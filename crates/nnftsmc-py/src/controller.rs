@@ -124,10 +124,16 @@ pub(crate) fn flight_gains<'py>(
     let kind = kind(name)?;
     let rate = convert::real(rate, "rate")?;
     if !AnyGains::has_flight_rule(kind) {
+        let ruled: Vec<&str> = ControllerKind::ALL
+            .iter()
+            .filter(|k| AnyGains::has_flight_rule(**k))
+            .map(|k| k.name())
+            .collect();
         return Err(invalid(
             "name",
             format_args!(
-                "no flight rule for {name:?}: flight gains exist for nn-nftsmc, nftsmc and gftsmc (the other controllers' defaults are their gains)"
+                "no flight rule for {name:?}: flight gains exist for {} (the other controllers' defaults are their gains)",
+                ruled.join(", ")
             ),
         ));
     }
