@@ -359,11 +359,14 @@ def configuration(quick: bool = False) -> Dict[str, Any]:
 
 def cells(quick: bool = False) -> int:
     """How many cells (progress ticks) :func:`run` flies with :func:`configuration`."""
-    c = {**dict(kinds=KINDS, scales=OBSERVER_SCALES, noises=tuple(NOISE_LEVELS), rates=RATES, plants=PLANTS,
-                rate_kinds=("slow", "drag", "payload"), design_kinds=DESIGN_KINDS, learning_scales=LEARNING_SCALES,
-                learning_kinds=LEARNING_KINDS), **configuration(quick)}
+    import inspect
+
+    defaults = {k: p.default for k, p in inspect.signature(run).parameters.items()}
+    c = {**defaults, **configuration(quick)}
+    kinds = c["kinds"] if c["kinds"] is not None else KINDS
+    noises = c["noises"] if c["noises"] is not None else tuple(NOISE_LEVELS)
     return (
-        len(c["kinds"]) * len(c["scales"]) * len(c["noises"])
+        len(kinds) * len(c["scales"]) * len(noises)
         + len(c["rate_kinds"]) * len(c["plants"]) * len(c["rates"])
         + len(c["design_kinds"])
         + len(c["learning_kinds"]) * len(c["learning_scales"])

@@ -290,13 +290,14 @@ impl<const N: usize> NnNftsmcLaw<N> {
     /// [`surface::switching`] (`sign(s)` or `tanh(s/ε)`).
     #[inline]
     fn switching_function(&self, s: &Vec3) -> Vec3 {
-        let mut f = surface::switching(s, &self.boundary_layer);
-        for i in 0..3 {
+        Vec3::from_fn(|i, _| {
+            let eps = self.boundary_layer[i];
             if self.twisting_rate[i] > 0.0 {
-                f[i] = math::sig(s[i] / self.boundary_layer[i], 0.5);
+                math::sig(s[i] / eps, 0.5)
+            } else {
+                surface::switching_channel(s[i], eps)
             }
-        }
-        f
+        })
     }
 
     /// The observer's estimate `d̂`.

@@ -196,13 +196,17 @@ fn pow_positive(m: Real, a: Real) -> Real {
 /// `tanh(s/ε)` where `ε > 0` (SPEC §2.3, an option for real flight).
 #[inline]
 pub fn switching(s: &Vec3, boundary_layer: &Vec3) -> Vec3 {
-    s.zip_map(boundary_layer, |s, eps| {
-        if eps > 0.0 {
-            math::tanh(s / eps)
-        } else {
-            math::sign(s)
-        }
-    })
+    s.zip_map(boundary_layer, switching_channel)
+}
+
+/// [`switching`] of one channel.
+#[inline]
+pub fn switching_channel(s: Real, boundary_layer: Real) -> Real {
+    if boundary_layer > 0.0 {
+        math::tanh(s / boundary_layer)
+    } else {
+        math::sign(s)
+    }
 }
 
 #[cfg(test)]
