@@ -67,6 +67,12 @@ def test_gains_start_as_simulate_starts_them():
     paper = nnftsmc.montecarlo(3, "nn-nftsmc", runs=1, plant="rigid-body", duration=0.2, gain_set="default")
     assert paper.gain_set == {"nn-nftsmc": "default"}
     assert paper.gains["nn-nftsmc"] == nnftsmc.default_gains("nn-nftsmc")
+    # the flight rule on the paper's plant, when asked for (the rate is 1/dt, the sensing the study's)
+    forced = nnftsmc.montecarlo(3, "nn-nftsmc", runs=1, duration=0.2, gain_set="flight")
+    assert forced.gain_set == {"nn-nftsmc": "flight"}
+    assert forced.gains["nn-nftsmc"] == nnftsmc.flight_gains(
+        "nn-nftsmc", nnftsmc.QuadrotorParams.preset("A"), 1000, sensing=forced.perturbation["noise"]
+    )
 
 
 def test_the_table_has_every_metric_under_simulate_s_names():
@@ -153,7 +159,8 @@ def test_wilson_interval():
         (dict(threshold=math.nan), "threshold"),
         (dict(seed=-1), "seed"),
         (dict(threads=0), "threads"),
-        (dict(gain_set="flight"), "gain_set"),
+        (dict(gain_set="paper"), "gain_set"),
+        (dict(gain_set="flight", controllers="pid"), "controller"),
         (dict(duration=-1.0), "duration"),
         (dict(progress=3), "on_progress"),
     ],

@@ -258,8 +258,9 @@ def _add_montecarlo(sub: Any) -> None:
     mc.add_argument("--dt", type=_positive_float, default=1e-3, help="control and integration period [s] (default: 1e-3)")
     mc.add_argument("--duration", type=_positive_float, metavar="S", help="simulate S seconds of each draw")
     mc.add_argument("--preset", default="A", choices=["A", "B", "C"], help="nominal parameter set (default: A)")
-    mc.add_argument("--gain-set", default="auto", choices=["auto", "default"],
-                    help="auto: the gains simulate starts from on --plant; default: the paper defaults (default: auto)")
+    mc.add_argument("--gain-set", default="auto", choices=["auto", "default", "flight"],
+                    help="auto: the gains simulate starts from on --plant; default: the paper defaults; "
+                    "flight: the flight rule on any plant (default: auto)")
     mc.add_argument("--threshold", type=_number, default=_nnftsmc.CONVERGENCE_THRESHOLD,
                     help="convergence threshold on the steady-state RMS of the position error [m] (default: 0.02)")
     mc.add_argument("--threads", type=_positive_int, help="worker threads (default: every core)")

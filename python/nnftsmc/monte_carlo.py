@@ -113,7 +113,8 @@ def montecarlo(
       {...}}}`` to compare one law under several gains (e.g. ``"position.rbf.learning_rate": 0`` for a frozen
       network). Gains start as :func:`nnftsmc.simulate` starts them on ``plant`` (``gain_set="auto"``: flight
       gains on the rigid body for the laws :func:`nnftsmc.flight_gains` covers, the paper defaults elsewhere;
-      ``"default"``: the paper defaults everywhere); a label's ``gains`` go over them.
+      ``"default"``: the paper defaults everywhere; ``"flight"``: the flight rule on any plant, an error for a
+      law without one); a label's ``gains`` go over them.
     - ``perturbation``: ``{mass_error, inertia_error, amplitude_spread, random_phase, noise}`` over the core's
       default study (±30 % mass and inertia, amplitudes ±50 % with random phases, noise 1 mm, 5 mm/s, 1 mrad,
       5 mrad/s); ``noise`` is :func:`nnftsmc.simulate`'s noise (a preset name, or its dict without ``seed``:

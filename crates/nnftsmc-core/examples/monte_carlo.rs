@@ -20,7 +20,7 @@
 use nnftsmc_core::montecarlo::{self, Perturbation, RunResult, StudySummary};
 use nnftsmc_core::noise::SensorNoise;
 use nnftsmc_core::plant::PlantModel;
-use nnftsmc_core::registry::{AnyGains, ControllerKind};
+use nnftsmc_core::registry::{AnyGains, ControllerKind, GainSet};
 use nnftsmc_core::scenario;
 use nnftsmc_core::sim::{Divergence, SimConfig, Status};
 use nnftsmc_core::{QuadrotorParams, Real};
@@ -131,11 +131,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for &kind in &o.controllers {
         // As `simulate` does: on the rigid body, the flight gains for the nominal vehicle at the control rate
         // and the study's sensing (for the laws the rule covers); the defaults everywhere else.
-        let gains = if o.plant == PlantModel::RigidBody && AnyGains::has_flight_rule(kind) {
-            AnyGains::for_vehicle_sensing(kind, &nominal, 1.0 / config.dt, &perturbation.noise)?
-        } else {
-            AnyGains::default_for(kind)
-        };
+        let (gains, _) = AnyGains::for_run(
+            kind,
+            GainSet::Auto,
+            o.plant,
+            &nominal,
+            1.0 / config.dt,
+            &perturbation.noise,
+        )?;
         let start = Instant::now();
         let results = run_parallel(&draws, o.threads, |d| {
             montecarlo::run_draw(&nominal, o.plant, &gains, d, &config)

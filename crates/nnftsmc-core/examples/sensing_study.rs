@@ -19,7 +19,7 @@ use nnftsmc_core::gains::Tunable;
 use nnftsmc_core::montecarlo::{self, Perturbation};
 use nnftsmc_core::noise::{SensorNoise, DEFAULT_PRESET};
 use nnftsmc_core::plant::PlantModel;
-use nnftsmc_core::registry::{AnyGains, ControllerKind};
+use nnftsmc_core::registry::{AnyGains, ControllerKind, GainSet};
 use nnftsmc_core::scenario;
 use nnftsmc_core::sim::SimConfig;
 use nnftsmc_core::{QuadrotorParams, Real};
@@ -68,11 +68,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         dt,
         ..SimConfig::default()
     };
-    let mut gains = if AnyGains::has_flight_rule(kind) {
-        AnyGains::for_vehicle_sensing(kind, &nominal, 1.0 / dt, &sensing)?
-    } else {
-        AnyGains::default_for(kind)
-    };
+    let (mut gains, _) = AnyGains::for_run(
+        kind,
+        GainSet::Auto,
+        PlantModel::RigidBody,
+        &nominal,
+        1.0 / dt,
+        &sensing,
+    )?;
     for kv in &overrides {
         let (k, v) = kv
             .split_once('=')

@@ -140,7 +140,7 @@ use crate::noise::{SensorNoise, DEFAULT_PRESET};
 use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
 use crate::rbf::{EtaGains, RbfGains};
-use crate::registry::{AnyGains, ControllerKind};
+use crate::registry::{flight_ruled_names, AnyGains, ControllerKind};
 use crate::surface::SurfaceGains;
 use crate::{math, Real, Vec3};
 
@@ -575,11 +575,12 @@ impl AnyGains {
             ControllerKind::Gftsmc => AnyGains::Gftsmc(GftsmcGains::for_vehicle(params, rate_hz)?),
             ControllerKind::Px4 => AnyGains::Px4(Px4Gains::for_vehicle(params, rate_hz)?),
             ControllerKind::Indi => AnyGains::Indi(IndiGains::for_vehicle(params, rate_hz)?),
-            _ => return Err(Error::Inconsistent {
-                name: "controller",
-                rule:
-                    "flight gains exist for nn-nftsmc, nn-nftsmc-st, nftsmc, gftsmc, px4 and indi",
-            }),
+            _ => {
+                return Err(Error::Inconsistent {
+                    name: "controller",
+                    rule: concat!("flight gains exist for ", flight_ruled_names!()),
+                })
+            }
         })
     }
 
@@ -613,18 +614,5 @@ impl AnyGains {
                 return Self::for_vehicle(kind, params, rate_hz);
             }
         })
-    }
-
-    /// Whether [`AnyGains::for_vehicle`] has a rule for `kind`.
-    pub fn has_flight_rule(kind: ControllerKind) -> bool {
-        matches!(
-            kind,
-            ControllerKind::NnNftsmc
-                | ControllerKind::NnNftsmcSt
-                | ControllerKind::Nftsmc
-                | ControllerKind::Gftsmc
-                | ControllerKind::Px4
-                | ControllerKind::Indi
-        )
     }
 }

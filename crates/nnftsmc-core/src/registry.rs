@@ -4,7 +4,9 @@
 use crate::controller::{ControlOutput, Controller};
 use crate::error::{Error, Result};
 use crate::gains::Tunable;
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
+use crate::plant::PlantModel;
 use crate::state::{Reference, State};
 use crate::Real;
 
@@ -132,6 +134,110 @@ registry! {
     Indi => "indi", crate::baselines::Indi, crate::baselines::IndiGains;
 }
 
+/// [`FLIGHT_RULED`]'s names as one literal, for the messages that must be `&'static str` (`concat!` takes it);
+/// a test checks it against the list.
+macro_rules! flight_ruled_names {
+    () => {
+        "nn-nftsmc, nn-nftsmc-st, nftsmc, gftsmc, px4, indi"
+    };
+}
+pub(crate) use flight_ruled_names;
+
+/// [`FLIGHT_RULED`]'s names, comma-separated (for messages).
+pub const FLIGHT_RULED_NAMES: &str = flight_ruled_names!();
+
+/// The kinds with a flight rule ([`AnyGains::for_vehicle`]): the one list the rule's match, its error, the
+/// bindings and the C ABI read.
+pub const FLIGHT_RULED: &[ControllerKind] = &[
+    ControllerKind::NnNftsmc,
+    ControllerKind::NnNftsmcSt,
+    ControllerKind::Nftsmc,
+    ControllerKind::Gftsmc,
+    ControllerKind::Px4,
+    ControllerKind::Indi,
+];
+
+/// Which gains a run starts from, before a user's own entries: the one rule `simulate`, `simulate_batch`,
+/// `montecarlo`, the gym environment and the RotorPy adapter share (through the bindings, which only convert).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainSet {
+    /// [`GainSet::Flight`] on the rigid-body plant for a kind with a flight rule, [`GainSet::Paper`]
+    /// everywhere else ([`GainSet::resolve`]).
+    Auto,
+    /// The paper's tuned defaults ([`AnyGains::default_for`]), named `"default"`.
+    Paper,
+    /// The flight rule for the nominal vehicle, the control rate and the expected sensing
+    /// ([`AnyGains::for_vehicle_sensing`]).
+    Flight,
+}
+
+impl GainSet {
+    /// Every set, as [`GainSet::from_name`] accepts them.
+    pub const ALL: [GainSet; 3] = [GainSet::Auto, GainSet::Paper, GainSet::Flight];
+
+    /// The stable name: `"auto"`, `"default"` (the paper's), `"flight"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GainSet::Auto => "auto",
+            GainSet::Paper => "default",
+            GainSet::Flight => "flight",
+        }
+    }
+
+    /// The set called `name`.
+    ///
+    /// # Errors
+    /// [`Error::Unknown`] with `name: "gain_set"`.
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL
+            .iter()
+            .copied()
+            .find(|s| s.name() == name)
+            .ok_or(Error::Unknown { name: "gain_set" })
+    }
+
+    /// The set a run of `kind` on `plant` flies: [`GainSet::Auto`] decided, the others as they are.
+    pub fn resolve(self, kind: ControllerKind, plant: PlantModel) -> GainSet {
+        match self {
+            GainSet::Auto if plant == PlantModel::RigidBody && AnyGains::has_flight_rule(kind) => {
+                GainSet::Flight
+            }
+            GainSet::Auto => GainSet::Paper,
+            other => other,
+        }
+    }
+}
+
+impl AnyGains {
+    /// Whether [`AnyGains::for_vehicle`] has a rule for `kind` (it is in [`FLIGHT_RULED`]).
+    pub fn has_flight_rule(kind: ControllerKind) -> bool {
+        FLIGHT_RULED.contains(&kind)
+    }
+
+    /// The gains a run of `kind` on `plant` starts from under `set` ([`GainSet`]), for the nominal vehicle
+    /// `nominal` at the control rate `rate_hz` [Hz] with the expected state estimate `sensing`, and the
+    /// set that decided them (never [`GainSet::Auto`]).
+    ///
+    /// # Errors
+    /// As [`AnyGains::for_vehicle_sensing`] for [`GainSet::Flight`] (naming `controller` for a kind
+    /// without a flight rule, `rate`, a vehicle or noise parameter); none for the paper's set.
+    pub fn for_run(
+        kind: ControllerKind,
+        set: GainSet,
+        plant: PlantModel,
+        nominal: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<(Self, GainSet)> {
+        let set = set.resolve(kind, plant);
+        let gains = match set {
+            GainSet::Flight => Self::for_vehicle_sensing(kind, nominal, rate_hz, sensing)?,
+            _ => Self::default_for(kind),
+        };
+        Ok((gains, set))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,5 +330,86 @@ mod tests {
             g.set("nope", &[1.0]).unwrap_err(),
             Error::Unknown { name: "gain" }
         );
+    }
+
+    #[test]
+    fn gain_sets_name_round_trip_and_resolve_as_the_rule_says() {
+        for s in GainSet::ALL {
+            assert_eq!(GainSet::from_name(s.name()).unwrap(), s);
+        }
+        assert_eq!(
+            GainSet::from_name("paper").unwrap_err(),
+            Error::Unknown { name: "gain_set" }
+        );
+        for &k in ControllerKind::ALL {
+            let ruled = AnyGains::has_flight_rule(k);
+            let rigid = GainSet::Auto.resolve(k, PlantModel::RigidBody);
+            assert_eq!(rigid == GainSet::Flight, ruled, "{}", k.name());
+            assert_eq!(GainSet::Auto.resolve(k, PlantModel::Paper), GainSet::Paper);
+            assert_eq!(
+                GainSet::Flight.resolve(k, PlantModel::Paper),
+                GainSet::Flight
+            );
+        }
+    }
+
+    #[test]
+    fn for_run_builds_the_sets_and_refuses_flight_gains_without_a_rule() {
+        let p = QuadrotorParams::default();
+        let sensing = SensorNoise::none();
+        for &k in ControllerKind::ALL {
+            let (g, set) = AnyGains::for_run(
+                k,
+                GainSet::Paper,
+                PlantModel::RigidBody,
+                &p,
+                100.0,
+                &sensing,
+            )
+            .unwrap();
+            assert_eq!((g, set), (AnyGains::default_for(k), GainSet::Paper));
+            let flight =
+                AnyGains::for_run(k, GainSet::Flight, PlantModel::Paper, &p, 100.0, &sensing);
+            if AnyGains::has_flight_rule(k) {
+                let expected = AnyGains::for_vehicle_sensing(k, &p, 100.0, &sensing).unwrap();
+                assert_eq!(flight.unwrap(), (expected, GainSet::Flight));
+            } else {
+                assert_eq!(
+                    flight.unwrap_err().parameter(),
+                    "controller",
+                    "{}",
+                    k.name()
+                );
+            }
+        }
+        let bad = AnyGains::for_run(
+            ControllerKind::NnNftsmc,
+            GainSet::Auto,
+            PlantModel::RigidBody,
+            &p,
+            -1.0,
+            &sensing,
+        );
+        assert_eq!(bad.unwrap_err().parameter(), "rate");
+    }
+
+    #[test]
+    fn the_flight_rules_error_names_exactly_the_ruled_kinds() {
+        let p = QuadrotorParams::default();
+        let Err(Error::Inconsistent { rule, .. }) =
+            AnyGains::for_vehicle(ControllerKind::Pid, &p, 100.0)
+        else {
+            panic!("pid has no flight rule");
+        };
+        for &k in ControllerKind::ALL {
+            let named = |text: &str| text.split([',', ' ']).any(|w| w == k.name());
+            assert_eq!(
+                named(rule),
+                AnyGains::has_flight_rule(k),
+                "{}: {rule}",
+                k.name()
+            );
+            assert_eq!(named(FLIGHT_RULED_NAMES), AnyGains::has_flight_rule(k));
+        }
     }
 }

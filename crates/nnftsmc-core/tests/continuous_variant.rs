@@ -175,7 +175,7 @@ fn the_variant_is_registered_and_has_flight_gains() {
         AnyGains::for_vehicle(ControllerKind::Sosmc, &p, 100.0).unwrap_err(),
         Error::Inconsistent {
             name: "controller",
-            rule: "flight gains exist for nn-nftsmc, nn-nftsmc-st, nftsmc, gftsmc, px4 and indi"
+            rule: "flight gains exist for nn-nftsmc, nn-nftsmc-st, nftsmc, gftsmc, px4, indi"
         }
     );
 }

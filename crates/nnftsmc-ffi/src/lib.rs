@@ -33,7 +33,7 @@ use core::ptr;
 
 use nnftsmc_core::mixer::Mixer;
 use nnftsmc_core::plant::RigidBodyPlant;
-use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
+use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind, FLIGHT_RULED_NAMES};
 use nnftsmc_core::{
     Command, ControlOutput, Controller, Disturbance, Error, Frame, LoopDiagnostics, Plant, Preset,
     QuadrotorParams, Reference, State, Tunable, Vec3,
@@ -344,6 +344,8 @@ enum Failure<'a> {
     NotInit(&'static str),
     Key(&'a str, Error),
     Text(&'static str, &'static str),
+    /// The argument is not one of the comma-separated names.
+    OneOf(&'static str, &'static str),
     Backwards(NnftsmcReal, NnftsmcReal),
 }
 
@@ -363,6 +365,7 @@ impl fmt::Display for Failure<'_> {
                 e => write!(f, "{e}"),
             },
             Failure::Text(arg, what) => write!(f, "{arg}: {what}"),
+            Failure::OneOf(arg, names) => write!(f, "{arg}: one of {names}"),
             Failure::Backwards(t, last) => {
                 write!(f, "t = {t} is before the previous step's t = {last}")
             }
@@ -725,10 +728,7 @@ pub unsafe extern "C" fn nnftsmc_controller_init(
                 .filter(|&k| AnyGains::has_flight_rule(k))
                 .ok_or(Fail(
                     NnftsmcStatus::UnknownName,
-                    Failure::Text(
-                        "kind",
-                        "one of nn-nftsmc, nn-nftsmc-st, nftsmc, gftsmc (the kinds with a flight rule)",
-                    ),
+                    Failure::OneOf("kind", FLIGHT_RULED_NAMES),
                 ))?;
             let gains =
                 // the rule's errors name `rate` or a field of the vehicle

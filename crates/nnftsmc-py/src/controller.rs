@@ -10,7 +10,7 @@ use nnftsmc_core::error;
 use nnftsmc_core::noise::{SensorNoise, DEFAULT_PRESET};
 use nnftsmc_core::params::QuadrotorParams;
 use nnftsmc_core::plant::PlantModel;
-use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
+use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind, GainSet, FLIGHT_RULED};
 use nnftsmc_core::{Error, Real, Tunable};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -41,10 +41,8 @@ pub(crate) fn gains(kind: ControllerKind, gains: Option<&Bound<'_, PyDict>>) -> 
     gains_over(AnyGains::default_for(kind), gains)
 }
 
-/// Which gains a run starts from before the user's entries: `"flight"` ([`AnyGains::for_vehicle_sensing`] for
-/// the nominal vehicle at the control rate `1/dt` and the run's own sensing `sensing`, a perfect state when the
-/// run has no noise) on the rigid-body plant for the controllers the flight rule
-/// covers, `"default"` (the paper's tuned defaults) everywhere else.
+/// The gains a run starts from under [`GainSet::Auto`] with the user's entries over them, and the set that
+/// decided them (the core's rule, [`AnyGains::for_run`]; the rate is `1/dt`).
 pub(crate) fn run_gains(
     kind: ControllerKind,
     gains: Option<&Bound<'_, PyDict>>,
@@ -53,12 +51,35 @@ pub(crate) fn run_gains(
     dt: Real,
     sensing: &SensorNoise,
 ) -> PyResult<(AnyGains, &'static str)> {
-    if plant == PlantModel::RigidBody && AnyGains::has_flight_rule(kind) {
-        let base = AnyGains::for_vehicle_sensing(kind, nominal, 1.0 / dt, sensing).py()?;
-        Ok((gains_over(base, gains)?, "flight"))
-    } else {
-        Ok((self::gains(kind, gains)?, "default"))
-    }
+    run_gains_in(GainSet::Auto, kind, gains, plant, nominal, dt, sensing)
+}
+
+/// As [`run_gains`] under the gain set `set`.
+pub(crate) fn run_gains_in(
+    set: GainSet,
+    kind: ControllerKind,
+    gains: Option<&Bound<'_, PyDict>>,
+    plant: PlantModel,
+    nominal: &QuadrotorParams,
+    dt: Real,
+    sensing: &SensorNoise,
+) -> PyResult<(AnyGains, &'static str)> {
+    let (base, set) = AnyGains::for_run(kind, set, plant, nominal, 1.0 / dt, sensing).py()?;
+    Ok((gains_over(base, gains)?, set.name()))
+}
+
+/// The gain set called `name` (`"auto"`, `"default"`, `"flight"`).
+pub(crate) fn gain_set(name: &str) -> PyResult<GainSet> {
+    GainSet::from_name(name).map_err(|_| {
+        let names: Vec<&str> = GainSet::ALL.iter().map(|s| s.name()).collect();
+        invalid(
+            "gain_set",
+            format_args!(
+                "gain_set: expected one of {}, got {name:?}",
+                names.join(", ")
+            ),
+        )
+    })
 }
 
 /// `base` with the entries of `gains` (`{key: number | [3 numbers]}`) applied.
@@ -132,11 +153,7 @@ pub(crate) fn flight_gains<'py>(
     let kind = kind(name)?;
     let rate = convert::real(rate, "rate")?;
     if !AnyGains::has_flight_rule(kind) {
-        let ruled: Vec<&str> = ControllerKind::ALL
-            .iter()
-            .filter(|k| AnyGains::has_flight_rule(**k))
-            .map(|k| k.name())
-            .collect();
+        let ruled: Vec<&str> = FLIGHT_RULED.iter().map(ControllerKind::name).collect();
         return Err(invalid(
             "name",
             format_args!(
@@ -182,11 +199,7 @@ pub(crate) fn run_gains_dict<'py>(
 /// The controllers `flight_gains` has a rule for.
 #[pyfunction]
 pub(crate) fn flight_controllers() -> Vec<&'static str> {
-    ControllerKind::ALL
-        .iter()
-        .filter(|&&k| AnyGains::has_flight_rule(k))
-        .map(ControllerKind::name)
-        .collect()
+    FLIGHT_RULED.iter().map(ControllerKind::name).collect()
 }
 
 /// A control law by name, built from the nominal parameters (the controller's model of the vehicle; Set A

@@ -269,9 +269,10 @@ fn runs_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// A Monte Carlo study of `scenario` (a dict, the layout of `check_scenario`) flown by each of `controllers`
 /// (`(name, gains or None)` pairs, one per label) on `runs` draws of `perturbation` from `seed` (see the
 /// module docs). `perturbation` is a dict over the core's default (`mass_error`, `inertia_error`,
-/// `amplitude_spread`, `random_phase`, `noise`: `simulate`'s noise dict without `seed`). `gain_set="auto"`
-/// starts each controller's gains as `simulate` does (`run_gains`), `"default"` from the paper defaults on any
-/// plant; the pairs' gains go over them. The other keyword options are `simulate`'s; `threshold` [m]
+/// `amplitude_spread`, `random_phase`, `noise`: `simulate`'s noise dict without `seed`). `gain_set` (the core's
+/// `GainSet`): `"auto"` starts each controller's gains as `simulate` does (`run_gains`), `"default"` from the
+/// paper defaults on any plant, `"flight"` from the flight rule on any plant (an error for a controller
+/// without one); the pairs' gains go over them. The other keyword options are `simulate`'s; `threshold` [m]
 /// (default the core's `CONVERGENCE_THRESHOLD`) is the convergence threshold on the steady-state RMS;
 /// `threads` 0 uses every core. Memory, Ctrl-C and `on_progress(done, total)` (`total = runs ×
 /// controllers`) are as for `simulate_batch`.
@@ -326,27 +327,20 @@ pub(crate) fn montecarlo<'py>(
     }
     let plant = model(plant)?;
     let nominal = nominal(params);
+    let set = controller::gain_set(gain_set)?;
     let mut gains = Vec::with_capacity(controllers.len());
     let mut gain_sets = Vec::with_capacity(controllers.len());
     for (name, overrides) in &controllers {
         let kind = controller::kind(name)?;
-        let (g, set) = match gain_set {
-            "auto" => controller::run_gains(
-                kind,
-                overrides.as_ref(),
-                plant,
-                &nominal,
-                config.dt,
-                &perturbation.noise,
-            )?,
-            "default" => (controller::gains(kind, overrides.as_ref())?, "default"),
-            other => {
-                return Err(invalid(
-                    "gain_set",
-                    format_args!("gain_set: expected 'auto' or 'default', got {other:?}"),
-                ))
-            }
-        };
+        let (g, set) = controller::run_gains_in(
+            set,
+            kind,
+            overrides.as_ref(),
+            plant,
+            &nominal,
+            config.dt,
+            &perturbation.noise,
+        )?;
         gains.push(g);
         gain_sets.push(set);
     }
