@@ -92,6 +92,7 @@ pub mod state;
 pub mod surface;
 pub mod trajectory;
 pub mod uncertainty;
+pub mod vec_env;
 
 pub use controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 pub use error::{Error, Result};
