@@ -17,6 +17,7 @@ mod plant;
 mod scenario;
 mod sensor;
 mod simulate;
+mod vec_env;
 mod watch;
 
 use pyo3::prelude::*;
@@ -40,6 +41,7 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::PyController>()?;
     m.add_class::<controller::PyControlOutput>()?;
     m.add_class::<sensor::PySensor>()?;
+    m.add_class::<vec_env::PyVecEnv>()?;
     m.add_function(wrap_pyfunction!(simulate::noise_presets, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::noise_model, m)?)?;
     m.add_function(wrap_pyfunction!(plant::plants, m)?)?;

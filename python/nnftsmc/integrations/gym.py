@@ -61,11 +61,34 @@ Sensing
 
 Set-point scenarios (``setpoint = true``, e.g. the paper's simulation 1) are refused: :func:`~nnftsmc.simulate`
 smooths their steps with a tracking differentiator inside the core that the binding does not expose.
+
+The vector environment
+    :class:`TrackingVectorEnv` (gymnasium's ``VectorEnv``, ``num_envs=N``) is the same task for ``N`` vehicles
+    stepped together in one call into the core (``nnftsmc_core::vec_env``) across every core with the GIL
+    released — the same spaces, reward, termination, modes and base laws. Each environment may fly its own
+    scenario and nominal parameters (``scenario`` and ``params`` may be sequences of ``N``), and each has its
+    own generator (seed ``seed + i``) for its initial offset and its sensor's seed: results are the same
+    whatever the number of threads. Episodes reset automatically in the step that ends them (gymnasium's
+    ``SAME_STEP`` autoreset: ``infos["final_obs"]`` holds the last observations, ``infos["_final_obs"]`` says
+    which). With a zero action in residual mode every environment flies exactly the :func:`~nnftsmc.simulate`
+    run of its scenario, controller, ``dt`` and noise seed (``noise_seeds``). Observations, rewards and flags are
+    written into arrays allocated once; ``copy=False`` returns those arrays themselves (no allocation per
+    step, but the next step overwrites them). Unlike :class:`TrackingEnv`, the plant also flies the scenario's
+    uncertainty (drag, payload, …) as :func:`~nnftsmc.simulate` does, and the sensor is sampled at every
+    plant step in both modes. :mod:`nnftsmc.integrations.sb3` adapts it to Stable-Baselines3.
+
+    .. code-block:: python
+
+        from nnftsmc.integrations.gym import TrackingVectorEnv
+        envs = TrackingVectorEnv(1024, mode="residual")
+        obs, infos = envs.reset(seed=0)
+        obs, rewards, terminated, truncated, infos = envs.step(np.zeros((1024, 4), np.float32))
 """
 
 from __future__ import annotations
 
 import math
+import os
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -76,10 +99,11 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("nnftsmc.integrations.gym needs gymnasium: pip install 'nnftsmc[gym]'") from e
 
-from .._nnftsmc import Controller, Plant, QuadrotorParams, Sensor, run_gains
+from .._nnftsmc import Controller, ParameterError, Plant, QuadrotorParams, Sensor, VecEnv, run_gains
+from ..scenarios import Scenario as _Scenario
 from ..simulation import ScenarioLike, as_scenario
 
-__all__ = ["TrackingEnv", "ENV_ID", "OBSERVATION_NAMES", "ACTION_NAMES"]
+__all__ = ["TrackingEnv", "TrackingVectorEnv", "ENV_ID", "OBSERVATION_NAMES", "ACTION_NAMES"]
 
 #: The id :class:`TrackingEnv` is registered under (``gymnasium.make("nnftsmc.integrations.gym:" + ENV_ID)``
 #: imports this module first; after ``import nnftsmc.integrations.gym`` the plain id works).
@@ -369,3 +393,173 @@ class TrackingEnv(gymnasium.Env):
 
 if ENV_ID not in gymnasium.registry:
     gymnasium.register(id=ENV_ID, entry_point=f"{__name__}:TrackingEnv")
+
+
+def _parameter_error(parameter: str, message: str) -> ParameterError:
+    err = ParameterError(message)
+    err.parameter = parameter
+    return err
+
+
+def _per_env(value: Any, n: int, name: str, single: Tuple[type, ...]) -> list:
+    """``value`` once per environment: itself ``n`` times when it is one of ``single``, else a sequence of ``n``."""
+    if value is None or isinstance(value, single):
+        return [value] * n
+    items = list(value)
+    if len(items) != n:
+        raise _parameter_error(name, f"{name}: expected one value or {n} (num_envs), got {len(items)}")
+    return items
+
+
+class TrackingVectorEnv(gymnasium.vector.VectorEnv):
+    """:class:`TrackingEnv`'s task for ``num_envs`` vehicles stepped in one call (module docs, *The vector
+    environment*).
+
+    Parameters as :class:`TrackingEnv`'s, plus ``num_envs``; ``scenario`` and ``params`` may be sequences of
+    ``num_envs`` (one per environment); ``threads`` (default every core) and ``copy`` (default ``True``: each
+    step returns fresh arrays; ``False``: the preallocated arrays themselves).
+    """
+
+    metadata: Dict[str, Any] = {"render_modes": [], "autoreset_mode": gymnasium.vector.AutoresetMode.SAME_STEP}
+
+    def __init__(
+        self,
+        num_envs: int,
+        scenario: Any = 3,
+        *,
+        mode: str = "direct",
+        plant: str = "paper",
+        controller: str = "nn-nftsmc",
+        gains: Optional[_Gains] = None,
+        params: Any = None,
+        dt: float = 1e-3,
+        action_repeat: int = 10,
+        duration: Optional[float] = None,
+        residual_scale: float = 0.1,
+        initial_position_noise: float = 0.05,
+        reward_position_scale: float = 0.2,
+        reward_action_weight: float = 0.01,
+        max_position_error: float = 2.0,
+        max_velocity_error: float = 10.0,
+        max_acceleration: float = 20.0,
+        max_tilt: float = 1.2,
+        max_rate: float = 20.0,
+        noise: Any = None,
+        threads: Optional[int] = None,
+        copy: bool = True,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise _parameter_error("num_envs", f"num_envs: must be a positive integer, got {num_envs!r}")
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
+            raise _parameter_error("threads", f"threads: must be a positive integer or None, got {threads!r}")
+        if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
+            raise _parameter_error("action_repeat", f"action_repeat: must be a positive integer, got {action_repeat!r}")
+        n = int(num_envs)
+        scenarios = [as_scenario(s) for s in _per_env(scenario, n, "scenario", (int, str, os.PathLike, _Scenario))]
+        for sc in scenarios:
+            if sc.setpoint:
+                raise _parameter_error(
+                    "scenario",
+                    f"scenario: {sc.name!r} is a set-point scenario; its steps are smoothed inside the core's "
+                    "simulation, which the environment cannot reproduce — use a trajectory scenario",
+                )
+        self.scenarios = scenarios
+        self.params = _per_env(params, n, "params", (QuadrotorParams,))
+        self.mode = mode
+        self.num_envs = n
+        self.copy = bool(copy)
+        self._core = VecEnv(
+            [sc.to_dict() for sc in scenarios],
+            self.params,
+            mode=mode,
+            plant=plant,
+            controller=controller,
+            gains=dict(gains) if gains is not None else None,
+            noise=dict(noise) if isinstance(noise, Mapping) else noise,
+            dt=float(dt),
+            action_repeat=action_repeat,
+            duration=float(duration) if duration is not None else None,
+            residual_scale=float(residual_scale),
+            initial_position_noise=float(initial_position_noise),
+            reward_position_scale=float(reward_position_scale),
+            reward_action_weight=float(reward_action_weight),
+            max_position_error=float(max_position_error),
+            max_velocity_error=float(max_velocity_error),
+            max_acceleration=float(max_acceleration),
+            max_tilt=float(max_tilt),
+            max_rate=float(max_rate),
+            seed=0,
+            threads=threads or 0,
+        )
+        self.dt = float(dt)
+        self.action_repeat = action_repeat
+        #: every gain the base law flies with (of the first environment; residual mode), and where they started
+        self.gains, self.gain_set = self._core.gains
+        high = np.array(self._core.observation_high, dtype=np.float32)
+        self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, n)
+        self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, n)
+        core = self._core
+        self._obs, self._rewards = core.observations, core.rewards
+        self._terminated, self._truncated = core.terminated, core.truncated
+        self._final_obs, self._reasons = core.final_observations, core.reasons
+        self._done = np.zeros(n, dtype=bool)
+        everyone = np.ones(n, dtype=bool)
+        self._infos: Dict[str, Any] = {
+            "t": core.times, "_t": everyone,
+            "position_error": core.position_errors, "_position_error": everyone,
+            "saturated": core.saturated, "_saturated": everyone,
+            "state": core.states, "_state": everyone,
+        }  # fmt: skip
+        self._reason_names = np.array([None, *VecEnv.termination_reasons()], dtype=object)
+        self._seeded = False
+
+    @property
+    def noise_seeds(self) -> list:
+        """Each environment's sensor seed for its current episode (:func:`~nnftsmc.simulate`'s
+        ``noise["seed"]`` to fly the same run)."""
+        return self._core.noise_seeds
+
+    @property
+    def episode_steps(self) -> int:
+        """Plant steps in one episode."""
+        return self._core.episode_steps
+
+    def _out(self, a: np.ndarray) -> np.ndarray:
+        return a.copy() if self.copy else a
+
+    def _info(self) -> Dict[str, Any]:
+        infos = {k: self._out(v) for k, v in self._infos.items()} if self.copy else dict(self._infos)
+        np.logical_or(self._terminated, self._truncated, out=self._done)
+        if self._done.any():
+            infos["final_obs"] = self._final_obs.copy()
+            infos["_final_obs"] = self._done.copy()
+            infos["reason"] = self._reason_names[self._reasons]
+            infos["_reason"] = self._terminated.copy()
+        return infos
+
+    def reset(self, *, seed: Optional[Any] = None, options: Optional[Dict[str, Any]] = None):  # type: ignore[override]
+        """Resets every environment; ``seed`` (an int) seeds environment ``i`` with ``seed + i`` (a random seed on
+        the first reset without one)."""
+        if seed is None and not self._seeded:
+            seed = int(np.random.SeedSequence().entropy) % 2**63
+        if seed is not None:
+            if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+                raise _parameter_error("seed", f"seed: expected an integer, got {seed!r}")
+            self._seeded = True
+        self._core.reset(None if seed is None else int(seed))
+        infos = {k: self._out(v) for k, v in self._infos.items()}
+        return self._out(self._obs), infos
+
+    def step(self, actions: Any):  # type: ignore[override]
+        """Steps every environment with its row of ``actions`` (``(num_envs, 4)`` float32 or float64, finite);
+        a bad ``actions`` raises ``ValueError`` naming it, and nothing is stepped."""
+        self._core.step(actions)
+        return (
+            self._out(self._obs),
+            self._out(self._rewards),
+            self._out(self._terminated),
+            self._out(self._truncated),
+            self._info(),
+        )
