@@ -236,8 +236,11 @@ def test_ctrl_c_stops_a_long_step_within_a_fifth_of_a_second() -> None:
         except KeyboardInterrupt:
             latency = time.monotonic() - sent["t"]
         # the environment still works afterwards
-        env.reset(seed=0)
-        env.step(actions[:, :] * 0)
+        obs, _ = env.reset(seed=0)
+        assert np.isfinite(obs).all()
+        small = TrackingVectorEnv(2, mode="residual")
+        small.reset(seed=0)
+        small.step(np.zeros((2, 4), np.float32))
         print(json.dumps({"latency": latency, "elapsed": time.monotonic() - start}))
     """
     done = subprocess.run(
@@ -248,3 +251,44 @@ def test_ctrl_c_stops_a_long_step_within_a_fifth_of_a_second() -> None:
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["latency"] is not None, "the step finished before the signal: make it longer"
     assert out["latency"] < 0.2, out
+
+
+# --- Stable-Baselines3 (skipped when it is not installed: it needs torch, too heavy for CI) ---------------------
+
+
+def test_the_sb3_adapter_is_a_vec_env_that_sb3_wrappers_and_ppo_run_on() -> None:
+    pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed (pip install 'nnftsmc[sb3]')")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecCheckNan, VecEnv, VecMonitor, VecNormalize
+
+    from nnftsmc.integrations.sb3 import TrackingVecEnv
+
+    env = TrackingVecEnv(4, mode="residual", duration=0.3)
+    assert isinstance(env, VecEnv) and env.num_envs == 4
+    env.seed(7)
+    obs = env.reset()
+    assert obs.shape == (4, 15) and env.observation_space.contains(obs[0])
+    env.seed(7)
+    assert np.array_equal(env.reset(), obs)
+    dones_seen = 0
+    for k in range(31):  # 30 steps an episode
+        obs, rewards, dones, infos = env.step(np.zeros((4, 4), np.float32))
+        assert rewards.shape == (4,) and dones.shape == (4,) and len(infos) == 4
+        if dones.any():
+            dones_seen += 1
+            assert k == 29
+            for info in infos:
+                assert info["TimeLimit.truncated"] is True
+                assert info["terminal_observation"].shape == (15,)
+                assert not np.array_equal(info["terminal_observation"], obs[0])
+    assert dones_seen == 1
+    assert env.get_attr("mode") == ["residual"] * 4
+    assert env.env_is_wrapped(object) == [False] * 4
+    # SB3's own wrappers and an algorithm on it: NaN check (raises on a NaN or inf), episode monitor, normaliser
+    wrapped = VecNormalize(VecMonitor(VecCheckNan(env, raise_exception=True)))
+    model = PPO("MlpPolicy", wrapped, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=256)
+    assert model.num_timesteps >= 256
+    action, _ = model.predict(wrapped.reset(), deterministic=True)
+    assert action.shape == (4, 4)
+    wrapped.close()

@@ -14,11 +14,12 @@ use crate::scenario;
 use crate::simulate;
 use crate::watch;
 use nnftsmc_core::cancel::Cancel;
+use nnftsmc_core::registry::AnyGains;
 use nnftsmc_core::vec_env::{
     Mode, Outputs, TaskConfig, Termination, Tracking, VecEnv, ACTION_SIZE, OBSERVATION_SIZE,
     STATE_SIZE,
 };
-use nnftsmc_core::Real;
+use nnftsmc_core::{QuadrotorParams, Real};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -205,14 +206,32 @@ impl PyVecEnv {
         let noise = simulate::noise(noise.filter(|v| !v.is_none()))?;
         let mut envs = Vec::with_capacity(n);
         let mut first_gains = None;
+        let mut parsed: Option<(Bound<'_, PyAny>, nnftsmc_core::scenario::Scenario)> = None;
+        let mut designed: Vec<(QuadrotorParams, (AnyGains, &'static str))> = Vec::new();
         for (i, (sc, p)) in scenarios.iter().zip(params.iter()).enumerate() {
-            let sc = scenario::from_py(&sc)?;
+            // the same dict object for many environments is parsed once
+            let sc = match &parsed {
+                Some((obj, s)) if obj.is(&sc) => *s,
+                _ => {
+                    let s = scenario::from_py(&sc)?;
+                    parsed = Some((sc.clone(), s));
+                    s
+                }
+            };
             let nominal = if p.is_none() {
                 Default::default()
             } else {
                 p.extract::<PyRef<'_, PyQuadrotorParams>>()?.inner
             };
-            let (g, set) = controller::run_gains(kind, gains, model, &nominal, dt, &noise)?;
+            // the flight rule designs gains for a vehicle (milliseconds): once per distinct nominal vehicle
+            let (g, set) = match designed.iter().find(|(p, _)| *p == nominal) {
+                Some((_, gs)) => *gs,
+                None => {
+                    let gs = controller::run_gains(kind, gains, model, &nominal, dt, &noise)?;
+                    designed.push((nominal, gs));
+                    gs
+                }
+            };
             if first_gains.is_none() {
                 first_gains = Some((g, set));
             }

@@ -455,7 +455,11 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
             raise _parameter_error("action_repeat", f"action_repeat: must be a positive integer, got {action_repeat!r}")
         n = int(num_envs)
-        scenarios = [as_scenario(s) for s in _per_env(scenario, n, "scenario", (int, str, os.PathLike, _Scenario))]
+        single = (int, str, os.PathLike, _Scenario)
+        if isinstance(scenario, single):
+            scenarios = [as_scenario(scenario)] * n
+        else:
+            scenarios = [as_scenario(s) for s in _per_env(scenario, n, "scenario", single)]
         for sc in scenarios:
             if sc.setpoint:
                 raise _parameter_error(
@@ -468,8 +472,9 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         self.mode = mode
         self.num_envs = n
         self.copy = bool(copy)
+        layouts: Dict[int, Dict[str, Any]] = {}  # one dict per distinct scenario: the core parses each once
         self._core = VecEnv(
-            [sc.to_dict() for sc in scenarios],
+            [layouts.setdefault(id(sc), sc.to_dict()) for sc in scenarios],
             self.params,
             mode=mode,
             plant=plant,
