@@ -244,6 +244,9 @@ pub struct Tracking {
     steps: usize,
     k: usize,
     measured: State,
+    /// The reference at `t_k` (computed once per plant step: the envelope check of step `k − 1` and the law
+    /// at step `k` share it).
+    reference: Reference,
     command: Command,
     hover_thrust: Real,
     torque_scale: Vec3,
@@ -301,6 +304,7 @@ impl Tracking {
             steps,
             k: 0,
             measured: State::default(),
+            reference: Reference::default(),
             command: Command::default(),
             hover_thrust: nominal.hover_thrust(),
             torque_scale: Vec3::new(arm, arm, 2.0 * nominal.drag_coefficient * hover_speed_sq),
@@ -341,6 +345,7 @@ impl Tracking {
             self.sensor.reset();
         }
         self.k = 0;
+        self.reference = self.reference(0);
         self.command = Command::default();
         self.measured = self.sensor.measure(&self.plant.state(), self.config.dt);
     }
@@ -410,7 +415,8 @@ impl Tracking {
             self.k += 1;
             let state = self.plant.state();
             self.measured = self.sensor.measure(&state, dt);
-            terminated = self.left_envelope(&state, self.k);
+            self.reference = self.reference(self.k);
+            terminated = self.left_envelope(&state);
             if terminated.is_some() {
                 break;
             }
@@ -429,11 +435,11 @@ impl Tracking {
         }
     }
 
-    fn left_envelope(&self, s: &State, k: usize) -> Option<Termination> {
+    fn left_envelope(&self, s: &State) -> Option<Termination> {
         if !s.is_finite() {
             return Some(Termination::NonFinite);
         }
-        let e = s.position - self.reference(k).position;
+        let e = s.position - self.reference.position;
         if e.amax() > self.config.max_position_error {
             return Some(Termination::TrackingError);
         }
@@ -448,7 +454,7 @@ impl Tracking {
 
     /// The true position error's norm now [m] (∞ when not finite).
     pub fn position_error(&self) -> Real {
-        let e = math::norm3(&(self.plant.state().position - self.reference(self.k).position));
+        let e = math::norm3(&(self.plant.state().position - self.reference.position));
         if e.is_finite() {
             e
         } else {
@@ -459,7 +465,7 @@ impl Tracking {
     /// The observation of the current (measured) state, clipped to its bounds, NaN as 0.
     pub fn observe(&self, out: &mut [f32; OBSERVATION_SIZE]) {
         let s = &self.measured;
-        let r = self.reference(self.k);
+        let r = &self.reference;
         let ep = s.position - r.position;
         let ev = s.velocity - r.velocity;
         let raw: [Real; OBSERVATION_SIZE] = [
