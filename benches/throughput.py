@@ -7,7 +7,8 @@ goals.
     python benches/throughput.py [--seconds 3] [--sizes 1 64 1024] [--rotorpy-batched 1024]
 
 What is timed (wall clock: the point is the use of every core; the load average is printed before and after,
-since the machine is shared):
+since the machine is shared; the vehicle-seconds per CPU second of this process, all its threads summed, are
+printed beside it — on a loaded machine they show what each core achieved while it ran):
 
 - ``TrackingEnv`` (one vehicle, ``env.step`` from Python), residual and direct mode: 10 plant steps of 1 ms per
   environment step, so 0.01 vehicle-seconds a step;
@@ -63,17 +64,24 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, numpy {np.__version__}"
 
 
+#: vehicle-seconds per CPU second (all threads of this process) of each measurement, by its wall figure
+CPU: Dict[float, float] = {}
+
+
 def rate(step: Callable[[], None], simulated_per_call: float, seconds: float) -> float:
-    """Simulated vehicle-seconds per wall second of ``step`` called until ``seconds`` have passed."""
+    """Simulated vehicle-seconds per wall second of ``step`` called until ``seconds`` have passed (the figure
+    per CPU second of this process goes to :data:`CPU`)."""
     step()  # warm-up
     calls = 0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     while True:
         step()
         calls += 1
         elapsed = time.perf_counter() - t0
         if elapsed >= seconds:
-            return calls * simulated_per_call / elapsed
+            value = calls * simulated_per_call / elapsed
+            CPU[value] = calls * simulated_per_call / max(time.process_time() - c0, 1e-9)
+            return value
 
 
 def single(mode: str, seconds: float) -> float:
@@ -194,13 +202,14 @@ def main() -> None:
              f"{batched[0]:,.0f} frames/s)", batched[1])
         )  # fmt: skip
     print(f"load average after: {load()}\n")
-    print("| What | vehicle-s per wall s | × single `TrackingEnv` |")
-    print("|---|---:|---:|")
+    print("| What | vehicle-s per wall s | × single `TrackingEnv` | vehicle-s per CPU s |")
+    print("|---|---:|---:|---:|")
     for name, value in rows:
         if value is None:
-            print(f"| {name} | not installed | |")
+            print(f"| {name} | not installed | | |")
         else:
-            print(f"| {name} | {value:,.1f} | {value / base:,.1f} |")
+            cpu = f"{CPU[value]:,.1f}" if value in CPU else ""
+            print(f"| {name} | {value:,.1f} | {value / base:,.1f} | {cpu} |")
     best = max(by_size.values())
     print()
     print(f"goal ≥ 100× single TrackingEnv: {best / base:,.0f}× (N={max(by_size, key=by_size.get)})")
