@@ -303,7 +303,7 @@ class SimulationResult:
         window = self.t >= self.metrics["steady_state_start"]
         if self.sample_every != 1 or np.count_nonzero(window) < 16:
             return out
-        u = self.command[window]
+        u = np.column_stack([self.thrust[window], self.torque[window]])  # self.command[window], copying less
         u = u - u.mean(axis=0)
         power = np.abs(np.fft.rfft(u, axis=0)) ** 2
         f = np.fft.rfftfreq(len(u), d=self.dt)

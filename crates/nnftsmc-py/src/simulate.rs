@@ -3,7 +3,7 @@
 //! a copy — or handed to a Python callback chunk by chunk while the run goes on.
 
 use crate::controller;
-use crate::convert::{self, dict, rows3};
+use crate::convert::{self, dict};
 use crate::errors::{invalid, value_error, IntoPyResult};
 use crate::memory::{self, max_memory_arg, memory_error, Bytes};
 use crate::params::{nominal, PyQuadrotorParams};
@@ -54,48 +54,98 @@ const SAMPLE_BYTES: usize = (2 + 3 * ROWS.len()) * size_of::<Real>() + size_of::
 /// Chunks a streamed run holds at once: the one filling, one waiting for Python, the one Python handles.
 const CHUNKS_HELD: usize = 3;
 
-/// Recorded samples, flat and row-major, with room for `capacity` reserved up front: pushes never
-/// reallocate, so a run never aborts on an allocation half-way.
+/// Values one recorded sample takes in [`Samples`]' buffer: `t`, `thrust` and three of each of [`ROWS`].
+const SAMPLE_VALUES: usize = 2 + 3 * ROWS.len();
+
+/// Recorded samples, each array's values contiguous in one buffer (`t`, then `thrust`, then each of [`ROWS`]
+/// three values a row) with room for `capacity` reserved up front: pushes never reallocate, so a run never
+/// aborts on an allocation half-way. The buffer comes from [`POOL`] when a recording of an earlier run has
+/// been dropped: its pages are already mapped, where a fresh one page-faults on every 4 KiB it writes (most
+/// of what recording cost: 9 000 faults, a third of the run's CPU time, for sim 3 at 1 kHz).
 struct Samples {
     capacity: usize,
-    t: Vec<Real>,
-    thrust: Vec<Real>,
+    len: usize,
+    /// `SAMPLE_VALUES × capacity` reserved; written through its spare capacity, its length set by
+    /// [`Samples::finish`].
+    values: Vec<Real>,
     saturated: Vec<bool>,
-    /// One buffer per entry of [`ROWS`], three values a row.
-    rows: [Vec<Real>; ROWS.len()],
+}
+
+/// Buffers of dropped recordings kept for the next run (at most [`POOL_BYTES`] in all).
+static POOL: std::sync::Mutex<Vec<Vec<Real>>> = std::sync::Mutex::new(Vec::new());
+/// What [`POOL`] may hold: two recordings of sim 3 at 1 kHz.
+const POOL_BYTES: usize = 80 << 20;
+
+/// A buffer of `values` values: the smallest pooled one that fits, else a fresh one.
+fn take_buffer(values: usize) -> Result<Vec<Real>, TryReserveError> {
+    if let Ok(mut pool) = POOL.lock() {
+        let fit = (0..pool.len())
+            .filter(|&i| pool[i].capacity() >= values)
+            .min_by_key(|&i| pool[i].capacity());
+        if let Some(i) = fit {
+            let mut v = pool.swap_remove(i);
+            v.clear();
+            return Ok(v);
+        }
+    }
+    let mut v = Vec::new();
+    v.try_reserve_exact(values)?;
+    Ok(v)
+}
+
+/// Keeps `v` for a later run if [`POOL`] has room, else frees it.
+fn give_buffer(v: Vec<Real>) {
+    let bytes = |v: &Vec<Real>| v.capacity() * size_of::<Real>();
+    if let Ok(mut pool) = POOL.lock() {
+        if pool.iter().map(bytes).sum::<usize>() + bytes(&v) <= POOL_BYTES {
+            pool.push(v);
+        }
+    }
+}
+
+/// The owner of a recording's buffer, the base object of every array `simulate` returns for it: the buffer
+/// goes back to [`POOL`] when the last of those arrays is gone.
+#[pyclass(frozen, name = "Recording", module = "nnftsmc._nnftsmc")]
+struct Recording {
+    values: std::sync::Mutex<Vec<Real>>,
+}
+
+impl Drop for Recording {
+    fn drop(&mut self) {
+        if let Ok(values) = self.values.get_mut() {
+            give_buffer(std::mem::take(values));
+        }
+    }
 }
 
 impl Samples {
     fn empty() -> Self {
         Self {
             capacity: 0,
-            t: Vec::new(),
-            thrust: Vec::new(),
+            len: 0,
+            values: Vec::new(),
             saturated: Vec::new(),
-            rows: core::array::from_fn(|_| Vec::new()),
         }
     }
 
     fn with_capacity(capacity: usize) -> Result<Self, TryReserveError> {
-        let mut s = Self {
+        let values = take_buffer(SAMPLE_VALUES * capacity)?;
+        let mut saturated = Vec::new();
+        saturated.try_reserve_exact(capacity)?;
+        Ok(Self {
             capacity,
-            ..Self::empty()
-        };
-        s.t.try_reserve_exact(capacity)?;
-        s.thrust.try_reserve_exact(capacity)?;
-        s.saturated.try_reserve_exact(capacity)?;
-        for rows in &mut s.rows {
-            rows.try_reserve_exact(3 * capacity)?;
-        }
-        Ok(s)
+            len: 0,
+            values,
+            saturated,
+        })
     }
 
     fn len(&self) -> usize {
-        self.t.len()
+        self.len
     }
 
     fn is_full(&self) -> bool {
-        self.len() >= self.capacity
+        self.len >= self.capacity
     }
 
     /// Appends `s` (ignored when full: the reserved room is never exceeded).
@@ -103,14 +153,11 @@ impl Samples {
         if self.is_full() {
             return;
         }
-        self.t.push(s.t);
-        self.thrust.push(s.output.command.thrust);
-        self.saturated.push(s.saturated);
         let d = &s.output.diagnostics;
         let (p, a) = (&d.position, &d.attitude);
         // φ_d, θ_d as the controller commanded them, ψ_d from the scenario's reference.
         let attitude_ref = Vec3::new(d.attitude_command.x, d.attitude_command.y, s.reference.yaw);
-        let values: [&Vec3; ROWS.len()] = [
+        let rows: [&Vec3; ROWS.len()] = [
             &s.state.position,
             &s.state.velocity,
             &s.state.attitude,
@@ -131,21 +178,82 @@ impl Samples {
             &a.observer_estimate,
             &a.eta_hat,
         ];
-        for (rows, v) in self.rows.iter_mut().zip(values) {
-            rows.extend_from_slice(v.as_slice());
+        let (cap, k) = (self.capacity, self.len);
+        let spare = self.values.spare_capacity_mut();
+        spare[k].write(s.t);
+        spare[cap + k].write(s.output.command.thrust);
+        for (i, v) in rows.into_iter().enumerate() {
+            let at = (2 + 3 * i) * cap + 3 * k;
+            for (slot, x) in spare[at..at + 3].iter_mut().zip(v.iter()) {
+                slot.write(*x);
+            }
         }
+        self.saturated.push(s.saturated);
+        self.len += 1;
     }
 
-    /// The samples as `simulate`'s arrays: `t`, `thrust`, `saturated` and the `(n, 3)` [`ROWS`].
-    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    /// Sets every value not written (past `len` in each array) to zero and the buffer's length: every value
+    /// is then initialised.
+    fn finish(&mut self) {
+        let (cap, len) = (self.capacity, self.len);
+        let spare = self.values.spare_capacity_mut();
+        let mut gap =
+            |from: usize, to: usize| spare[from..to].iter_mut().for_each(|v| _ = v.write(0.0));
+        gap(len, cap);
+        gap(cap + len, 2 * cap);
+        for i in 0..ROWS.len() {
+            let at = (2 + 3 * i) * cap;
+            gap(at + 3 * len, at + 3 * cap);
+        }
+        // SAFETY: the pushes wrote [0, len) of each array, `gap` the rest: all SAMPLE_VALUES × cap values,
+        // which `with_capacity` reserved.
+        unsafe { self.values.set_len(SAMPLE_VALUES * cap) };
+    }
+
+    /// The samples as `simulate`'s arrays: `t`, `thrust`, `saturated` and the `(n, 3)` [`ROWS`], the float
+    /// ones views into one buffer (no copy) that a [`Recording`] owns.
+    fn into_dict(mut self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        self.finish();
+        let (cap, len) = (self.capacity, self.len);
+        let owner = Bound::new(
+            py,
+            Recording {
+                values: std::sync::Mutex::new(std::mem::take(&mut self.values)),
+            },
+        )?;
+        let values = owner.get().values.lock().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err("a recording's buffer was poisoned")
+        })?;
+        let view = |at: usize, cols: usize| -> PyResult<Bound<'_, PyAny>> {
+            let flat = &values[at..at + cols * len];
+            let array = numpy::ndarray::ArrayView2::from_shape((len, cols), flat)
+                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+            // SAFETY: `owner` (the arrays' base) holds the buffer and never reallocates or changes it
+            // until it is dropped, after the last array.
+            Ok(
+                unsafe { numpy::PyArray2::borrow_from_array(&array, owner.clone().into_any()) }
+                    .into_any(),
+            )
+        };
         let out = PyDict::new(py);
-        out.set_item("t", PyArray1::from_vec(py, self.t))?;
-        out.set_item("thrust", PyArray1::from_vec(py, self.thrust))?;
-        out.set_item("saturated", PyArray1::from_vec(py, self.saturated))?;
-        for (name, rows) in ROWS.iter().zip(self.rows) {
-            out.set_item(*name, rows3(py, rows)?)?;
+        out.set_item("t", view(0, 1)?.call_method1("reshape", (len,))?)?;
+        out.set_item("thrust", view(cap, 1)?.call_method1("reshape", (len,))?)?;
+        out.set_item(
+            "saturated",
+            PyArray1::from_vec(py, std::mem::take(&mut self.saturated)),
+        )?;
+        for (i, name) in ROWS.iter().enumerate() {
+            out.set_item(*name, view((2 + 3 * i) * cap, 3)?)?;
         }
         Ok(out)
+    }
+}
+
+impl Drop for Samples {
+    fn drop(&mut self) {
+        if self.values.capacity() > 0 {
+            give_buffer(std::mem::take(&mut self.values));
+        }
     }
 }
 
