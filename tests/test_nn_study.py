@@ -79,3 +79,76 @@ def test_reproduce_quick_writes_the_study_and_the_variant(tmp_path):
     for kind in nn_study.QUICK["kinds"]:
         assert (tmp_path / f"nn_study_{kind}.png").is_file()
         assert f"nn_study_{kind}.png" in page
+
+
+def _verdict_of(below: np.ndarray) -> bool:
+    """The exhaustive verdict "the interval lies below the threshold" of ratios below (True) or above it."""
+    r = np.where(below, 0.5, 2.0)
+    return nn_study.median_ci(r)[2] < 1.0
+
+
+def test_the_sequential_design_errs_as_its_exact_rates_say():
+    # brute force over independent seeds, each below the threshold with probability q: one verdict stopped at
+    # its first decided stage (its P(true) and seeds), and how often a decided region is reached with the
+    # exhaustive count on the other side (the union bound on any stopping stage's disagreement)
+    rng = np.random.default_rng(7)
+    stages = nn_study.STAGES
+    bounds = nn_study.boundaries(stages)
+    for q, trials in ((0.6, 3000), (0.5, 2000), (0.9, 1000)):
+        wrong = said = seeds = first_wrong = 0
+        for _ in range(trials):
+            below = rng.random(stages[-1]) < q
+            full = _verdict_of(below)
+            verdict, used, stopped = full, stages[-1], False
+            for n, up, low in bounds:
+                b = int(below[:n].sum())
+                if b >= up or b <= low:
+                    wrong += (b >= up) != full
+                    if not stopped:
+                        verdict, used, stopped = b >= up, n, True
+            first_wrong += verdict != full
+            said += verdict
+            seeds += used
+        bound, p_true, e_seeds = nn_study.design_errors(q)
+        assert first_wrong <= wrong
+        assert abs(wrong / trials - bound) < 4 * math.sqrt(max(bound, 1e-3) / trials), (q, wrong / trials, bound)
+        assert abs(said / trials - p_true) < 4 * math.sqrt(max(p_true * (1 - p_true), 1e-3) / trials), q
+        assert abs(seeds / trials - e_seeds) < 0.05 * e_seeds, q
+    # the design's advertised properties: rare disagreement, and far fewer seeds where the effect is clear
+    assert max(nn_study.design_errors(q / 100)[0] for q in range(101)) < 0.02
+    assert nn_study.design_errors(1.0)[2] == stages[0] and nn_study.design_errors(0.0)[2] == stages[0]
+
+
+def test_a_stopped_cell_s_own_interval_says_what_was_decided():
+    for n, up, low in nn_study.boundaries():
+        for b, below in ((up, True), (low, False)):
+            r = np.array([0.5] * b + [2.0] * (n - b))
+            assert (nn_study.median_ci(r)[2] < 1.0) == below, (n, b)
+            assert nn_study.decided(r, (n, up, low))
+        if low + 1 < up:
+            r = np.array([0.5] * (low + 1) + [2.0] * (n - low - 1))
+            assert not nn_study.decided(r, (n, up, low))
+    # a cell whose runs did not all pair is never stopped early
+    n, up, low = nn_study.boundaries()[0]
+    assert not nn_study.decided(np.full(n - 1, 0.5), (n, up, low))
+
+
+def test_the_sequential_study_is_the_exhaustive_one_cut_where_each_cell_stopped():
+    kw = dict(kinds=("payload",), scales=(1.0, 1.0 / 32.0), noises=("none",), rates=(), rate_kinds=(),
+              designs=("tuned (Γ = 4, input [e, ė])", "Γ × 100"), design_kinds=("payload",), learning_rates=(4.0,),
+              learning_scales=(1.0 / 32.0,), learning_kinds=("payload",), threads=2)
+    seq = nn_study.run(runs=12, stages=(6, 12), **kw)
+    full = nn_study.run(runs=12, **kw)
+    # the tuned network at ×1/32 is a grid, a design and a learning-rate cell: flown once
+    assert full.configurations == 4 and full.flown == 4 * 12
+    assert seq.flown <= full.flown
+    for s, f in zip(seq.cells, full.cells):
+        assert s.coords == f.coords and s.runs in (6, 12)
+        if s.runs == 12:
+            assert s.steady == f.steady and s.itae == f.itae
+        else:
+            cut = nn_study.run(runs=6, **kw)
+            match = [c for c in cut.cells if c.coords == s.coords][0]
+            assert s.steady == match.steady and s.paired == match.paired
+    with pytest.raises(ValueError, match="stages"):
+        nn_study.run(runs=12, stages=(12, 6), **kw)

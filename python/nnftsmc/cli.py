@@ -151,7 +151,10 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-lyapunov", action="store_true", help="skip the Lyapunov evidence")
     rep.add_argument("--no-ablation", action="store_true", help="skip the NN ablation (learning rate 0)")
     rep.add_argument("--no-tune", action="store_true", help="skip the tuning searches (the defaults' objective is still shown)")
-    rep.add_argument("--no-nn-study", action="store_true", help="skip the network's Monte Carlo study (the longest part, ≈ 25 min on two cores)")
+    rep.add_argument("--no-nn-study", action="store_true", help="skip the network's Monte Carlo study (the longest part)")
+    rep.add_argument("--full", action="store_true",
+                     help="the network's study exhaustive: every cell flies all 100 seeds instead of stopping once its "
+                     "verdicts are decided (≈ 25 min on two cores instead of STUDY_TIME)")
     rep.add_argument("--no-continuous", action="store_true", help="skip the continuous variant's section (nn-nftsmc-st)")
     rep.add_argument("--quick", action="store_true",
                      help="the network's study on a reduced grid with 8 seeds (seconds; for CI — the committed report is the full one)")
@@ -447,6 +450,7 @@ def _reproduce(args: argparse.Namespace, out: IO[str]) -> int:
         continuous=not args.no_continuous,
         nn_study=not args.no_nn_study,
         study_quick=args.quick,
+        study_full=args.full,
     )
     controllers = options.controllers or _nnftsmc.controllers()
     runs = len(options.sims) * len(controllers) * (2 if options.rigid_body and options.plant == "paper" else 1)
@@ -466,7 +470,7 @@ def _reproduce(args: argparse.Namespace, out: IO[str]) -> int:
     if options.continuous and options.plant == "paper" and report.continuous.VARIANT in controllers:
         runs += report.continuous.runs(options.sims)
     if options.nn_study and options.plant == "paper" and options.preset == "A" and (options.full_length or options.study_quick):
-        runs += nn_study.cells(options.study_quick)
+        runs += nn_study.cells(options.study_quick, options.study_full)
     progress = Progress(runs, enabled=not args.quiet)
     searches: Dict[str, Progress] = {}
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -144,9 +144,117 @@ def median_ci(values: Sequence[float], level: float = 0.95) -> Tuple[float, floa
     return med, float(v[l - 1]), float(v[n - l])
 
 
+#: An effect counts as material when the whole 95 % interval of the median ratio is beyond ±5 %.
+MATERIAL = 0.05
+
+#: The sequential design of the report's default run: the seeds of a cell are flown in these stages (cumulative
+#: counts, seeds ``seed …``); after each stage but the last the cell stops if its verdicts are decided
+#: (:func:`decided`), otherwise it is flown on to the next; a cell that reaches the last stage is the
+#: exhaustive one. :func:`design_errors` gives the design's error rates.
+STAGES = (10, 20, 40, 70, 100)
+#: A verdict counts as decided at a stage when the predictive probability that the exhaustive study
+#: (:data:`STAGES`\ ``[-1]`` seeds) would give the other verdict is at most this.
+DECIDE = 0.01
+
+
+def _critical(n: int, level: float = 0.95) -> int:
+    """How many of ``n`` ratios must lie below a threshold for :func:`median_ci`'s upper bound to lie below it:
+    ``n + 1 − l`` for the rank ``l`` of :func:`median_ci` (``n + 1`` when no interval exists)."""
+    alpha = (1.0 - level) / 2.0
+    cdf, l = 0.0, 0
+    for k in range(n + 1):
+        p = math.comb(n, k) / 2.0**n
+        if cdf + p > alpha:
+            break
+        cdf += p
+        l = k + 1
+    return n + 1 - l if l >= 1 else n + 1
+
+
+def _predictive(b: int, n: int, total: int, need: int) -> float:
+    """``P(b + X ≥ need)`` for ``X`` the count among ``total − n`` further seeds, beta-binomial under a uniform
+    prior on the per-seed probability updated by ``b`` of ``n``."""
+    rest = total - n
+    lbeta = lambda a, c: math.lgamma(a) + math.lgamma(c) - math.lgamma(a + c)  # noqa: E731
+    base = lbeta(1 + b, 1 + n - b)
+    p = 0.0
+    for x in range(max(0, need - b), rest + 1):
+        p += math.exp(math.log(math.comb(rest, x)) + lbeta(1 + b + x, 1 + n - b + rest - x) - base)
+    return min(1.0, p)
+
+
+def boundaries(stages: Sequence[int] = STAGES, decide: float = DECIDE) -> List[Tuple[int, int, int]]:
+    """Per stage but the last, ``(n, upper, lower)``: with ``b`` of the ``n`` paired ratios on one side of a
+    threshold, the exhaustive count's verdict ``b_N ≥`` :func:`_critical`\\ ``(N)`` is decided *true* when ``b ≥
+    upper`` and *false* when ``b ≤ lower`` (``N = stages[-1]``). ``upper`` is at least what the interval of
+    ``n`` ratios needs and ``lower`` below it, so a stopped cell's own interval says what was decided."""
+    total = stages[-1]
+    need = _critical(total)
+    out = []
+    for n in stages[:-1]:
+        pred = [_predictive(b, n, total, need) for b in range(n + 1)]
+        up = min([b for b in range(n + 1) if pred[b] >= 1.0 - decide], default=n + 1)
+        low = max([b for b in range(n + 1) if pred[b] <= decide], default=-1)
+        out.append((n, max(up, _critical(n)), min(low, _critical(n) - 1)))
+    return out
+
+
+def _sides(ratios: np.ndarray) -> Tuple[int, int, int]:
+    """The counts the verdicts rest on: ratios below 1, above 1, below ``1 −`` :data:`MATERIAL`."""
+    return int((ratios < 1.0).sum()), int((ratios > 1.0).sum()), int((ratios < 1.0 - MATERIAL).sum())
+
+
+def decided(ratios: np.ndarray, bounds: Tuple[int, int, int]) -> bool:
+    """Whether a cell whose ``n`` seeds all paired (``ratios``, ``bounds = (n, upper, lower)`` of
+    :func:`boundaries`) has its three verdicts decided: helps (ratios below 1), hurts (above 1) and material
+    (below ``1 −`` :data:`MATERIAL`), each decided true or false."""
+    n, up, low = bounds
+    return len(ratios) == n and all(c >= up or c <= low for c in _sides(ratios))
+
+
+def design_errors(q: float, stages: Sequence[int] = STAGES, decide: float = DECIDE) -> Tuple[float, float, float]:
+    """The design for one verdict when each seed's ratio lies on the verdict's side with probability ``q``
+    (independent seeds), computed exactly over the binomial paths: ``(disagree, p_true, seeds)``.
+
+    ``disagree`` bounds the probability that the verdict read where the cell stopped differs from the one the
+    same cell's ``stages[-1]`` seeds would give: the sum over stages of the probability that the count lies in
+    a decided region while the exhaustive count ends on the other side (a union bound, so it holds whichever
+    stage the cell stops at — a cell waits until its three verdicts are all decided). ``p_true`` and
+    ``seeds`` are for the verdict alone, stopped at its first decided stage: the probability of the verdict
+    *true* (at ``q = ½`` the error of the first kind of "helps", one side) and the expected seeds flown."""
+    total, bounds = stages[-1], boundaries(stages, decide)
+    need = _critical(total)
+
+    def pmf(m: int) -> np.ndarray:
+        return np.array([math.comb(m, k) * q**k * (1.0 - q) ** (m - k) for k in range(m + 1)])
+
+    counts = np.arange(total + 1)
+    disagree = 0.0
+    for n, up, low in bounds:
+        at_n, rest = pmf(n), pmf(total - n)
+        tail = np.array([rest[max(0, need - b):].sum() for b in range(n + 1)])  # P(final ≥ need | b at n)
+        b = np.arange(n + 1)
+        disagree += float((at_n * (b >= up) * (1.0 - tail)).sum() + (at_n * (b <= low) * tail).sum())
+    open_ = np.zeros(total + 1)
+    open_[0] = 1.0
+    p_true, seeds, prev = 0.0, 0.0, 0
+    for i, n in enumerate(stages):
+        seeds += float(open_.sum()) * (n - prev)
+        open_ = np.convolve(open_, pmf(n - prev))[: total + 1]
+        if i < len(bounds):
+            _, up, low = bounds[i]
+            p_true += float((open_ * (counts >= up)).sum())
+            open_ = open_ * ((counts < up) & (counts > low))
+        else:
+            p_true += float((open_ * (counts >= need)).sum())
+        prev = n
+    return disagree, p_true, seeds
+
+
 @dataclass
 class Cell:
-    """One comparison: its coordinates, run counts and the ratios' medians with their intervals."""
+    """One comparison: its coordinates, run counts and the ratios' medians with their intervals. ``runs`` is
+    the number of seeds flown (fewer than the study's when the sequential design stopped the cell)."""
 
     coords: Dict[str, Any]
     runs: int
@@ -179,28 +287,57 @@ class Study:
     designs: List[Cell] = field(default_factory=list)
     learning: List[Cell] = field(default_factory=list)
     elapsed: float = 0.0
+    #: The stages of the sequential design (``(runs,)``: every cell flies every seed).
+    stages: Tuple[int, ...] = ()
+    #: Runs flown (each configuration's seeds once, shared by the cells that compare it).
+    flown: int = 0
+    #: Configurations flown (an exhaustive study flies ``configurations × runs`` runs).
+    configurations: int = 0
+
+    @property
+    def cells(self) -> List[Cell]:
+        return self.grid + self.rates + self.designs + self.learning
 
 
-def _cell(result: Any, on: str, off: str, coords: Dict[str, Any]) -> Cell:
-    # the runs of each label are in run order (MonteCarloResult.columns), so the two selections pair by seed
-    c = result.columns()
-    a, b = c["label"] == on, c["label"] == off
-    col = lambda name, rows: np.asarray(c[name][rows], dtype=float)  # noqa: E731
-    ok = (c["status"][a] == "completed") & (c["status"][b] == "completed")
-    steady_on, steady_off = col("steady_state_rms_norm", a), col("steady_state_rms_norm", b)
-    itae = lambda rows: col("itae_x", rows) + col("itae_y", rows) + col("itae_z", rows)  # noqa: E731
+class _Series:
+    """The per-seed outcome of one configuration (kind, plant, rate, noise, gains), seeds ``seed …`` in order."""
+
+    def __init__(self) -> None:
+        self.completed = np.zeros(0, dtype=bool)
+        self.steady = np.zeros(0)
+        self.itae = np.zeros(0)
+
+    def __len__(self) -> int:
+        return len(self.completed)
+
+    def extend(self, columns: Mapping[str, Any], rows: np.ndarray) -> None:
+        col = lambda name: np.asarray(columns[name][rows], dtype=float)  # noqa: E731
+        self.completed = np.concatenate([self.completed, columns["status"][rows] == "completed"])
+        self.steady = np.concatenate([self.steady, col("steady_state_rms_norm")])
+        self.itae = np.concatenate([self.itae, col("itae_x") + col("itae_y") + col("itae_z")])
+
+
+def _cell(on: _Series, off: _Series, n: int, coords: Dict[str, Any]) -> Cell:
+    ok = on.completed[:n] & off.completed[:n]
+    steady_off = off.steady[:n]
     with np.errstate(divide="ignore", invalid="ignore"):  # a diverged run's metrics; dropped by `ok`
-        steady, it = (steady_on / steady_off)[ok], (itae(a) / itae(b))[ok]
+        steady, it = (on.steady[:n] / steady_off)[ok], (on.itae[:n] / off.itae[:n])[ok]
     return Cell(
         coords=coords,
-        runs=int(a.sum()),
+        runs=n,
         paired=int(ok.sum()),
-        diverged_on=int((c["status"][a] != "completed").sum()),
-        diverged_off=int((c["status"][b] != "completed").sum()),
+        diverged_on=int((~on.completed[:n]).sum()),
+        diverged_off=int((~off.completed[:n]).sum()),
         steady=median_ci(steady),
         itae=median_ci(it),
         steady_off_median=float(np.median(steady_off[ok])) if ok.any() else math.nan,
     )
+
+
+def _ratios(on: _Series, off: _Series, n: int) -> np.ndarray:
+    ok = on.completed[:n] & off.completed[:n]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (on.steady[:n] / off.steady[:n])[ok]
 
 
 def _base_gains(plant: str, rate: float, params: Any) -> Dict[str, Any]:
@@ -231,11 +368,20 @@ def run(
     learning_rates: Sequence[float] = LEARNING_RATES,
     learning_scales: Sequence[float] = LEARNING_SCALES,
     learning_kinds: Sequence[str] = LEARNING_KINDS,
-    threads: Optional[int] = None,
+    threads: Union[None, int, Callable[[], Optional[int]]] = None,
     progress: Optional[Callable[[str], None]] = None,
+    stages: Optional[Sequence[int]] = None,
+    stop: Optional[Callable[[], bool]] = None,
 ) -> Study:
     """Flies the study (module docs): ``runs`` seeds per cell, seeds ``seed … seed + runs − 1`` in every cell
-    (the same draws throughout). ``progress(label)`` after each cell."""
+    (the same draws throughout). With ``stages`` (increasing, the last ``runs``; e.g. :data:`STAGES`) the
+    sequential design: a cell stops after the first stage at which :func:`decided` says its verdicts are
+    decided. A configuration two cells share (the tuned network at ×1/32 and 1 mm is a grid, a design and a
+    learning-rate cell) is flown once. ``threads`` as :func:`nnftsmc.montecarlo`'s, or a function giving it
+    before each flight (the report's: one thread while other work holds the other core). ``progress(label)``
+    after each cell is done; ``stop()``, asked between
+    flights and after each run, ends the study with ``KeyboardInterrupt`` (within a run; for a study on a
+    thread of its own, where Ctrl-C does not reach)."""
     import time
 
     start = time.perf_counter()
@@ -243,56 +389,100 @@ def run(
     kinds = list(kinds if kinds is not None else KINDS)
     noises = list(noises if noises is not None else NOISE_LEVELS)
     designs = list(designs if designs is not None else DESIGNS)
-    study = Study(runs=runs, seed=seed, kinds=kinds)
+    stages = tuple(stages) if stages is not None else (runs,)
+    if list(stages) != sorted(set(stages)) or stages[-1] != runs or stages[0] < 1:
+        raise ValueError(f"stages: expected increasing positive seed counts ending at runs = {runs}, got {stages}")
+    study = Study(runs=runs, seed=seed, kinds=kinds, stages=stages)
+    bounds = boundaries(stages) if len(stages) > 1 else []
 
-    def fly(kind: str, labels: Dict[str, Dict[str, Any]], plant: str = "paper", dt: float = 1e-3, noise: Optional[Dict[str, float]] = None) -> Any:
-        return montecarlo(
-            scenario(kind, params),
-            {k: {"controller": PROPOSED, "gains": g} for k, g in labels.items()},
-            runs,
-            perturbation={"noise": noise},
-            seed=seed,
-            plant=plant,
-            dt=dt,
-            params=params,
-            threads=threads,
-        )
-
+    # every cell: (list, coords, label, (kind, plant, dt, noise) of its draws, gains on, gains off)
+    specs: List[Tuple[str, Dict[str, Any], str, Tuple[str, str, float, str], Dict[str, Any], Dict[str, Any]]] = []
     base = _base_gains("paper", 1000.0, params)
     for kind in kinds:
         for scale in scales:
             g = _scaled(base, scale)
             for noise in noises:
-                t = fly(kind, {"on": g, "off": {**g, **OFF}}, noise=NOISE_LEVELS[noise])
-                study.grid.append(_cell(t, "on", "off", {"kind": kind, "observer": scale, "noise": noise}))
-                if progress:
-                    progress(f"NN study: {kind}, observer × {scale:g}, noise {noise}")
+                specs.append(("grid", {"kind": kind, "observer": scale, "noise": noise},
+                              f"NN study: {kind}, observer × {scale:g}, noise {noise}",
+                              (kind, "paper", 1e-3, noise), g, {**g, **OFF}))
     for kind in rate_kinds:
         for plant in plants:
             for rate in rates:
-                t = fly(kind, {"on": {}, "off": dict(OFF)}, plant=plant, dt=1.0 / rate)
-                study.rates.append(_cell(t, "on", "off", {"kind": kind, "plant": plant, "rate": rate}))
-                if progress:
-                    progress(f"NN study: {kind}, {plant} at {rate} Hz")
+                specs.append(("rates", {"kind": kind, "plant": plant, "rate": rate}, f"NN study: {kind}, {plant} at {rate} Hz",
+                              (kind, plant, 1.0 / rate, "none"), {}, dict(OFF)))
+    g = _scaled(base, DESIGN_SCALE)
     for kind in design_kinds:
-        g = _scaled(base, DESIGN_SCALE)
-        labels = {"off": {**g, **OFF}}
-        labels.update({d: {**g, **_both(DESIGNS[d])} for d in designs})
-        t = fly(kind, labels, noise=NOISE_LEVELS[DESIGN_NOISE])
         for d in designs:
-            study.designs.append(_cell(t, d, "off", {"kind": kind, "design": d}))
-        if progress:
-            progress(f"NN study: designs on {kind}")
+            specs.append(("designs", {"kind": kind, "design": d}, f"NN study: design {d} on {kind}",
+                          (kind, "paper", 1e-3, DESIGN_NOISE), {**g, **_both(DESIGNS[d])}, {**g, **OFF}))
     for kind in learning_kinds:
         for scale in learning_scales:
             g = _scaled(base, scale)
-            labels = {"off": {**g, **OFF}}
-            labels.update({f"Γ = {lr:g}": {**g, **_both({"rbf.learning_rate": lr})} for lr in learning_rates})
-            t = fly(kind, labels, noise=NOISE_LEVELS[DESIGN_NOISE])
             for lr in learning_rates:
-                study.learning.append(_cell(t, f"Γ = {lr:g}", "off", {"kind": kind, "observer": scale, "learning_rate": lr}))
-            if progress:
-                progress(f"NN study: learning rates on {kind}, observer × {scale:g}")
+                specs.append(("learning", {"kind": kind, "observer": scale, "learning_rate": lr},
+                              f"NN study: Γ = {lr:g} on {kind}, observer × {scale:g}",
+                              (kind, "paper", 1e-3, DESIGN_NOISE), {**g, **_both({"rbf.learning_rate": lr})}, {**g, **OFF}))
+
+    series: Dict[Tuple[Any, ...], _Series] = {}
+
+    def key(draws: Tuple[str, str, float, str], gains: Mapping[str, Any]) -> Tuple[Any, ...]:
+        # on the paper plant a gain set to its default flies as if not set (Γ = 4 is the tuned network)
+        same = lambda k, v: draws[1] == "paper" and k in base and np.array_equal(np.asarray(base[k], dtype=float) * np.ones(3), np.asarray(v, dtype=float) * np.ones(3))  # noqa: E731
+        return (draws, tuple(sorted((k, float(v)) for k, v in gains.items() if not same(k, v))))
+
+    for _, _, _, draws, on, off in specs:
+        for gains in (on, off):
+            series.setdefault(key(draws, gains), _Series())
+    study.configurations = len(series)
+
+    def halt(done: int = 0, total: int = 0) -> None:
+        if stop is not None and stop():
+            raise KeyboardInterrupt
+
+    def fly(draws: Tuple[str, str, float, str], labels: Dict[Tuple[Any, ...], Dict[str, Any]], first: int, n: int) -> None:
+        kind, plant, dt, noise = draws
+        names = {f"c{i}": k for i, k in enumerate(labels)}
+        t = montecarlo(
+            scenario(kind, params),
+            {name: {"controller": PROPOSED, "gains": labels[k]} for name, k in names.items()},
+            n - first,
+            perturbation={"noise": NOISE_LEVELS[noise]},
+            seed=seed + first,
+            plant=plant,
+            dt=dt,
+            params=params,
+            threads=threads() if callable(threads) else threads,
+            progress=halt,
+        )
+        c = t.columns()
+        for name, k in names.items():
+            series[k].extend(c, c["label"] == name)
+        study.flown += len(c["label"])
+
+    done: Dict[int, Cell] = {}
+    for stage, n in enumerate(stages):
+        # the configurations the open cells need up to n seeds, grouped by their draws and how far they are
+        needed: Dict[Tuple[Any, ...], Dict[Tuple[Any, ...], Dict[str, Any]]] = {}
+        for i, (_, _, _, draws, on, off) in enumerate(specs):
+            if i in done:
+                continue
+            for gains in (on, off):
+                k = key(draws, gains)
+                if len(series[k]) < n:
+                    needed.setdefault((draws, len(series[k])), {})[k] = gains
+        for (draws, first), labels in needed.items():
+            halt()
+            fly(draws, labels, first, n)
+        for i, (_, coords, label, draws, on, off) in enumerate(specs):
+            if i in done:
+                continue
+            a, b = series[key(draws, on)], series[key(draws, off)]
+            if n == stages[-1] or decided(_ratios(a, b, n), bounds[stage]):
+                done[i] = _cell(a, b, n, coords)
+                if progress:
+                    progress(label)
+    for i, (which, *_rest) in enumerate(specs):
+        getattr(study, which).append(done[i])
     study.elapsed = time.perf_counter() - start
     return study
 
@@ -355,24 +545,29 @@ QUICK: Dict[str, Any] = dict(
 )
 
 
-def configuration(quick: bool = False) -> Dict[str, Any]:
-    """The arguments of :func:`run` for the report: the full study (100 seeds per cell), or :data:`QUICK`."""
-    return dict(QUICK) if quick else dict(runs=100)
+def configuration(quick: bool = False, full: bool = False) -> Dict[str, Any]:
+    """The arguments of :func:`run` for the report: by default the sequential design over the whole grid (up
+    to 100 seeds per cell, :data:`STAGES`); with ``full`` every cell flies all 100 seeds (the exhaustive
+    study); or :data:`QUICK`."""
+    if quick:
+        return dict(QUICK)
+    return dict(runs=STAGES[-1]) if full else dict(runs=STAGES[-1], stages=STAGES)
 
 
-def cells(quick: bool = False) -> int:
+def cells(quick: bool = False, full: bool = False) -> int:
     """How many cells (progress ticks) :func:`run` flies with :func:`configuration`."""
     import inspect
 
     defaults = {k: p.default for k, p in inspect.signature(run).parameters.items()}
-    c = {**defaults, **configuration(quick)}
+    c = {**defaults, **configuration(quick, full)}
     kinds = c["kinds"] if c["kinds"] is not None else KINDS
     noises = c["noises"] if c["noises"] is not None else tuple(NOISE_LEVELS)
+    designs = c["designs"] if c["designs"] is not None else tuple(DESIGNS)
     return (
         len(kinds) * len(c["scales"]) * len(noises)
         + len(c["rate_kinds"]) * len(c["plants"]) * len(c["rates"])
-        + len(c["design_kinds"])
-        + len(c["learning_kinds"]) * len(c["learning_scales"])
+        + len(c["design_kinds"]) * len(designs)
+        + len(c["learning_kinds"]) * len(c["learning_scales"]) * len(c["learning_rates"])
     )
 
 

@@ -51,10 +51,12 @@ class Options:
     """The continuous variant's section (:mod:`.continuous`): its runs beside the paper's law and SOSMC (when
     ``nn-nftsmc-st`` is among the controllers)."""
     nn_study: bool = True
-    """The network's study (:mod:`nnftsmc.nn_study`, ≈ 25 min on two cores): on full-length runs, or with
-    ``study_quick``."""
+    """The network's study (:mod:`nnftsmc.nn_study`; its sequential design, :data:`nnftsmc.nn_study.STAGES`):
+    on full-length runs, or with ``study_quick``."""
     study_quick: bool = False
     """The study on a reduced grid with few seeds (for CI; its verdicts mean little)."""
+    study_full: bool = False
+    """The exhaustive study: every cell flies all 100 seeds (no sequential stopping; ≈ 25 min on two cores)."""
 
     def duration_of(self, scenario: "_scenarios.Scenario") -> Optional[float]:
         if self.duration is not None:

@@ -14,7 +14,7 @@ from .tables import figure_links, number
 from .model import Reproduction
 
 #: An effect counts as material when the whole 95 % interval of the median ratio is beyond ±5 %.
-MATERIAL = 0.05
+MATERIAL = nn_study.MATERIAL
 
 
 def _ci(c: "nn_study.Cell", which: str = "steady") -> str:
@@ -49,7 +49,7 @@ def section(rep: "Reproduction", page: Path) -> str:
         ("*A quick run (`--quick`): a reduced grid with few seeds; the intervals are wide and the verdicts below "
          "mean little. The committed report is the full study.*\n" if quick else ""),
         f"NN-NFTSMC (the paper's gains, `Γ = 4`) against the same law with `Γ = 0` in both loops (the weights stay "
-        f"zero; everything else equal), on the same draws: {study.runs} seeds per cell (`nnftsmc.montecarlo`, "
+        f"zero; everything else equal), on the same draws: {_seeds(study)} (`nnftsmc.montecarlo`, "
         f"seeds {study.seed} … {study.seed + study.runs - 1}: mass and inertia errors uniform in ±30 %, "
         "disturbance amplitudes ±50 % with random phases, the noise seed). Every cell flies sim 3's reference "
         "(spiral climb, ramps, a descent ending near the ground; 80 s at 1 kHz unless stated) with one kind of "
@@ -120,8 +120,60 @@ def section(rep: "Reproduction", page: Path) -> str:
             "| kind | observer | " + " | ".join(f"Γ = {lr:g}" for lr in rates) + " | steady RMS, NN off [m] |\n"
             "|---|--:|" + "--:|" * len(rates) + "--:|\n" + "\n".join(rows) + "\n"
         )
+    parts.append(_design(study))
     parts.append(_verdict(study))
     return "\n".join(p for p in parts if p)
+
+
+def _sequential(study: "nn_study.Study") -> bool:
+    return len(study.stages) > 1
+
+
+def _seeds(study: "nn_study.Study") -> str:
+    if _sequential(study):
+        return (f"up to {study.runs} seeds per cell, flown in stages of {', '.join(map(str, study.stages))} seeds "
+                "until the cell's verdicts are decided (the sequential design below)")
+    return f"{study.runs} seeds per cell"
+
+
+def _design(study: "nn_study.Study") -> str:
+    """The sequential design and its error rates (nothing for an exhaustive study)."""
+    if not _sequential(study):
+        return ""
+    n = study.runs
+    need = nn_study._critical(n)
+    bounds = nn_study.boundaries(study.stages)
+    qs = [i / 200 for i in range(201)]
+    rates = {q: nn_study.design_errors(q, study.stages) for q in qs}
+    worst = max(qs, key=lambda q: rates[q][0])
+    full_type1 = sum(math.comb(n, k) for k in range(need, n + 1)) / 2.0**n
+    cells = study.cells
+    stopped = [c for c in cells if c.runs < n]
+    at = {s: sum(1 for c in cells if c.runs == s) for s in study.stages}
+    seeds = lambda q: f"{rates[q][2]:.0f} at q = {q:g}"  # noqa: E731
+    return (
+        "**Sequential design.** A cell's verdicts — the network helps (the 95 % interval of the median ratio lies "
+        f"below 1), hurts (above 1), helps by more than {MATERIAL:.0%} (below {1 - MATERIAL:g}) — rest on counts: "
+        f"with all {n} seeds the interval lies below a threshold exactly when at least {need} of the {n} ratios do "
+        f"(the binomial order statistics). The seeds are flown in stages of {', '.join(map(str, study.stages))}; after "
+        "each stage but the last a cell stops once each of its three counts decides which side of "
+        f"{need} the {n}-seed count will end on, to a predictive probability of {1 - nn_study.DECIDE:.0%} (uniform "
+        "prior on the per-seed probability `q` of a ratio below the threshold): `b` of `n` ratios decide when "
+        + ", ".join(f"`b ≥ {u}` or `b ≤ {lo}` of {s}" for s, u, lo in bounds)
+        + ". A cell with a run that did not complete flies on to all "
+        f"{n} seeds. Its error rates, exact over the binomial paths for independent seeds "
+        "(`nnftsmc.nn_study.design_errors`): a stopped verdict differs from the one the same cell's "
+        f"{n} seeds would give with probability at most {rates[worst][0]:.2%} (at q = {worst:g}, where the "
+        f"{n}-seed verdict is itself close to a coin toss between seed sets) and at most "
+        f"{max(rates[q][0] for q in qs if q <= 0.3 or q >= 0.8):.2%} for q ≤ 0.3 or q ≥ 0.8; a median ratio of exactly 1 (q = ½) is called \"helps\" with probability {rates[0.5][1]:.2%} "
+        f"(the {n}-seed test: {full_type1:.2%}); expected seeds per verdict "
+        + ", ".join(seeds(q) for q in (1.0, 0.9, 0.8, 0.7, 0.5))
+        + f". This run flew {study.flown} runs (each configuration once, shared by the cells that compare it) "
+        f"against {study.configurations * n} for every cell with all {n} seeds: "
+        + ", ".join(f"{at[s]} cells stopped at {s} seeds" for s in study.stages[:-1] if at[s])
+        + f", {at[n]} flew all {n} ({len(stopped)} of {len(cells)} stopped early). `nnftsmc reproduce --full` flies "
+        f"every cell with all {n} seeds.\n"
+    )
 
 
 def _verdict(study: "nn_study.Study") -> str:

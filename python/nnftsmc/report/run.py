@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import datetime
 import math
+import threading
 import time
 from pathlib import Path
 from typing import Any, Callable, List, Mapping, Optional, Sequence, Union
@@ -69,6 +70,88 @@ def reproduce(
             tick(f"{plant} sim {n} {r.controller}" + ("" if r.completed else f"  diverged at {r.diverged_at:.2f} s ({r.divergence})"))
         return results
 
+    # The network's study (its Monte Carlo runs in Rust) flies on a thread of its own beside everything else,
+    # which is one core's work (one run at a time, the figures, the searches): the two together keep both cores
+    # busy. Results are the same either way (runs are bit-identical whatever the thread count); only the order
+    # of the progress ticks moves.
+    # While the rest runs the study takes one thread (the rest is the critical path), then every core.
+    study, rest_running = _Background(), threading.Event()
+    if opt.nn_study and opt.plant == "paper" and opt.preset == "A" and (opt.full_length or opt.study_quick):
+        rest_running.set()
+        study.start(lambda: nn_study.run(
+            **nn_study.configuration(opt.study_quick, opt.study_full),
+            threads=lambda: 1 if rest_running.is_set() else None,
+            progress=tick,
+            stop=study.stopping,
+        ))
+    try:
+        _fly_the_rest(opt, controllers, params, rep, fly, tick, draw, out, tuning_progress)
+    except BaseException:
+        study.cancel()
+        raise
+    rest_running.clear()
+    rep.nn_study = study.result()
+    if rep.nn_study is not None and draw:
+        rep.figures["nn_study"] = nn_study.save_heat_maps(rep.nn_study, out)  # type: ignore[arg-type]
+    rep.elapsed = time.perf_counter() - start
+    return rep
+
+
+class _Background:
+    """One piece of work on a thread of its own: :meth:`result` waits for it and re-raises what it raised;
+    :meth:`cancel` asks it to stop (it polls :meth:`stopping`) and waits for it to end."""
+
+    def __init__(self) -> None:
+        self._thread: Optional[threading.Thread] = None
+        self._stop = threading.Event()
+        self._value: Any = None
+        self._error: Optional[BaseException] = None
+
+    def start(self, work: Callable[[], Any]) -> None:
+        def body() -> None:
+            try:
+                self._value = work()
+            except BaseException as e:  # handed to the caller by result()
+                self._error = e
+
+        self._thread = threading.Thread(target=body, name="nnftsmc-nn-study")
+        self._thread.start()
+
+    def stopping(self) -> bool:
+        return self._stop.is_set()
+
+    def cancel(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+
+    def result(self) -> Any:
+        if self._thread is None:
+            return None
+        try:
+            self._thread.join()  # Ctrl-C here raises KeyboardInterrupt in this thread
+        except BaseException:
+            self.cancel()
+            raise
+        if self._error is not None:
+            raise self._error
+        return self._value
+
+
+def _fly_the_rest(
+    opt: Options,
+    controllers: List[str],
+    params: QuadrotorParams,
+    rep: Reproduction,
+    fly: Callable[..., List[SimulationResult]],
+    tick: Callable[[str], None],
+    draw: bool,
+    out: Optional[Path],
+    tuning_progress: Optional[Callable[[int, int, float], None]],
+) -> None:
+    """Everything of :func:`reproduce` but the network's study."""
+    from .. import plotting, tuning
+
     for n in opt.sims:
         results = fly(opt.plant, n, controllers, opt.gains)
         rep.main[n] = [report_row(r) for r in results]
@@ -97,11 +180,6 @@ def reproduce(
 
     if opt.continuous and opt.plant == "paper" and continuous.VARIANT in controllers:
         rep.continuous = continuous.fly(opt, params, tick)
-
-    if opt.nn_study and opt.plant == "paper" and opt.preset == "A" and (opt.full_length or opt.study_quick):
-        rep.nn_study = nn_study.run(**nn_study.configuration(opt.study_quick), progress=tick)
-        if draw:
-            rep.figures["nn_study"] = nn_study.save_heat_maps(rep.nn_study, out)  # type: ignore[arg-type]
 
     if opt.lyapunov and PROPOSED in controllers:
         rep.lyapunov = fly_lyapunov(opt, params)
@@ -156,5 +234,3 @@ def reproduce(
                     results, out, prefix=f"rigid_sim{n}", kinds=["position"]  # type: ignore[arg-type]
                 )
             del results
-    rep.elapsed = time.perf_counter() - start
-    return rep
