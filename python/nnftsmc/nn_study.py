@@ -21,6 +21,20 @@ Each cell gives the per-seed paired ratios NN on / NN off of the steady-state RM
 over the seeds where both runs completed, their median and a distribution-free 95 % confidence interval of
 the median (order statistics of the binomial, :func:`median_ci`). :func:`run` flies it, :func:`heat_maps`
 draws one heat map per kind; the report (``nnftsmc reproduce``) shows the tables and the verdict.
+
+**The sequential design** (the report's default; ``nnftsmc reproduce --full`` flies every cell with all 100
+seeds). A cell's verdicts are counts: with ``N = 100`` paired seeds the interval lies below a threshold exactly
+when at least 61 ratios do. The seeds are flown in :data:`STAGES` (10, 20, 40, 70, 100), seeds ``0 … n − 1``;
+after a stage the cell stops once each of its three counts (ratios below 1: helps; above 1: hurts; below
+``1 −`` :data:`MATERIAL`: helps materially) is in the region :func:`boundaries` decides, where the predictive
+probability (uniform prior on the per-seed probability) that the 100-seed count ends on the other side of 61 is
+at most :data:`DECIDE` (1 %). A cell that reaches 100 seeds is exactly the exhaustive one, and a stopped cell
+is exactly the exhaustive study with its fewer seeds; a cell with a run that did not complete is flown on to
+100. :func:`design_errors` computes the error rates exactly over the binomial paths for independent seeds:
+the probability that a stopped verdict differs from the 100-seed one is at most 1.3 % per verdict (its worst
+case, a per-seed probability near 0.6 where the 100-seed verdict is itself close to a coin toss between seed
+sets) and at most 0.01 % when that probability is ≤ 0.3 or ≥ 0.8; a true median of 1 is called "helps" with
+probability 2.0 % (1.8 % for the 100-seed test). Cells whose effect is clear stop at 10 seeds.
 """
 
 from __future__ import annotations

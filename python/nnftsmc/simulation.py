@@ -31,6 +31,9 @@ COMMAND_CHANNELS = ("U", "tau_phi", "tau_theta", "tau_psi")
 CHUNK_SIZE = 65536
 
 
+_PAPER: Dict[int, "_scenarios.Scenario"] = {}
+
+
 def as_scenario(scenario: ScenarioLike) -> "_scenarios.Scenario":
     """A :class:`~nnftsmc.scenarios.Scenario` from anything :func:`simulate` accepts."""
     if isinstance(scenario, _scenarios.Scenario):
@@ -38,7 +41,10 @@ def as_scenario(scenario: ScenarioLike) -> "_scenarios.Scenario":
     if isinstance(scenario, bool):
         raise ValueError(f"scenario: expected a Scenario, 1, 2, 3 or a TOML path, got {scenario!r}")
     if isinstance(scenario, int):
-        return _scenarios.paper(scenario)
+        # parsed once per process (a Scenario is frozen): parsing the TOML was a few per cent of a sim-3 run
+        if scenario not in _PAPER:
+            _PAPER[scenario] = _scenarios.paper(scenario)
+        return _PAPER[scenario]
     if isinstance(scenario, (str, os.PathLike)):
         if not os.path.exists(scenario):
             # an unknown scenario name is bad input, not a file-system error
@@ -110,6 +116,11 @@ def simulate(
 
     The run happens in Rust on a worker thread: Ctrl-C raises ``KeyboardInterrupt`` within a few hundredths
     of a second and leaves everything as it was (as does an exception raised by ``on_chunk``).
+
+    The recorded float arrays are read-only views into one buffer the core writes during the run (no copy).
+    When every array of a result is gone, its buffer is kept (up to 80 MB in all) for the next run of a
+    similar length, whose recording then costs no fresh memory: in a loop over runs, recording adds next to
+    nothing to the run's CPU time (docs/PERFORMANCE.md, "Python at the core's speed").
 
     Raises ``ValueError`` naming the parameter for any invalid input.
     """

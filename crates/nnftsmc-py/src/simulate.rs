@@ -76,11 +76,12 @@ static POOL: std::sync::Mutex<Vec<Vec<Real>>> = std::sync::Mutex::new(Vec::new()
 /// What [`POOL`] may hold: two recordings of sim 3 at 1 kHz.
 const POOL_BYTES: usize = 80 << 20;
 
-/// A buffer of `values` values: the smallest pooled one that fits, else a fresh one.
+/// A buffer of `values` values: the smallest pooled one that fits and is at most twice as large (a short
+/// run's arrays would otherwise hold a long run's buffer), else a fresh one.
 fn take_buffer(values: usize) -> Result<Vec<Real>, TryReserveError> {
     if let Ok(mut pool) = POOL.lock() {
         let fit = (0..pool.len())
-            .filter(|&i| pool[i].capacity() >= values)
+            .filter(|&i| (values..=values.saturating_mul(2)).contains(&pool[i].capacity()))
             .min_by_key(|&i| pool[i].capacity());
         if let Some(i) = fit {
             let mut v = pool.swap_remove(i);
@@ -107,14 +108,12 @@ fn give_buffer(v: Vec<Real>) {
 /// goes back to [`POOL`] when the last of those arrays is gone.
 #[pyclass(frozen, name = "Recording", module = "nnftsmc._nnftsmc")]
 struct Recording {
-    values: std::sync::Mutex<Vec<Real>>,
+    values: Vec<Real>,
 }
 
 impl Drop for Recording {
     fn drop(&mut self) {
-        if let Ok(values) = self.values.get_mut() {
-            give_buffer(std::mem::take(values));
-        }
+        give_buffer(std::mem::take(&mut self.values));
     }
 }
 
@@ -218,32 +217,30 @@ impl Samples {
         let owner = Bound::new(
             py,
             Recording {
-                values: std::sync::Mutex::new(std::mem::take(&mut self.values)),
+                values: std::mem::take(&mut self.values),
             },
         )?;
-        let values = owner.get().values.lock().map_err(|_| {
-            pyo3::exceptions::PyRuntimeError::new_err("a recording's buffer was poisoned")
-        })?;
-        let view = |at: usize, cols: usize| -> PyResult<Bound<'_, PyAny>> {
-            let flat = &values[at..at + cols * len];
-            let array = numpy::ndarray::ArrayView2::from_shape((len, cols), flat)
+        let values = &owner.get().values;
+        // SAFETY (both): `owner`, the arrays' base object, holds the buffer and never reallocates it until
+        // it is dropped, after the last array (Python may write through them; nothing in Rust reads it again).
+        let column = |at: usize| {
+            let view = numpy::ndarray::ArrayView1::from(&values[at..at + len]);
+            unsafe { PyArray1::borrow_from_array(&view, owner.clone().into_any()) }
+        };
+        let rows = |at: usize| -> PyResult<Bound<'_, numpy::PyArray2<Real>>> {
+            let view = numpy::ndarray::ArrayView2::from_shape((len, 3), &values[at..at + 3 * len])
                 .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-            // SAFETY: `owner` (the arrays' base) holds the buffer and never reallocates or changes it
-            // until it is dropped, after the last array.
-            Ok(
-                unsafe { numpy::PyArray2::borrow_from_array(&array, owner.clone().into_any()) }
-                    .into_any(),
-            )
+            Ok(unsafe { numpy::PyArray2::borrow_from_array(&view, owner.clone().into_any()) })
         };
         let out = PyDict::new(py);
-        out.set_item("t", view(0, 1)?.call_method1("reshape", (len,))?)?;
-        out.set_item("thrust", view(cap, 1)?.call_method1("reshape", (len,))?)?;
+        out.set_item("t", column(0))?;
+        out.set_item("thrust", column(cap))?;
         out.set_item(
             "saturated",
             PyArray1::from_vec(py, std::mem::take(&mut self.saturated)),
         )?;
         for (i, name) in ROWS.iter().enumerate() {
-            out.set_item(*name, view((2 + 3 * i) * cap, 3)?)?;
+            out.set_item(*name, rows((2 + 3 * i) * cap)?)?;
         }
         Ok(out)
     }
