@@ -56,7 +56,8 @@ class Options:
     study_quick: bool = False
     """The study on a reduced grid with few seeds (for CI; its verdicts mean little)."""
     study_full: bool = False
-    """The exhaustive study: every cell flies all 100 seeds (no sequential stopping; ≈ 25 min on two cores)."""
+    """The exhaustive study: every cell flies all 100 seeds (no sequential stopping; 22 700 runs, ≈ 18 min of
+    the reproduction on two cores)."""
 
     def duration_of(self, scenario: "_scenarios.Scenario") -> Optional[float]:
         if self.duration is not None:
