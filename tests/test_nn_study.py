@@ -152,3 +152,34 @@ def test_the_sequential_study_is_the_exhaustive_one_cut_where_each_cell_stopped(
             assert s.steady == match.steady and s.paired == match.paired
     with pytest.raises(ValueError, match="stages"):
         nn_study.run(runs=12, stages=(12, 6), **kw)
+
+
+def test_a_stop_request_ends_the_study_within_a_run():
+    kw = dict(kinds=("payload",), scales=(1.0,), noises=("none",), rates=(), rate_kinds=(), designs=(),
+              design_kinds=(), learning_kinds=(), threads=1)
+    with pytest.raises(KeyboardInterrupt):
+        nn_study.run(runs=6, stop=lambda: True, **kw)
+    asked = []
+
+    def later() -> bool:  # asked before the flight and then after each run: stop inside the Monte Carlo call
+        asked.append(1)
+        return len(asked) > 2
+
+    with pytest.raises(KeyboardInterrupt):
+        nn_study.run(runs=40, stop=later, **kw)
+    assert len(asked) == 3
+
+
+def test_the_report_states_the_design_and_what_it_flew():
+    from nnftsmc.report import nn_contribution
+
+    cell = lambda runs: nn_study.Cell(coords={"kind": "payload", "observer": 1.0, "noise": "none"}, runs=runs,  # noqa: E731
+                                      paired=runs, diverged_on=0, diverged_off=0, steady=(0.9, 0.8, 0.95),
+                                      itae=(0.9, 0.8, 0.95), steady_off_median=1e-3)
+    study = nn_study.Study(runs=100, seed=0, kinds=["payload"], grid=[cell(10), cell(10), cell(100)],
+                           stages=nn_study.STAGES, flown=240, configurations=6)
+    text = nn_contribution._design(study)
+    assert "2 cells stopped at 10 seeds" in text and "1 flew all 100" in text and "against 600" in text
+    worst = max(nn_study.design_errors(q / 200)[0] for q in range(201))
+    assert f"{worst:.2%}" in text
+    assert nn_contribution._design(nn_study.Study(runs=8, seed=0, kinds=[], stages=(8,))) == ""

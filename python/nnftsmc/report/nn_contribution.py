@@ -170,9 +170,9 @@ def _design(study: "nn_study.Study") -> str:
         + ", ".join(seeds(q) for q in (1.0, 0.9, 0.8, 0.7, 0.5))
         + f". This run flew {study.flown} runs (each configuration once, shared by the cells that compare it) "
         f"against {study.configurations * n} for every cell with all {n} seeds: "
-        + ", ".join(f"{at[s]} cells stopped at {s} seeds" for s in study.stages[:-1] if at[s])
-        + f", {at[n]} flew all {n} ({len(stopped)} of {len(cells)} stopped early). `nnftsmc reproduce --full` flies "
-        f"every cell with all {n} seeds.\n"
+        + ", ".join([f"{at[s]} cells stopped at {s} seeds" for s in study.stages[:-1] if at[s]] + [f"{at[n]} flew all {n}"])
+        + f" ({len(stopped)} of {len(cells)} stopped early). `nnftsmc reproduce --full` flies every cell with all "
+        f"{n} seeds.\n"
     )
 
 
