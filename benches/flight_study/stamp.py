@@ -1,0 +1,70 @@
+"""The one stamping helper of the flight benches: what a run ran on (machine, versions, commit) and when."""
+
+from __future__ import annotations
+
+import datetime
+import importlib.metadata
+import os
+import platform
+import subprocess
+from pathlib import Path
+from typing import Any, Dict
+
+import numpy as np
+
+import nnftsmc
+
+REPO = Path(__file__).resolve().parent.parent.parent
+
+
+def utc_now() -> str:
+    """The date a run is stamped with: ``YYYY-MM-DD HH:MM UTC``."""
+    return datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def version(package: str) -> str:
+    """An installed package's version, ``"?"`` when it is not installed."""
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return "?"
+
+
+def commit() -> str:
+    """The repository's commit (short), or "unknown" outside a git checkout."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
+
+
+def machine() -> Dict[str, Any]:
+    """What the flights ran on and with."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            cpu = next((line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return {
+        "platform": platform.platform(),
+        "cpu": cpu,
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "versions": {
+            "nnftsmc": nnftsmc.__version__,
+            "rotorpy": version("rotorpy"),
+            "numpy": np.__version__,
+            "scipy": version("scipy"),
+        },
+        "commit": commit(),
+    }
+
+
+def load_average() -> Any:
+    """The 1, 5 and 15 min load averages (None where the platform has none)."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):
+        return None
