@@ -50,14 +50,15 @@ def test_the_reduced_grid_covers_every_value_of_every_dimension():
     tasks = matrix.union_tasks(matrix.REDUCED_GRID)
     full = set(matrix.grid_tasks(matrix.FULL_GRID))
     assert set(tasks) <= full and len(tasks) == len(set(tasks))
-    for i, dim in enumerate(("vehicles", "trajectories", "winds", "sensing", "rates", "controllers")):
-        index = {"vehicles": 0, "trajectories": 1, "winds": 2, "sensing": 3, "rates": 4, "controllers": 5}[dim]
+    for index, dim in enumerate(("vehicles", "trajectories", "winds", "sensing", "rates", "controllers")):
         assert {t[index] for t in tasks} == set(matrix.FULL_GRID[dim]), dim
-    # every vehicle × trajectory × controller at the default estimator and on a perfect state, calm, 100 Hz
+    # every vehicle × trajectory × controller under the default estimator, calm, 100 Hz; the circles perfect too
     for v in matrix.VEHICLES:
-        for traj in matrix.STUDY_TRAJECTORIES:
-            for s in ("perfect", "ekf-mocap"):
-                assert (v, traj, "none", s, 100, "nn-nftsmc", matrix.DURATION, None) in tasks
+        for c in matrix.STUDY_CONTROLLERS:
+            for traj in matrix.STUDY_TRAJECTORIES:
+                assert (v, traj, "none", "ekf-mocap", 100, c, matrix.DURATION, None) in tasks
+            for traj in ("circle", "circle-fast"):
+                assert (v, traj, "none", "perfect", 100, c, matrix.DURATION, None) in tasks
 
 
 def test_figure_tasks_reuse_the_study_flights():

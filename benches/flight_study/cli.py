@@ -50,6 +50,16 @@ def _trajectories(valid: Sequence[str]) -> Callable[[str], List[str]]:
     return _names(lambda: valid, "trajectory")
 
 
+def _numbers(text: str) -> List[float]:
+    try:
+        values = list(dict.fromkeys(float(v) for v in text.split(",") if v.strip()))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"numbers, comma-separated: got {text!r}") from None
+    if not values or any(not (math.isfinite(v) and 0 <= v <= 4) for v in values):
+        raise argparse.ArgumentTypeError(f"numbers in [0, 4]: got {text!r}")
+    return values
+
+
 def _rates(text: str) -> List[int]:
     try:
         rates = list(dict.fromkeys(int(r) for r in text.split(",") if r.strip()))
@@ -311,6 +321,11 @@ def figures_parser() -> argparse.ArgumentParser:
     p.add_argument("--outdir", type=Path, default=REPO / "docs" / "figures", help="default docs/figures")
     p.add_argument("--json", type=Path, help="also write the raw results here")
     p.add_argument("--from-json", type=Path, help="redraw from raw results: nothing is flown")
+    p.add_argument("--noise-scales", type=_numbers, default=matrix.NOISE_SCALES,
+                   help=f"default {','.join(f'{k:g}' for k in matrix.NOISE_SCALES)}")
+    p.add_argument("--speed-fractions", type=_numbers, default=matrix.SPEED_FRACTIONS,
+                   help=f"of the fast circle's acceleration, default "
+                   f"{','.join(f'{k:g}' for k in matrix.SPEED_FRACTIONS)}")
     p.add_argument("--study-json", type=Path,
                    help="the study's raw results: its flights that are figure points are drawn, not flown again")
     return p
@@ -320,15 +335,21 @@ def figures_main(argv: Sequence[str]) -> int:
     p = figures_parser()
     args = p.parse_args(argv)
     _check_from_json(p, args, ("vehicles", "controllers", "duration"))
-    study = read_json(args.study_json)[1] if args.study_json is not None else []
+    study = read_json(args.study_json)[1] if args.study_json is not None and args.study_json.is_file() else []
     if args.from_json is not None:
         meta, flights = read_json(args.from_json)
     else:
         grid = [dict(FULL_GRID, controllers=args.controllers or FULL_GRID["controllers"])]
         skipped = _skip_unavailable(grid)
         known = {matrix.task_of(f) for f in study}
+        if args.study_json is not None and not study:
+            # the study is still flying: leave out its reduced grid's flights, draw once it has written them
+            known = set(matrix.union_tasks(REDUCED_GRID, args.duration or DURATION))
+            print(f"benches/flight.py: {args.study_json} is not written yet: the reduced grid's flights are left "
+                  f"out; redraw with 'figures --from-json FILE --study-json {args.study_json}'", file=sys.stderr)
         tasks = [t for t in matrix.figure_tasks(args.vehicles or list(VEHICLES), grid[0]["controllers"],
-                                                args.duration or DURATION) if t not in known]
+                                                args.duration or DURATION, args.noise_scales,
+                                                args.speed_fractions) if t not in known]
         jobs = min(args.jobs, len(tasks))
         load_before = load_average()
         date, start = utc_now(), time.perf_counter()

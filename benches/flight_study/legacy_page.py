@@ -17,6 +17,8 @@ from .matrix import (
     VEHICLES,
     WINDS,
 )
+from .stamp import machine_lines
+from .verdicts import summary_lines
 from .verdicts import CONTROLLERS, RATIO_LIMIT, cell_of, describe_failure, flight_status, summary, verdicts
 from .verdicts import length as _length
 
@@ -190,7 +192,6 @@ def render_report(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]])
     """The Markdown page: computed header, summary and tables, then :data:`ABOUT` (fixed text)."""
     cells = verdicts(flights)
     m = meta["machine"]
-    v = m["versions"]
     flown = meta["flown"]
     out = [
         "# RotorPy flight study (issue 11)",
@@ -205,17 +206,12 @@ def render_report(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]])
         f"{flown['duration']:g} s each.",
         f"- **Run**: {meta['date']}; {meta['wall_time']:.0f} s wall on {meta['jobs']} process(es), "
         f"{sum(f['cpu_time'] for f in flights):.0f} s of flight CPU time.",
-        f"- **Machine**: {m['platform']}, {m['cpu']}, {m['cpu_count']} CPUs (`os.cpu_count()`), Python {m['python']}.",
-        f"- **Versions**: nnftsmc {v['nnftsmc']} (commit {m.get('commit', 'unknown')}), rotorpy {v['rotorpy']}, "
-        f"numpy {v['numpy']}, scipy {v['scipy']}.",
+        *machine_lines(m),
         "",
         "## Summary (computed)",
         "",
-        "| criterion | cells passing |",
-        "|---|---|",
+        *summary_lines(summary(cells)),
     ]
-    for criterion, passing, evaluated in summary(cells):
-        out.append(f"| {criterion} | {passing} / {evaluated} |" if evaluated else f"| {criterion} | not evaluated |")
     failing = [c for c in cells if not c["passes"]]
     out += ["", f"Failing cells: {len(failing)} of {len(cells)}." if failing else "Every cell passes."]
     if failing:

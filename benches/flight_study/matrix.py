@@ -161,16 +161,22 @@ FULL_GRID = {
     "rates": (100, 500),
     "controllers": STUDY_CONTROLLERS,
 }
-#: The reduced grid: slices of the full one that together cover every value of every dimension at least once.
+#: The reduced grid: slices of the full one that together cover every value of every dimension at least once
+#: (what a shared 2-core machine flies in well under an hour; the full grid is :data:`FULL_GRID`).
 REDUCED_GRID = (
-    # every vehicle, trajectory and controller; a perfect state and the default estimator; calm; 100 Hz
-    dict(FULL_GRID, winds=("none",), sensing=("perfect", "ekf-mocap"), rates=(100,)),
+    # every vehicle, trajectory and controller under the default estimator; calm; 100 Hz
+    dict(FULL_GRID, winds=("none",), sensing=("ekf-mocap",), rates=(100,)),
+    # a perfect state: the slow and the fast circle (the speed figure's ends)
+    dict(FULL_GRID, trajectories=("circle", "circle-fast"), winds=("none",), sensing=("perfect",), rates=(100,)),
     # the winds
-    dict(FULL_GRID, trajectories=("circle",), winds=("constant", "turbulent"), sensing=("ekf-mocap",), rates=(100,)),
+    dict(FULL_GRID, vehicles=("hummingbird", "crazyflie"), trajectories=("circle",), winds=("constant", "turbulent"),
+         sensing=("ekf-mocap",), rates=(100,)),
     # the other presets
-    dict(FULL_GRID, trajectories=("circle",), winds=("none",), sensing=("mocap", "ekf-gnss"), rates=(100,)),
+    dict(FULL_GRID, vehicles=("hummingbird",), trajectories=("circle",), winds=("none",), sensing=("mocap", "ekf-gnss"),
+         rates=(100,)),
     # 500 Hz
-    dict(FULL_GRID, trajectories=("circle",), winds=("none",), sensing=("ekf-mocap",), rates=(500,)),
+    dict(FULL_GRID, vehicles=("hummingbird",), trajectories=("circle",), winds=("none",), sensing=("ekf-mocap",),
+         rates=(500,)),
 )
 
 
@@ -572,7 +578,9 @@ def union_tasks(grids: Iterable[Mapping[str, Sequence[Any]]], duration: float = 
     return list(dict.fromkeys(t for g in grids for t in grid_tasks(g, duration)))
 
 
-def figure_tasks(vehicles: Sequence[str], controllers: Sequence[str], duration: float = DURATION) -> List[Task]:
+def figure_tasks(vehicles: Sequence[str], controllers: Sequence[str], duration: float = DURATION,
+                 noise_scales: Sequence[float] = NOISE_SCALES, speed_fractions: Sequence[float] = SPEED_FRACTIONS
+                 ) -> List[Task]:
     """The figures' flights (100 Hz, calm). Noise: the slow circle under the default estimator × each of
     :data:`NOISE_SCALES`, our laws designed for the unscaled estimator — at × 0 and × 1 that is the study's own
     ``perfect`` and ``ekf-mocap`` flight (the same task), beyond it ``sensing=ekf-mocap*K`` with
@@ -582,7 +590,7 @@ def figure_tasks(vehicles: Sequence[str], controllers: Sequence[str], duration: 
     for v in vehicles:
         for c in controllers:
             c = canonical_controller(c)
-            for k in NOISE_SCALES:
+            for k in noise_scales:
                 if k == 0:
                     tasks.append((v, "circle", "none", "perfect", 100, c, duration, None))
                 elif k == 1:
@@ -590,7 +598,7 @@ def figure_tasks(vehicles: Sequence[str], controllers: Sequence[str], duration: 
                 else:
                     design = None if is_peer(c) else NOISE_FIGURE_PRESET
                     tasks.append((v, "circle", "none", f"{NOISE_FIGURE_PRESET}*{k:g}", 100, c, duration, design))
-            for k in SPEED_FRACTIONS:
+            for k in speed_fractions:
                 t = "circle-fast" if k == 1 else f"circle@{k:g}"
                 tasks.append((v, t, "none", "perfect", 100, c, duration, None))
             tasks.append((v, "circle", "none", "perfect", 100, c, duration, None))

@@ -29,6 +29,8 @@ from .matrix import (
     grid_tasks,
 
 )
+from .stamp import machine_lines
+from .verdicts import summary_lines
 from .verdicts import AIM, flight_status, flew_to_the_end, length, losses, study_summary, study_verdicts
 
 FIGURES = {"noise": "flight_noise.png", "speed": "flight_speed.png"}
@@ -141,7 +143,7 @@ def render_study(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]],
     """The study's Markdown page: computed header, summary, losses and tables, then :data:`ABOUT` (fixed text)."""
     flights = [f for f in flights if not _is_figure_flight(f)]
     cells = study_verdicts(flights)
-    m, v = meta["machine"], meta["machine"]["versions"]
+    m = meta["machine"]
     controllers = _order({f["controller"] for f in flights}, STUDY_CONTROLLERS)
     cpu = sum(f["cpu_time"] for f in flights)
     est = estimate(flights, meta["jobs"])
@@ -168,20 +170,15 @@ def render_study(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]],
     out += [
         f"- **Run**: {meta['date']}; {meta['wall_time']:.0f} s wall on {meta['jobs']} process(es), {cpu:.0f} s of "
         f"flight CPU time; load average before {meta.get('load_before')}, after {meta.get('load_after')}.",
-        f"- **Machine**: {m['platform']}, {m['cpu']}, {m['cpu_count']} CPUs (`os.cpu_count()`), Python {m['python']}.",
-        f"- **Versions**: nnftsmc {v['nnftsmc']} (commit {m.get('commit', 'unknown')}), rotorpy {v['rotorpy']}, "
-        f"numpy {v['numpy']}, scipy {v['scipy']}.",
+        *machine_lines(m),
         f"- **The full grid** (`python benches/flight.py study --grid full --jobs N`): {full} flights "
         + (f"(≈ {est[0] / 3600:.1g} h of CPU at this run's mean CPU time per flight and rate, ≈ {est[1] / 3600:.2g} h "
            f"wall on {meta['jobs']} processes)." if est else "(no estimate: a rate of it was not flown)."),
         "",
         "## Summary (computed)",
         "",
-        "| criterion | cells passing |",
-        "|---|---|",
+        *summary_lines(study_summary(cells)),
     ]
-    for criterion, passing, evaluated in study_summary(cells):
-        out.append(f"| {criterion} | {passing} / {evaluated} |" if evaluated else f"| {criterion} | not evaluated |")
     nobody = [c for c in cells if c["none_completes"]]
     out += ["", f"Cells where no controller completes: {len(nobody)}."]
     lost = losses_table(cells, flights)

@@ -8,7 +8,7 @@ import os
 import platform
 import subprocess
 from pathlib import Path
-from typing import Any, Dict
+from typing import Any, Dict, List
 
 import numpy as np
 
@@ -68,3 +68,13 @@ def load_average() -> Any:
         return [round(x, 2) for x in os.getloadavg()]
     except (AttributeError, OSError):
         return None
+
+
+def machine_lines(m: Dict[str, Any]) -> List[str]:
+    """The pages' *Machine* and *Versions* lines of a :func:`machine` record."""
+    v = m["versions"]
+    return [
+        f"- **Machine**: {m['platform']}, {m['cpu']}, {m['cpu_count']} CPUs (`os.cpu_count()`), Python {m['python']}.",
+        f"- **Versions**: nnftsmc {v['nnftsmc']} (commit {m.get('commit', 'unknown')}), rotorpy {v['rotorpy']}, "
+        f"numpy {v['numpy']}, scipy {v['scipy']}.",
+    ]

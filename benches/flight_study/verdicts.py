@@ -202,3 +202,11 @@ def losses(cells: Sequence[Mapping[str, Any]]) -> List[Mapping[str, Any]]:
     """The cells where NN-NFTSMC loses: it does not complete where a peer does, or its RMS exceeds the best
     completing peer's."""
     return [c for c in cells if not c["passes"]]
+
+
+def summary_lines(rows: Sequence[Tuple[str, int, int]]) -> List[str]:
+    """The pages' summary table of ``(criterion, passing, evaluated)`` rows."""
+    out = ["| criterion | cells passing |", "|---|---|"]
+    for criterion, passing, evaluated in rows:
+        out.append(f"| {criterion} | {passing} / {evaluated} |" if evaluated else f"| {criterion} | not evaluated |")
+    return out
