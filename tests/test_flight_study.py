@@ -198,6 +198,12 @@ def test_a_lost_flight_stops_at_the_bound():
         guard.update(0.1, {"x": np.zeros(3)}, {"x": np.array([0.0, 0.0, 5.1])})
 
 
+def test_a_deadline_in_the_past_flies_nothing():
+    task = ("crazyflie", "circle", "none", "perfect", 100, "se3", 3.0, None)
+    seen = []
+    assert fly.fly_all([task, task], 1, seen.append, in_order=True, deadline=0.0) == [{}, {}] and seen == []
+
+
 # --- one real flight -------------------------------------------------------------------------------------------
 
 
@@ -263,7 +269,10 @@ def test_the_page_lists_every_loss_with_its_numbers(tmp_path):
     assert "indi 8.1" in losses and "`circle`" not in losses
     assert "se3-tuned" in text and "(fixed text)" in text
     # 2400 flights in the full grid, and no time estimate without a 500 Hz flight
-    assert "2400 flights" in text and "no estimate" in text
+    assert "2400 flights" in text and "no estimate" in text and "planned flights not flown" not in text
+    # a run its deadline stopped says so
+    partial = page.render_study(dict(_meta(), planned=10), flights)
+    assert "**4 of its 10 planned flights not flown**" in partial
 
 
 def test_figures_are_drawn_from_records(tmp_path):

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import sys
@@ -220,6 +221,11 @@ def study_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", type=Path, help="also write the raw results here")
     p.add_argument("--from-json", type=Path, help="regenerate the page from raw results: nothing is flown")
     p.add_argument("--figures-json", type=Path, help="the figures' raw results (`figures --json`), noted on the page")
+    p.add_argument("--journal", type=Path,
+                   help="append each flight's record to this JSON-lines file as it lands, and fly only the tasks "
+                   "not in it yet (resume an interrupted run)")
+    p.add_argument("--deadline", type=float,
+                   help="start no flight after this many minutes; the page then says which planned flights flew")
     p.add_argument("--count", action="store_true",
                    help="print the number of flights of the chosen grid and of the full one, and an estimate of "
                    "their time from one measured flight per rate; fly nothing else")
@@ -277,12 +283,34 @@ def study_main(argv: Sequence[str]) -> int:
             print(f"the full grid: {full} flights, ≈ {full_cpu:.0f} s CPU ({full_cpu / 3600:.2f} h), ≈ "
                   f"{full_cpu / args.jobs / 3600:.2f} h wall on {args.jobs} process(es)")
             return 0
-        jobs = min(args.jobs, len(tasks))
+        planned = len(tasks)
+        done: List[Dict[str, Any]] = []
+        if args.journal is not None and args.journal.is_file():
+            wanted = set(tasks)
+            done = [r for r in map(json.loads, args.journal.read_text(encoding="utf-8").splitlines())
+                    if matrix.task_of(r) in wanted]
+            seen = {matrix.task_of(r) for r in done}
+            tasks = [t for t in tasks if t not in seen]
+            print(f"benches/flight.py: {len(done)} flights from {args.journal}, {len(tasks)} to fly", file=sys.stderr)
+        jobs = max(1, min(args.jobs, len(tasks)))
         load_before = load_average()
         date, start = utc_now(), time.perf_counter()
-        flights = fly_all(tasks, jobs, Progress(len(tasks), eta=True))
+        deadline = None if args.deadline is None else start + 60.0 * args.deadline
+        journal = None
+        if args.journal is not None:
+            args.journal.parent.mkdir(parents=True, exist_ok=True)
+
+            def journal(record: Dict[str, Any]) -> None:
+                with args.journal.open("a", encoding="utf-8") as fh:
+                    fh.write(json.dumps(record) + "\n")
+
+        flown = fly_all(tasks, jobs, Progress(len(tasks), eta=True), in_order=True, journal=journal,
+                        deadline=deadline)
+        order = {t: i for i, t in enumerate(matrix.union_tasks(grids, duration))}
+        flights = sorted(done + [f for f in flown if f], key=lambda f: order[matrix.task_of(f)])
         meta = {
             "kind": "study",
+            "planned": planned,
             "command": _command(["study", *argv]),
             "date": date,
             "wall_time": time.perf_counter() - start,

@@ -162,27 +162,42 @@ def _cost(task: Sequence[Any]) -> float:
     return float(task[3] if len(task) == 6 else task[4])
 
 
-def fly_all(tasks: Sequence[Sequence[Any]], jobs: int, progress: Callable[[int], None]) -> List[dict]:
-    """Every flight of ``tasks`` (:func:`fly_task`'s), on ``jobs`` processes; ``progress(done)`` after each.
-    Results in task order.
+def fly_all(tasks: Sequence[Sequence[Any]], jobs: int, progress: Callable[[int], None], *,
+            in_order: bool = False, journal: Optional[Callable[[dict], None]] = None,
+            deadline: Optional[float] = None) -> List[dict]:
+    """Every flight of ``tasks`` (:func:`fly_task`'s), on ``jobs`` processes; ``progress(done)`` and
+    ``journal(record)`` after each. Results in task order. Flown longest first (the highest rate), unless
+    ``in_order``: then in the given order, so that a run stopped early has flown its first tasks. With
+    ``deadline`` (a ``time.perf_counter()`` value) no flight starts after it; the flights not flown are ``{}``.
 
     The pool is ``concurrent.futures.ProcessPoolExecutor`` (multiprocessing underneath) rather than
     ``multiprocessing.Pool``: a worker that dies (a crash in a compiled extension) breaks it with an error
     instead of leaving ``Pool.imap`` waiting forever for the lost flight.
     """
     # the longest flights first, so that the pool does not end waiting on one
-    items = sorted(enumerate(tasks), key=lambda item: -_cost(item[1]))
+    items = list(enumerate(tasks)) if in_order else sorted(enumerate(tasks), key=lambda item: -_cost(item[1]))
     results: List[dict] = [{}] * len(tasks)
     if jobs == 1:
         for done, item in enumerate(items, 1):
+            if deadline is not None and time.perf_counter() > deadline:
+                break
             i, results[i] = _indexed_flight(item)
+            if journal is not None:
+                journal(results[i])
             progress(done)
         return results
     with concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context()) as pool:
         futures = [pool.submit(_indexed_flight, item) for item in items]
         for done, future in enumerate(concurrent.futures.as_completed(futures), 1):
+            if future.cancelled():
+                continue
             i, results[i] = future.result()
+            if journal is not None:
+                journal(results[i])
             progress(done)
+            if deadline is not None and time.perf_counter() > deadline:
+                for f in futures:
+                    f.cancel()
     return results
 
 

@@ -47,7 +47,6 @@ except ImportError as e:  # pragma: no cover - depends on the environment
 from nnftsmc.integrations import rotorpy as rotorpy_integration
 from nnftsmc.integrations.rotorpy import (
     RotorPyController,
-    euler_from_quaternion,
     initial_state_on,
     quaternion_from_euler,
     state_from_rotorpy,
@@ -164,19 +163,19 @@ FULL_GRID = {
 #: The reduced grid: slices of the full one that together cover every value of every dimension at least once
 #: (what a shared 2-core machine flies in well under an hour; the full grid is :data:`FULL_GRID`).
 REDUCED_GRID = (
-    # every vehicle, trajectory and controller under the default estimator; calm; 100 Hz
-    dict(FULL_GRID, winds=("none",), sensing=("ekf-mocap",), rates=(100,)),
-    # a perfect state: the slow and the fast circle (the speed figure's ends)
-    dict(FULL_GRID, trajectories=("circle", "circle-fast"), winds=("none",), sensing=("perfect",), rates=(100,)),
-    # the winds
-    dict(FULL_GRID, vehicles=("hummingbird", "crazyflie"), trajectories=("circle",), winds=("constant", "turbulent"),
-         sensing=("ekf-mocap",), rates=(100,)),
-    # the other presets
-    dict(FULL_GRID, vehicles=("hummingbird",), trajectories=("circle",), winds=("none",), sensing=("mocap", "ekf-gnss"),
-         rates=(100,)),
     # 500 Hz
     dict(FULL_GRID, vehicles=("hummingbird",), trajectories=("circle",), winds=("none",), sensing=("ekf-mocap",),
          rates=(500,)),
+    # the other presets
+    dict(FULL_GRID, vehicles=("hummingbird",), trajectories=("circle",), winds=("none",), sensing=("mocap", "ekf-gnss"),
+         rates=(100,)),
+    # the winds
+    dict(FULL_GRID, vehicles=("hummingbird",), trajectories=("circle",), winds=("constant", "turbulent"),
+         sensing=("ekf-mocap",), rates=(100,)),
+    # a perfect state: the slow and the fast circle (the speed figure's ends)
+    dict(FULL_GRID, trajectories=("circle", "circle-fast"), winds=("none",), sensing=("perfect",), rates=(100,)),
+    # every vehicle, trajectory and controller under the default estimator; calm; 100 Hz
+    dict(FULL_GRID, winds=("none",), sensing=("ekf-mocap",), rates=(100,)),
 )
 
 

@@ -4,7 +4,6 @@ flights' records; the records' JSON (:func:`write_json`, :func:`read_json`) rege
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
@@ -14,7 +13,6 @@ from .matrix import (
     NOISE_FIGURE_PRESET,
     NOISE_SCALES,
     SPEED_FRACTIONS,
-    STUDIED,
     STUDY_CONTROLLERS,
     TRANSIENT,
     TURBULENCE_MEAN,
@@ -23,7 +21,6 @@ from .matrix import (
     TURBULENCE_TIME,
     CONSTANT_WIND,
     VEHICLES,
-    WINDS,
     describe_trajectory,
     figure_point,
     grid_tasks,
@@ -31,6 +28,7 @@ from .matrix import (
 )
 from .stamp import machine_lines
 from .verdicts import summary_lines
+from .fly import LOST_BOUND
 from .verdicts import AIM, flight_status, flew_to_the_end, length, losses, study_summary, study_verdicts
 
 FIGURES = {"noise": "flight_noise.png", "speed": "flight_speed.png"}
@@ -156,7 +154,10 @@ def render_study(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]],
         "",
         "## What was flown (computed)",
         "",
-        f"- **Grid**: {meta['grid']} — {len(flights)} flights in {len(cells)} cells, {meta['duration']:g} s each:",
+        f"- **Grid**: {meta['grid']} — {len(flights)} flights in {len(cells)} cells, {meta['duration']:g} s each"
+        + (f" (**{meta['planned'] - len(flights)} of its {meta['planned']} planned flights not flown**: the run's "
+           "deadline came first; the cells below are those flown)" if meta.get("planned", len(flights)) > len(flights)
+           else "") + ":",
     ]
     for g in meta["grids"]:
         out.append(
@@ -278,7 +279,9 @@ finite and ‖x − x_d‖ stays below {COMPLETION_BOUND} m after the first {TRA
 cell is (vehicle, trajectory, wind, sensing, rate); the peers are every other controller flown in it. NN-NFTSMC
 *loses* a cell when it does not complete where a peer completes, or when its RMS of ‖x − x_d‖ after
 {TRANSIENT:g} s exceeds the best completing peer's (ratio > 1). The aim, ratio ≤ {AIM:g}, is counted, not
-required. Every losing cell is in the losses table with every controller's number.
+required. Every losing cell is in the losses table with every controller's number. A flight whose error
+exceeds {LOST_BOUND:g} m ends there as `LOST` (it cannot complete any more); RotorPy's own exits are those of
+docs/FLIGHT.md.
 
 **Controllers.** Ours — `nn-nftsmc`, `indi` (differential-flatness feedforward, INDI attitude loop), `px4`
 (PX4's cascade) — are `RotorPyController(quad_params, name)` with their flight rules for the vehicle at the
