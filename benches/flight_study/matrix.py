@@ -172,10 +172,10 @@ REDUCED_GRID = (
     # the winds
     dict(FULL_GRID, vehicles=("hummingbird",), trajectories=("circle",), winds=("constant", "turbulent"),
          sensing=("ekf-mocap",), rates=(100,)),
-    # a perfect state: the slow and the fast circle (the speed figure's ends)
-    dict(FULL_GRID, trajectories=("circle", "circle-fast"), winds=("none",), sensing=("perfect",), rates=(100,)),
     # every vehicle, trajectory and controller under the default estimator; calm; 100 Hz
     dict(FULL_GRID, winds=("none",), sensing=("ekf-mocap",), rates=(100,)),
+    # a perfect state: the slow and the fast circle (the speed figure's ends)
+    dict(FULL_GRID, trajectories=("circle", "circle-fast"), winds=("none",), sensing=("perfect",), rates=(100,)),
 )
 
 

@@ -150,7 +150,10 @@ def render_study(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]],
         "# RotorPy flight study: sensing, agile trajectories and the strongest peers (issue 18)",
         "",
         f"<!-- Written by `{meta['command']}`; regenerate with "
-        f"`python benches/flight.py study --from-json docs/figures/flight_study.json --out docs/FLIGHT_STUDY.md`. -->",
+        "`python benches/flight.py study --from-json docs/figures/flight_study.json"
+        + (" --figures-json docs/figures/flight_figures.json" if figure_flights else "")
+        + " --out docs/FLIGHT_STUDY.md`; the figures with `python benches/flight.py figures --from-json "
+        "docs/figures/flight_figures.json --study-json docs/figures/flight_study.json`. -->",
         "",
         "## What was flown (computed)",
         "",
