@@ -206,17 +206,20 @@ def render_study(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]],
 
 
 def figure_notes(figure_flights: Sequence[Mapping[str, Any]]) -> List[str]:
-    n = len(figure_flights)
+    """What the figures show, computed from their flights (the scales and speeds flown)."""
+    noise = sorted({x for f in figure_flights for what, x in figure_point(f) if what == "noise"})
+    speed = sorted({x for f in figure_flights for what, x in figure_point(f) if what == "speed"})
     return [
-        f"{n} flights (`python benches/flight.py figures`), 100 Hz, calm air, the slow circle:",
+        f"{len(figure_flights)} flights of `python benches/flight.py figures` (and the study's own where they are "
+        "figure points), 100 Hz, calm air:",
         "",
-        f"- `docs/figures/{FIGURES['noise']}`: RMS against the noise level — the `{NOISE_FIGURE_PRESET}` "
-        f"estimate with every standard deviation and bias × {', '.join(map(str, NOISE_SCALES))}; our laws "
-        f"designed once for the unscaled `{NOISE_FIGURE_PRESET}` (the adapter's default), the peers given the same "
-        "estimate errors.",
-        f"- `docs/figures/{FIGURES['speed']}`: RMS against speed — circles at "
-        f"{', '.join(f'{k:g}' for k in SPEED_FRACTIONS)} × the vehicle's fast centripetal acceleration, a perfect "
-        "state.",
+        f"- `docs/figures/{FIGURES['noise']}`: RMS against the noise level on the slow circle — the "
+        f"`{NOISE_FIGURE_PRESET}` estimate with every standard deviation and bias × "
+        f"{', '.join(f'{k:g}' for k in noise)}; our laws designed once for the unscaled `{NOISE_FIGURE_PRESET}` "
+        "(the adapter's default), the peers given the same estimate errors.",
+        f"- `docs/figures/{FIGURES['speed']}`: RMS against speed on circles, a perfect state — "
+        f"{', '.join(f'{v:.2g}' for v in speed)} m/s over the vehicles (each vehicle's slow circle, its fast one "
+        "and those between that were flown).",
         "",
         "Hollow markers: the flight did not complete (it ran to the time-out but left the "
         f"{COMPLETION_BOUND} m bound); missing: it stopped early.",
