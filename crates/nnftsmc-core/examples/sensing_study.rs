@@ -5,7 +5,7 @@
 //! ```text
 //! cargo run --release -p nnftsmc-core --example sensing_study -- CONTROLLER RUNS DT \
 //!     [--noise PRESET] [--velocity SIGMA] [--scale K] [--design run|perfect|PRESET] [--seed S] \
-//!     [--default-study] [key=value ...]
+//!     [--default-study] [--trace I] [--only I,J,...] [key=value ...]
 //! ```
 //!
 //! The draws are `Perturbation::default()` with `mass_error` 0.3 and the given noise (`--noise PRESET`
@@ -13,7 +13,9 @@
 //! perturbation's noise); run `i` is seed `run_seed(S, i)` (default `S = 11`). The flight gains are
 //! designed for `--design` (default `ekf-mocap`; `run` = the draws' own noise), and `key=value` entries go
 //! over them. Prints the converged count, the median and the largest steady-state RMS, and each draw that
-//! did not converge.
+//! did not converge. `--only I,J,...` flies those draws
+//! alone; `--trace I` prints draw `I`'s every step as CSV instead (error, attitude, command,
+//! observer estimates, saturation).
 
 use nnftsmc_core::gains::Tunable;
 use nnftsmc_core::montecarlo::{self, Perturbation};
@@ -38,6 +40,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..Perturbation::default()
     };
     let (mut scale, mut seed, mut design) = (1.0, 11u64, DEFAULT_PRESET.to_string());
+    let mut trace: Option<usize> = None;
+    let mut only: Option<Vec<usize>> = None;
     let mut overrides = Vec::new();
     let mut it = args[3..].iter();
     while let Some(a) = it.next() {
@@ -53,6 +57,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--design" => design = value()?,
             "--seed" => seed = value()?.parse()?,
             "--default-study" => p = Perturbation::default(),
+            "--trace" => trace = Some(value()?.parse()?),
+            "--only" => {
+                only = Some(
+                    value()?
+                        .split(',')
+                        .map(str::parse)
+                        .collect::<Result<Vec<usize>, _>>()?,
+                )
+            }
             kv => overrides.push(kv.to_string()),
         }
     }
@@ -83,8 +96,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect::<Result<Vec<Real>, _>>()?;
         gains.set(k, &values)?;
     }
+    if let Some(i) = trace {
+        let d = p.draw(&base, montecarlo::run_seed(seed, i))?;
+        let c = d.config(&config);
+        println!("t,ex,ey,ez,roll,pitch,yaw,roll_d,pitch_d,thrust,tx,ty,tz,obs_px,obs_py,obs_pz,nn_pz,obs_ax,obs_ay,sat");
+        d.job(&nominal, PlantModel::RigidBody, &gains, &c).run(|s| {
+            let e = s.state.position - s.reference.position;
+            let g = &s.output.diagnostics;
+            println!(
+                "{:.3},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}",
+                s.t, e.x, e.y, e.z, s.state.attitude.x, s.state.attitude.y, s.state.attitude.z,
+                g.attitude_command.x, g.attitude_command.y, s.output.command.thrust,
+                s.output.command.torque.x, s.output.command.torque.y, s.output.command.torque.z,
+                g.position.observer_estimate.x, g.position.observer_estimate.y,
+                g.position.observer_estimate.z, g.position.nn_estimate.z,
+                g.attitude.observer_estimate.x, g.attitude.observer_estimate.y, s.saturated as u8
+            );
+        })?;
+        return Ok(());
+    }
+    let indices: Vec<usize> = only.unwrap_or_else(|| (0..runs).collect());
+    let runs = indices.len();
     let mut results = Vec::with_capacity(runs);
-    for i in 0..runs {
+    for &i in &indices {
         let d = p.draw(&base, montecarlo::run_seed(seed, i))?;
         let r = montecarlo::run_draw(&nominal, PlantModel::RigidBody, &gains, &d, &config)?;
         if !r.converged(montecarlo::CONVERGENCE_THRESHOLD) {
