@@ -63,7 +63,8 @@
 //! - **observers**: a tanh observer of bandwidth `ω` fed white rate noise `σ` gives an estimate whose noise
 //!   is `σ √(ω³ dt / 4ζ)` (linearised, `ζ = 0.71`); each loop's observer bandwidth is at most the one that
 //!   keeps it within half the loop's own (equivalent-control) noise `σ^(2−γ2) / (βγ2)` — the velocity noise
-//!   bounds the position observer, the rate noise the attitude observer;
+//!   bounds the position observer, the rate noise the attitude observer; the position observer never below
+//!   `2 ω_a` whatever the noise asks (the model error's floor, below);
 //! - **commanded-angle differentiator**: the position loop's output noise `σ_u` (its own part, the
 //!   observer's, `K1 σ_p`) is a tilt noise `σ_u / g`, which the differentiator's `ż2` passes with the gain
 //!   `2R²` into the attitude loop's feedforward: `R` at most `√(0.025 α_max g / 2σ_u)` (a quarter of the
@@ -78,20 +79,43 @@
 //! acceleration, and `ż2`'s `2R²` = 1800 turned the resulting tilt noise into angular-acceleration
 //! demands near the torque authority. The differentiator alone at `R = 10`: 40/40 (3.7 mm); the observer
 //! alone at `R = 7`: 35/40. The rule at 100 Hz for the default vehicle and the default sensing: position
-//! observer `R = 11.6`, attitude observer 29.4, differentiator 10.2.
+//! observer `R = 21.2` (its noise budget alone: 11.6, see the floor below), attitude observer 29.4,
+//! differentiator 10.6.
 //!
 //! | sims 2 / 3, rigid body, steady RMS [mm] (`tests/flight_gains.rs`) | noise ×0 | ×1 | ×2 | ×3 | ×4 | perfect-state design at ×1 |
 //! |---|---|---|---|---|---|---|
-//! | sim 2, 100 Hz | 2.5 | 4.9 | 9.1 | 13.4 | 17.8 | 157 |
-//! | sim 3, 100 Hz | 1.9 | 5.0 | 9.6 | 14.5 | 19.3 | 25.7 |
-//! | sim 2, 500 Hz | 0.62 | 3.4 | 6.7 | 12.8 | 19.8 | 29.0 |
-//! | sim 3, 500 Hz | 0.56 | 2.7 | 5.3 | 8.1 | 11.4 | 5.8 |
+//! | sim 2, 100 Hz | 1.0 | 4.6 | 8.7 | 13.8 | 21.0 | 158 |
+//! | sim 3, 100 Hz | 1.25 | 4.9 | 9.5 | 15.0 | 21.0 | 25.7 |
+//! | sim 2, 500 Hz | 0.50 | 3.3 | 7.0 | 14.3 | 21.6 | 29.0 |
+//! | sim 3, 500 Hz | 0.51 | 2.6 | 5.2 | 8.2 | 11.6 | 5.8 |
 //!
-//! (noise ×k: `ekf-mocap` with every standard deviation times k, seed 7). The cost on a perfect state: sim 2
-//! at 100 Hz 0.50 → 2.5 mm, sim 3 0.70 → 1.9 mm (the slower observer rejects the disturbances less); the
+//! (noise ×k: `ekf-mocap` with every standard deviation times k, seed 7; before the observer floor: sim 2 at
+//! 100 Hz 2.5 / 4.9 / 9.1 / 13.4 / 17.8 mm, sim 3 1.9 / 5.0 / 9.6 / 14.5 / 19.3). The cost on a perfect state:
+//! sim 2 at 100 Hz 0.50 → 1.0 mm, sim 3 0.70 → 1.25 mm (the slower observer rejects the disturbances less); the
 //! perfect-state design is still [`FlightDesign::with_sensing`] with `SensorNoise::none()`, and
 //! `simulate` designs for the run's own noise (none: the perfect-state gains — the rigid-body sims of
 //! `docs/FLIGHT_RIGID.md` unchanged to the digits shown).
+//!
+//! **The position observer's floor** (`2 ω_a`, the ±30 % mass class). With the noise budget alone the
+//! position observer at 100 Hz ran at `R = 11.6` (bandwidth 16.5 rad/s, 1.1 `ω_a`), and the rigid-body
+//! Monte Carlo under `ekf-mocap` (1000 draws, seed 2022) converged in 983 (98.3 %): the 17 misses were all
+//! 24–30 % lighter than the nominal vehicle with the roll or pitch inertia 15–30 % above it, none diverged,
+//! 2.3–11 cm of steady error. What they fly (`examples/sensing_study.rs --trace`): a ±45° roll or pitch
+//! limit cycle at ≈ 2 Hz, the commanded angle bang-bang between the ±35° tilt limits and the torque at the
+//! rotors' limits, the position error only ±5 cm. The mechanism: on a vehicle lighter than the model the
+//! thrust the law commands gives `m0/m − 1` (up to +43 %) more acceleration than it expects, a disturbance
+//! proportional to the command that the position observer must cancel; lagging at 16.5 rad/s, near the
+//! attitude loop's own 15 rad/s, its estimate of that share arrives late and the loop's gain is up to 1.43×
+//! the design's, while the heavier roll or pitch axis (inertia up to +30 %) is slower than designed — the
+//! cascade's separation shrinks to about 2 and the loop cycles. Measured on the 17 draws: the position
+//! observer at `R = 14 / 17 / 21 / 25` converges 4 / 13 / 16 / 17 of them (199–200 of the first 200 draws);
+//! a faster differentiator (`R = 20, 30`) none (more noise into the attitude loop); the position loop at
+//! `ω_a / 6` 17 of 17 but a median steady error of 5.8 mm. The rule keeps the observer at least at `2 ω_a`
+//! (`R = 21.2` at 100 Hz on the default vehicle): **999/1000 (99.9 %)** on seed 2022 (median 4.9 mm, the
+//! miss at 2.9 cm) and 999/1000 on seed 7 (median 4.9 mm). At `2.5 ω_a` both seeds converge 1000/1000, but
+//! sim 2 at four times the design's noise more than doubles from ×3 to ×4 (19.0 → 38.3 mm: the observer's
+//! own noise); `2 ω_a` is the floor that keeps the growth in proportion. A floor never changes the design
+//! for a perfect state (its noise budget is unbounded).
 //!
 //! What decided the numbers (rigid-body plant, Set A at 1 kHz unless said; the Monte Carlo class of
 //! `docs/RELIABILITY.md`, ±30 % mass and inertia, noise 1 mm, 5 mm/s, 1 mrad, 5 mrad/s; 200 draws):
@@ -163,6 +187,9 @@ const ETA_START: Real = 0.5;
 /// Observer bandwidths as multiples of the attitude bandwidth (module docs).
 const POSITION_OBSERVER: Real = 4.0;
 const ATTITUDE_OBSERVER: Real = 4.0;
+/// The least position observer bandwidth as a multiple of the attitude bandwidth, whatever the noise budget
+/// asks (module docs, *Sensing*, the position observer's floor: the ±30 % mass class).
+const POSITION_OBSERVER_FLOOR: Real = 2.0;
 /// Sensor noise the boundary layer is sized for at least: position [m], velocity [m/s], angle [rad], rate
 /// [rad/s] (the expected sensing raises it, never lowers it).
 const NOISE: [Real; 4] = [1e-3, 1e-2, 1e-3, 1e-2];
@@ -259,11 +286,13 @@ impl FlightDesign {
             |bandwidth: Real, sigma: Real| bandwidth / GAMMA2 * math::powf(sigma, 2.0 - GAMMA2);
         let position_own = own(position_bandwidth, noise[1]);
         let attitude_own = own(attitude_bandwidth, noise[3]);
-        let position_observer = (POSITION_OBSERVER * attitude_bandwidth).min(observer_noise_bound(
-            noise[1],
-            position_own,
-            dt,
-        ));
+        // The noise budget lowers the position observer, never below the floor the model error asks
+        // (module docs, *Sensing*): it must settle a mass error's share of the command faster than the
+        // attitude loop turns it into a tilt.
+        let position_observer = (POSITION_OBSERVER * attitude_bandwidth).min(
+            observer_noise_bound(noise[1], position_own, dt)
+                .max(POSITION_OBSERVER_FLOOR * attitude_bandwidth),
+        );
         let attitude_observer = (ATTITUDE_OBSERVER * attitude_bandwidth).min(observer_noise_bound(
             noise[3],
             attitude_own,
