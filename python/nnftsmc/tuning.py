@@ -309,9 +309,14 @@ def coordinate_search(
     on_evaluation: Optional[Callable[[Evaluation, int], None]] = None,
     fixed: Optional[Mapping[str, float]] = None,
     slow_dt: Optional[float] = SLOW_DT,
+    evaluator: Optional[Callable[[Mapping[str, float]], Evaluation]] = None,
 ) -> TuningResult:
     """The search of the module docs from ``start`` (values for every gain of ``space``); ``fixed`` gains
     (controller keys) are set in every evaluation and not searched.
+
+    ``evaluator(gains)``, when given, replaces :func:`evaluate` (and the arguments it takes: ``controller``,
+    ``plant``, ``sims``, ``dt``, ``params``, ``fixed``, ``slow_dt``): the same search over another law's gains
+    or other flights, e.g. RotorPy's ``SE3Control`` (:func:`nnftsmc.integrations.rotorpy.tune_se3`).
 
     ``on_evaluation(evaluation, count)`` is called after each evaluation (a progress bar). Raises
     ``ValueError`` if the start point itself does not complete every scenario (the search needs a finite
@@ -325,7 +330,10 @@ def coordinate_search(
 
     def run(gains: Mapping[str, float]) -> Evaluation:
         nonlocal count
-        ev = evaluate(gains, controller, plant, sims, dt, params, fixed, slow_dt)
+        if evaluator is not None:
+            ev = evaluator(gains)
+        else:
+            ev = evaluate(gains, controller, plant, sims, dt, params, fixed, slow_dt)
         count += 1
         if on_evaluation is not None:
             on_evaluation(ev, count)

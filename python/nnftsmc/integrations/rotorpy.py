@@ -68,7 +68,7 @@ Vehicle parameters: :func:`params_from_rotorpy` maps RotorPy's ``quad_params`` d
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, Mapping, Optional, Sequence, Union
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -342,3 +342,336 @@ class RotorPyController:
 
     def __repr__(self) -> str:
         return f"RotorPyController({self.name!r}, control_abstraction={self.control_abstraction!r})"
+
+
+# --- se3-tuned: RotorPy's SE3Control with gains from the project's tuning search (issue 18, item 4) --------------
+#
+# RotorPy's SE3Control flies fixed default gains (kp_pos (6.5, 6.5, 15), kd_pos (4, 4, 9), kp_att 544 / kd_att
+# 46.64 on the Hummingbird, from its parameter dict). ``se3_tuned`` gives it the gains the project's own search
+# (:mod:`nnftsmc.tuning`: the objective J and the coordinate search, unchanged) finds per vehicle and rate, so
+# that the peer is tuned as carefully as ours; the results are cached in ``se3_tuned.json`` beside this module.
+
+#: The file :func:`se3_tuned` reads (written by :func:`write_se3_table`, ``python -m nnftsmc.integrations.rotorpy``).
+SE3_TABLE = __import__("pathlib").Path(__file__).with_name("se3_tuned.json")
+
+#: The searched SE3Control gains, in search order: ``kp_pos``/``kd_pos`` are the horizontal (x, y) position and
+#: velocity gains, the vertical ones keep SE3Control's default ratio to them (15/6.5 and 9/4); ``kp_att`` and
+#: ``kd_att`` its attitude and body-rate gains. Bounds: a factor 20 either side of RotorPy's Hummingbird values.
+SE3_SEARCH_SPACE = None  # filled below (needs nnftsmc.tuning.Gain)
+
+#: SE3Control's default vertical-to-horizontal gain ratios (position, velocity), kept by the search.
+SE3_VERTICAL_RATIO = (15.0 / 6.5, 9.0 / 4.0)
+
+#: The tuning flights: (name, trajectory kind, size as a share of the vehicle's scale, frequency [Hz] or
+#: duration). Not the study's cells: a 0.75-scale circle at 0.25 Hz and a diagonal 0.5-scale raw step.
+SE3_TUNING_FLIGHTS = (("circle", 0.75, 0.25), ("step", 0.5, 0.0))
+
+#: Duration of a tuning flight [s], and the window the steady-state RMS is taken over (the last seconds).
+SE3_TUNING_DURATION = 5.0
+SE3_STEADY_WINDOW = 2.5
+
+#: A tuning flight whose position error ever exceeds this [m] (or whose state is not finite) fails it.
+SE3_FAILURE_BOUND = 1.0
+
+#: The sensing the search flies (the flight rule's default estimator, as ours are designed for), and its seed.
+SE3_TUNING_SENSING = "ekf-mocap"
+SE3_TUNING_SEED = 3
+
+
+def body_rate_from_euler_rate(attitude: Sequence[float], euler_rate: Sequence[float]) -> np.ndarray:
+    """The body rate ``ω = W(η) η̇`` [rad/s] of ZYX Euler-angle rates (the inverse of
+    :func:`euler_rate_from_body_rate`): ``ω_x = φ̇ − sθ ψ̇``, ``ω_y = cφ θ̇ + sφ cθ ψ̇``,
+    ``ω_z = −sφ θ̇ + cφ cθ ψ̇``."""
+    phi, theta = float(attitude[0]), float(attitude[1])
+    dphi, dtheta, dpsi = (float(v) for v in euler_rate)
+    sf, cf = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), math.cos(theta)
+    return np.array([dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi])
+
+
+class MeasuredController:
+    """Any RotorPy controller (``SE3Control`` …) given a state estimate instead of RotorPy's exact state: the
+    error of ``noise`` (:class:`nnftsmc.Sensor`, as :class:`RotorPyController`'s ``noise=``) is added on our
+    state (position, velocity, ZYX attitude, Euler-angle rates) and converted back (quaternion, body rate), so
+    both kinds of controller meet the same estimate errors. ``update`` passes on the wrapped controller's
+    command dict; an update at an earlier time resets the sensor (a new run)."""
+
+    def __init__(self, controller: Any, noise: Any = None) -> None:
+        self.controller = controller
+        self.sensor = Sensor(dict(noise) if isinstance(noise, Mapping) else noise)
+        self._last_t: Optional[float] = None
+
+    def update(self, t: float, state: Mapping[str, Any], flat_output: Mapping[str, Any]) -> Dict[str, Any]:
+        if self._last_t is not None and t < self._last_t:
+            self.sensor.reset()
+            self._last_t = None
+        dt = 0.0 if self._last_t is None else float(t) - self._last_t
+        self._last_t = float(t)
+        if self.sensor.is_perfect:
+            return self.controller.update(t, state, flat_output)
+        m = self.sensor.measure(state_from_rotorpy(state), dt)
+        measured = dict(state)
+        measured.update(
+            x=np.asarray(m["position"], dtype=float),
+            v=np.asarray(m["velocity"], dtype=float),
+            q=quaternion_from_euler(m["attitude"]),
+            w=body_rate_from_euler_rate(m["attitude"], m["attitude_rate"]),
+        )
+        return self.controller.update(t, measured, flat_output)
+
+
+def _se3_space() -> Any:
+    from ..tuning import Gain
+
+    return (
+        Gain("kp_pos", 6.5 / 20, 6.5 * 20, 6.5, "1/s²"),
+        Gain("kd_pos", 4.0 / 20, 4.0 * 20, 4.0, "1/s"),
+        Gain("kp_att", 544.0 / 20, 544.0 * 20, 544.0, "1/s²"),
+        Gain("kd_att", 46.64 / 20, 46.64 * 20, 46.64, "1/s"),
+    )
+
+
+SE3_SEARCH_SPACE = _se3_space()
+
+
+def se3_default_gains(quad_params: Mapping[str, Any]) -> Dict[str, float]:
+    """SE3Control's own gains for ``quad_params`` as search keys (the start of :func:`tune_se3`)."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+
+    c = SE3Control(dict(quad_params))
+    return {
+        "kp_pos": float(np.asarray(c.kp_pos)[0]),
+        "kd_pos": float(np.asarray(c.kd_pos)[0]),
+        "kp_att": float(c.kp_att),
+        "kd_att": float(c.kd_att),
+    }
+
+
+def make_se3(quad_params: Mapping[str, Any], gains: Optional[Mapping[str, float]] = None) -> Any:
+    """RotorPy's ``SE3Control(quad_params)`` with the search keys ``gains`` (:data:`SE3_SEARCH_SPACE`) set
+    over its defaults."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+
+    c = SE3Control(dict(quad_params))
+    g = {**se3_default_gains(quad_params), **dict(gains or {})}
+    for key, value in g.items():
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ValueError(f"gains.{key}: must be a positive finite number, got {value!r}")
+    zp, zd = SE3_VERTICAL_RATIO
+    c.kp_pos = np.array([g["kp_pos"], g["kp_pos"], zp * g["kp_pos"]])
+    c.kd_pos = np.array([g["kd_pos"], g["kd_pos"], zd * g["kd_pos"]])
+    c.kp_att = float(g["kp_att"])
+    c.kd_att = float(g["kd_att"])
+    c.kp_vel = 0.1 * c.kp_pos
+    return c
+
+
+def _tuning_trajectory(kind: str, size: float, freq: float) -> Any:
+    if kind == "circle":
+        from rotorpy.trajectories.circular_traj import ThreeDCircularTraj
+
+        return ThreeDCircularTraj(radius=np.array([size, size, 0.0]), freq=np.array([freq, freq, 0.0]))
+    from rotorpy.trajectories.hover_traj import HoverTraj
+
+    return HoverTraj(x0=np.array([size, size, 0.0]))
+
+
+def se3_flight_metrics(result: Mapping[str, Any], steady_window: float = SE3_STEADY_WINDOW) -> Dict[str, object]:
+    """The objective's metrics (:func:`nnftsmc.tuning.cost`) of a RotorPy run: ``steady`` the RMS of
+    ``‖x − x_d‖`` over the last ``steady_window`` s, ``rmse`` over the whole run, ``itae`` ``∫ t Σ|e_i| dt``,
+    ``tv_u`` / ``tv_tau`` the total variation per second of the thrust and of the three moments summed;
+    ``status`` ``"completed"`` unless the state went non-finite or the error passed :data:`SE3_FAILURE_BOUND`."""
+    t = np.asarray(result["time"], dtype=float)
+    x = np.asarray(result["state"]["x"], dtype=float)
+    e = x - np.asarray(result["flat"]["x"], dtype=float)
+    norm = np.linalg.norm(e, axis=1)
+    if not np.all(np.isfinite(norm)) or result["exit"].name != "TIMEOUT":
+        return {"status": f"ended: {result['exit'].name}"}
+    if float(np.max(norm)) > SE3_FAILURE_BOUND:
+        return {"status": f"error {float(np.max(norm)):.3g} m > {SE3_FAILURE_BOUND} m"}
+    span = float(t[-1] - t[0])
+    dt = np.diff(t)
+    thrust = np.asarray(result["control"]["cmd_thrust"], dtype=float).reshape(-1)
+    moment = np.asarray(result["control"]["cmd_moment"], dtype=float).reshape(len(t), -1)
+    late = t >= t[-1] - steady_window - 1e-9
+    return {
+        "status": "completed",
+        "steady": float(np.sqrt(np.mean(norm[late] ** 2))),
+        "rmse": float(np.sqrt(np.mean(norm**2))),
+        "itae": float(np.sum(t[1:] * np.sum(np.abs(e[1:]), axis=1) * dt)),
+        "tv_u": float(np.sum(np.abs(np.diff(thrust))) / span),
+        "tv_tau": float(np.sum(np.abs(np.diff(moment, axis=0))) / span),
+    }
+
+
+def evaluate_se3(
+    quad_params: Mapping[str, Any],
+    gains: Mapping[str, float],
+    rate: float = DESIGN_RATE,
+    *,
+    scale: float = 1.0,
+    sensing: Any = SE3_TUNING_SENSING,
+    duration: float = SE3_TUNING_DURATION,
+) -> Any:
+    """``gains`` (search keys) flown in SE3Control on :data:`SE3_TUNING_FLIGHTS` (sizes × ``scale`` [m]) at
+    ``rate`` [Hz], given the estimate ``sensing`` (seed :data:`SE3_TUNING_SEED`), aerodynamics on, calm air: a
+    :class:`nnftsmc.tuning.Evaluation` with the project's objective ``J`` (:func:`nnftsmc.tuning.cost`)."""
+    from rotorpy.environments import Environment
+
+    from ..tuning import Evaluation, cost
+
+    noise: Any = None
+    if sensing is not None:
+        noise = dict(_noise_model(sensing))
+        noise["seed"] = SE3_TUNING_SEED
+    runs: Dict[Any, Dict[str, object]] = {}
+    for name, size, freq in SE3_TUNING_FLIGHTS:
+        traj = _tuning_trajectory(name, size * scale, freq)
+        start = initial_state_on(_tuning_trajectory("circle", size * scale, freq) if name == "circle" else
+                                 _hover_at_origin(), quad_params)
+        try:
+            controller = MeasuredController(make_se3(quad_params, gains), noise)
+        except ValueError as e:
+            runs[name] = {"status": f"rejected: {e}"}
+            return Evaluation(dict(gains), math.inf, runs)
+        vehicle = Multirotor(dict(quad_params), initial_state=start, control_abstraction="cmd_ctbm")
+        env = Environment(vehicle=vehicle, controller=controller, trajectory=traj, sim_rate=rate)
+        try:
+            with np.errstate(all="ignore"):
+                result = env.run(t_final=duration, terminate=False)
+        except Exception as e:  # noqa: BLE001 - a step that raises fails the flight
+            runs[name] = {"status": f"raised {type(e).__name__}"}
+            return Evaluation(dict(gains), math.inf, runs)
+        runs[name] = se3_flight_metrics(result)
+        if runs[name]["status"] != "completed":
+            break
+    return Evaluation(dict(gains), cost(runs), runs)
+
+
+def _hover_at_origin() -> Any:
+    from rotorpy.trajectories.hover_traj import HoverTraj
+
+    return HoverTraj(x0=np.zeros(3))
+
+
+def _noise_model(sensing: Any) -> Dict[str, Any]:
+    from .._nnftsmc import noise_model
+
+    return noise_model(dict(sensing) if isinstance(sensing, Mapping) else sensing)
+
+
+def tune_se3(
+    quad_params: Mapping[str, Any],
+    rate: float = DESIGN_RATE,
+    *,
+    scale: float = 1.0,
+    sensing: Any = SE3_TUNING_SENSING,
+    on_evaluation: Any = None,
+) -> Any:
+    """The project's coordinate search (:func:`nnftsmc.tuning.coordinate_search`: the same factors, sweeps and
+    improvement threshold) over SE3Control's :data:`SE3_SEARCH_SPACE` for one vehicle at ``rate``, from
+    SE3Control's own gains, with :func:`evaluate_se3` as the objective (``scale`` [m]: the vehicle's size of
+    trajectory, 1 m for the Hummingbird, 0.5 m for the Crazyflie). Returns the
+    :class:`nnftsmc.tuning.TuningResult`."""
+    from ..tuning import coordinate_search
+
+    start = se3_default_gains(quad_params)
+    return coordinate_search(
+        start,
+        space=SE3_SEARCH_SPACE,
+        on_evaluation=on_evaluation,
+        evaluator=lambda g: evaluate_se3(quad_params, g, rate, scale=scale, sensing=sensing),
+    )
+
+
+#: The vehicles of the cached table: name → (RotorPy parameter module, the size of its manoeuvres [m]).
+SE3_VEHICLES = {
+    "hummingbird": ("hummingbird_params", 1.0),
+    "crazyflie": ("crazyflie_params", 0.5),
+    "crazyflie-brushless": ("crazyfliebrushless_params", 0.5),
+    "px4-sih": ("px4_sihsim_quadx_params", 1.0),
+}
+
+
+def se3_vehicles(names: Optional[Sequence[str]] = None) -> Dict[str, Tuple[Mapping[str, Any], float]]:
+    """``{name: (quad_params, scale)}`` of :data:`SE3_VEHICLES` (all, or ``names``), for :func:`write_se3_table`."""
+    import importlib
+
+    out = {}
+    for name in names if names is not None else SE3_VEHICLES:
+        if name not in SE3_VEHICLES:
+            raise ValueError(f"vehicle: {name!r} is not one of {', '.join(SE3_VEHICLES)}")
+        module, scale = SE3_VEHICLES[name]
+        out[name] = (importlib.import_module(f"rotorpy.vehicles.{module}").quad_params, scale)
+    return out
+
+
+def _se3_key(vehicle: str, rate: float) -> str:
+    return f"{vehicle}@{float(rate):g}"
+
+
+def load_se3_table(path: Any = None) -> Dict[str, Any]:
+    """The cached table of :func:`write_se3_table`: ``{"vehicle@rate": {"gains": …, "mass": …, "cost": …,
+    "default_cost": …, "evaluations": …}}`` (empty when the file does not exist)."""
+    import json
+
+    p = __import__("pathlib").Path(path) if path is not None else SE3_TABLE
+    if not p.exists():
+        return {}
+    return dict(json.loads(p.read_text())["entries"])
+
+
+def se3_tuned_gains(vehicle: str, rate: float = DESIGN_RATE, quad_params: Optional[Mapping[str, Any]] = None,
+                    path: Any = None) -> Dict[str, float]:
+    """The cached tuned gains of ``vehicle`` at ``rate`` (:data:`SE3_TABLE`); ``ValueError`` naming the cached
+    entries when there is none, or when ``quad_params``' mass is not the one the entry was tuned for."""
+    table = load_se3_table(path)
+    key = _se3_key(vehicle, rate)
+    if key not in table:
+        raise ValueError(
+            f"vehicle: no tuned SE3Control gains for {key!r} (cached: {', '.join(sorted(table)) or 'none'}; "
+            "tune with nnftsmc.integrations.rotorpy.tune_se3)"
+        )
+    entry = table[key]
+    if quad_params is not None and abs(float(quad_params["mass"]) - float(entry["mass"])) > 1e-9 * float(entry["mass"]):
+        raise ValueError(
+            f"quad_params: mass {quad_params['mass']} is not the {entry['mass']} kg the {key!r} gains were tuned for"
+        )
+    return {k: float(v) for k, v in entry["gains"].items()}
+
+
+def se3_tuned(quad_params: Mapping[str, Any], vehicle: str, rate: float = DESIGN_RATE, path: Any = None) -> Any:
+    """RotorPy's ``SE3Control`` with the tuned gains of ``vehicle`` at ``rate`` (:func:`se3_tuned_gains`) —
+    the ``se3-tuned`` peer of the flight study."""
+    return make_se3(quad_params, se3_tuned_gains(vehicle, rate, quad_params, path))
+
+
+def write_se3_table(vehicles: Mapping[str, Tuple[Mapping[str, Any], float]], rates: Sequence[float],
+                    path: Any = None, log: Any = print) -> Dict[str, Any]:
+    """Runs :func:`tune_se3` for every ``{name: (quad_params, scale)}`` at every rate and writes the table
+    (merged into an existing file)."""
+    import json
+    import time
+
+    p = __import__("pathlib").Path(path) if path is not None else SE3_TABLE
+    table = load_se3_table(p)
+    for name, (quad_params, scale) in vehicles.items():
+        for rate in rates:
+            t0 = time.perf_counter()
+            r = tune_se3(quad_params, rate, scale=scale)
+            table[_se3_key(name, rate)] = {
+                "gains": r.best.gains,
+                "default_gains": r.start.gains,
+                "mass": float(quad_params["mass"]),
+                "cost": r.best.cost,
+                "default_cost": r.start.cost,
+                "evaluations": r.evaluations,
+                "steady_mm": {k: 1e3 * float(v["steady"]) for k, v in r.best.runs.items()},
+                "default_steady_mm": {k: 1e3 * float(v["steady"]) for k, v in r.start.runs.items()},
+            }
+            log(f"{name} @ {rate:g} Hz: J {r.start.cost:.3f} -> {r.best.cost:.3f} in {r.evaluations} evaluations "
+                f"({time.perf_counter() - t0:.0f} s): {r.best.gains}")
+            p.write_text(json.dumps({"about": "SE3Control gains from nnftsmc.integrations.rotorpy.tune_se3 "
+                                     "(docs/FLIGHT.md, se3-tuned)", "entries": table}, indent=1, sort_keys=True)
+                         + "\n")
+    return table
