@@ -102,6 +102,13 @@ def test_missing_table_entries_are_named(tmp_path):
         adapter.se3_vehicles(["nope"])
 
 
+needs_table = pytest.mark.skipif(
+    not adapter.SE3_TABLE.exists(),
+    reason="no cached se3-tuned table: python -m nnftsmc.integrations.rotorpy tune-se3 writes it",
+)
+
+
+@needs_table
 def test_the_cached_table_holds_every_vehicle_at_100_hz_and_improves_on_the_defaults():
     table = adapter.load_se3_table()
     for vehicle, (quad_params, _) in adapter.se3_vehicles().items():
@@ -115,6 +122,7 @@ def test_the_cached_table_holds_every_vehicle_at_100_hz_and_improves_on_the_defa
             assert s.low <= g[s.key] <= s.high
 
 
+@needs_table
 def test_a_cached_entry_is_reproduced_by_its_objective():
     """The table is what the objective gives: re-flying the cached Crazyflie gains gives the cached J."""
     entry = adapter.load_se3_table()["crazyflie@100"]
@@ -122,3 +130,37 @@ def test_a_cached_entry_is_reproduced_by_its_objective():
     assert ev.completed
     assert ev.cost == pytest.approx(entry["cost"], abs=1e-9)
     assert isinstance(adapter.se3_tuned(crazyflie, "crazyflie", 100).kp_att, float)
+
+
+def test_a_rejected_gain_costs_infinity_without_flying():
+    ev = adapter.evaluate_se3(crazyflie, {**adapter.se3_default_gains(crazyflie), "kd_pos": -1.0}, 100)
+    assert ev.cost == math.inf and not ev.completed
+    assert "gains.kd_pos" in ev.runs["circle"]["status"]
+
+
+def test_the_flight_metrics_are_the_objectives():
+    class Exit:
+        def __init__(self, name):
+            self.name = name
+
+    t = np.linspace(0.0, 4.0, 401)
+    e = np.zeros((t.size, 3))
+    e[:, 0] = 0.01
+    e[t < 1.0, 1] = 0.1
+    result = {
+        "time": t,
+        "state": {"x": e + 1.0},
+        "flat": {"x": np.ones((t.size, 3))},
+        "control": {"cmd_thrust": np.where(t < 2.0, 1.0, 2.0), "cmd_moment": np.zeros((t.size, 3))},
+        "exit": Exit("TIMEOUT"),
+    }
+    m = adapter.se3_flight_metrics(result, steady_window=2.0)
+    assert m["status"] == "completed"
+    assert m["steady"] == pytest.approx(0.01)
+    assert m["tv_u"] == pytest.approx(1.0 / 4.0)
+    assert m["tv_tau"] == 0.0
+    assert m["rmse"] > m["steady"] and m["itae"] > 0
+    result["state"]["x"][200, 2] += 2.0
+    assert "error" in adapter.se3_flight_metrics(result)["status"]
+    result["exit"] = Exit("CRASH")
+    assert adapter.se3_flight_metrics(result)["status"] == "ended: CRASH"

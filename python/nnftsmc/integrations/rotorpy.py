@@ -675,3 +675,23 @@ def write_se3_table(vehicles: Mapping[str, Tuple[Mapping[str, Any], float]], rat
                                      "(docs/FLIGHT.md, se3-tuned)", "entries": table}, indent=1, sort_keys=True)
                          + "\n")
     return table
+
+
+def _main(argv: Optional[Sequence[str]] = None) -> int:
+    """``python -m nnftsmc.integrations.rotorpy tune-se3 [--vehicles a,b] [--rates 100,500] [--out FILE]``:
+    (re)writes the cached se3-tuned table (:func:`write_se3_table`)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m nnftsmc.integrations.rotorpy")
+    ap.add_argument("command", choices=("tune-se3",))
+    ap.add_argument("--vehicles", default=",".join(SE3_VEHICLES))
+    ap.add_argument("--rates", default="100,500")
+    ap.add_argument("--out", default=str(SE3_TABLE))
+    a = ap.parse_args(argv)
+    write_se3_table(se3_vehicles(a.vehicles.split(",")), [float(r) for r in a.rates.split(",")], path=a.out,
+                    log=lambda m: print(m, flush=True))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover - a long run, the command of docs/FLIGHT.md
+    raise SystemExit(_main())
