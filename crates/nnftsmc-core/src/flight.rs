@@ -63,8 +63,13 @@
 //! - **observers**: a tanh observer of bandwidth `ω` fed white rate noise `σ` gives an estimate whose noise
 //!   is `σ √(ω³ dt / 4ζ)` (linearised, `ζ = 0.71`); each loop's observer bandwidth is at most the one that
 //!   keeps it within half the loop's own (equivalent-control) noise `σ^(2−γ2) / (βγ2)` — the velocity noise
-//!   bounds the position observer, the rate noise the attitude observer; the position observer never below
-//!   `2 ω_a` whatever the noise asks (the model error's floor, below);
+//!   bounds the position observer, the rate noise the attitude observer; the position observer raised again
+//!   to `2 ω_a` (the model error's floor, below) as far as the attitude loop's demand allows (next item);
+//! - **the attitude loop's demand**: the commanded-tilt noise `σ_u / g` (below) reaches the angular
+//!   acceleration the attitude loop asks through its `K1` and the differentiator's `2R²`; the floor may
+//!   raise the position observer only while `(K1_a + 2R²) σ_u / g ≤ 0.2 α_max`. Beyond ≈ 0.4 the rotors
+//!   saturate on the noise's tails (RotorPy's Hummingbird, 100 Hz, on its 0.2 Hz circle: saturated in
+//!   53–67 % of the steps), the allocation's priorities give up collective thrust and the flight is lost;
 //! - **commanded-angle differentiator**: the position loop's output noise `σ_u` (its own part, the
 //!   observer's, `K1 σ_p`) is a tilt noise `σ_u / g`, which the differentiator's `ż2` passes with the gain
 //!   `2R²` into the attitude loop's feedforward: `R` at most `√(0.025 α_max g / 2σ_u)` (a quarter of the
@@ -115,7 +120,11 @@
 //! miss at 2.9 cm) and 999/1000 on seed 7 (median 4.9 mm). At `2.5 ω_a` both seeds converge 1000/1000, but
 //! sim 2 at four times the design's noise more than doubles from ×3 to ×4 (19.0 → 38.3 mm: the observer's
 //! own noise); `2 ω_a` is the floor that keeps the growth in proportion. A floor never changes the design
-//! for a perfect state (its noise budget is unbounded).
+//! for a perfect state (its noise budget is unbounded). Unbounded, the floor cost RotorPy's Hummingbird its
+//! flight at twice the default noise (designed for it: 642 mm, against 8.0 mm before; the observer at
+//! `R = 30` put the attitude loop's demand at 0.41 `α_max`): the demand's share above caps it (on the
+//! Hummingbird at 100 Hz, `R = 27.5` for `ekf-mocap`, the noise budget's 14.7 from twice its noise on; on the
+//! default rigid-body vehicle the floor's share is 0.07, so the cap does not bind).
 //!
 //! What decided the numbers (rigid-body plant, Set A at 1 kHz unless said; the Monte Carlo class of
 //! `docs/RELIABILITY.md`, ±30 % mass and inertia, noise 1 mm, 5 mm/s, 1 mrad, 5 mrad/s; 200 draws):
@@ -188,8 +197,13 @@ const ETA_START: Real = 0.5;
 const POSITION_OBSERVER: Real = 4.0;
 const ATTITUDE_OBSERVER: Real = 4.0;
 /// The least position observer bandwidth as a multiple of the attitude bandwidth, whatever the noise budget
-/// asks (module docs, *Sensing*, the position observer's floor: the ±30 % mass class).
+/// asks, within [`DEMAND_NOISE_SHARE`] (module docs, *Sensing*, the position observer's floor: the ±30 % mass
+/// class).
 const POSITION_OBSERVER_FLOOR: Real = 2.0;
+/// The attitude loop's noise-driven angular-acceleration demand (its `K1` and the differentiator's `2R²` on the
+/// commanded-tilt noise) the position observer's floor may raise, as a share of the torque authority `α_max`
+/// (module docs, *Sensing*: on RotorPy's Hummingbird the flights were lost from ≈ 0.4 on).
+const DEMAND_NOISE_SHARE: Real = 0.2;
 /// Sensor noise the boundary layer is sized for at least: position [m], velocity [m/s], angle [rad], rate
 /// [rad/s] (the expected sensing raises it, never lowers it).
 const NOISE: [Real; 4] = [1e-3, 1e-2, 1e-3, 1e-2];
@@ -286,38 +300,63 @@ impl FlightDesign {
             |bandwidth: Real, sigma: Real| bandwidth / GAMMA2 * math::powf(sigma, 2.0 - GAMMA2);
         let position_own = own(position_bandwidth, noise[1]);
         let attitude_own = own(attitude_bandwidth, noise[3]);
-        // The noise budget lowers the position observer, never below the floor the model error asks
-        // (module docs, *Sensing*): it must settle a mass error's share of the command faster than the
-        // attitude loop turns it into a tilt.
-        let position_observer = (POSITION_OBSERVER * attitude_bandwidth).min(
-            observer_noise_bound(noise[1], position_own, dt)
-                .max(POSITION_OBSERVER_FLOOR * attitude_bandwidth),
-        );
         let attitude_observer = (ATTITUDE_OBSERVER * attitude_bandwidth).min(observer_noise_bound(
             noise[3],
             attitude_own,
             dt,
         ));
-        // The position loop's output noise (own part, observer at its bandwidth, K1 on the position noise)
-        // becomes commanded-tilt noise σ_u / g, which the differentiator's ż2 passes with the gain 2 R².
+        // For a position observer of bandwidth `bw`: the position loop's output noise (own part, observer,
+        // K1 on the position noise) is commanded-tilt noise σ_u / g, which the differentiator's ż2 passes
+        // with the gain 2 R² and the attitude loop with its K1: the differentiator's R and the attitude
+        // loop's noise-driven angular-acceleration demand (module docs, *Sensing*).
         let position_k1 = position_bandwidth * position_bandwidth / GAMMA2;
-        let observer_noise =
-            observer_noise(noise[1], position_observer.min(0.3 * rate * SQRT_2), dt);
-        let output_noise = math::sqrt(
-            position_own * position_own
-                + observer_noise * observer_noise
-                + (position_k1 * noise[0]) * (position_k1 * noise[0]),
-        );
-        let tilt_noise = output_noise / params.gravity;
+        let attitude_k1 = attitude_bandwidth * attitude_bandwidth / GAMMA2;
         // Never slower than the attitude loop it feeds (bandwidth √2 R ≥ ω_a): its lag adds to the loop's.
         let fastest = (0.3 * rate).min(30.0);
-        let mut differentiator = fastest;
-        if tilt_noise > 0.0 {
-            differentiator =
-                math::sqrt(DIFFERENTIATOR_NOISE_SHARE * angular_acceleration / (2.0 * tilt_noise))
-                    .max(attitude_bandwidth / SQRT_2)
-                    .min(fastest);
+        let through = |bw: Real| {
+            let observer = observer_noise(noise[1], bw.min(0.3 * rate * SQRT_2), dt);
+            let output_noise = math::sqrt(
+                position_own * position_own
+                    + observer * observer
+                    + (position_k1 * noise[0]) * (position_k1 * noise[0]),
+            );
+            let tilt_noise = output_noise / params.gravity;
+            let mut differentiator = fastest;
+            if tilt_noise > 0.0 {
+                differentiator = math::sqrt(
+                    DIFFERENTIATOR_NOISE_SHARE * angular_acceleration / (2.0 * tilt_noise),
+                )
+                .max(attitude_bandwidth / SQRT_2)
+                .min(fastest);
+            }
+            let demand = (attitude_k1 + 2.0 * differentiator * differentiator) * tilt_noise;
+            (differentiator, demand)
+        };
+        // The noise budget lowers the position observer; the model error's floor raises it again, to at
+        // most the bandwidth whose noise keeps the attitude loop's demand within its share of the authority.
+        let noise_bound = observer_noise_bound(noise[1], position_own, dt);
+        let full = POSITION_OBSERVER * attitude_bandwidth;
+        let floor = POSITION_OBSERVER_FLOOR * attitude_bandwidth;
+        let budget = DEMAND_NOISE_SHARE * angular_acceleration;
+        let mut position_observer = full.min(noise_bound);
+        if position_observer < floor {
+            if through(floor).1 <= budget {
+                position_observer = floor;
+            } else if through(position_observer).1 < budget {
+                // the demand grows with the bandwidth: bisect between the noise bound and the floor
+                let (mut lo, mut hi) = (position_observer, floor);
+                for _ in 0..40 {
+                    let mid = 0.5 * (lo + hi);
+                    if through(mid).1 <= budget {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                position_observer = lo;
+            }
         }
+        let (differentiator, _) = through(position_observer);
         Ok(Self {
             rate,
             authority,
