@@ -142,6 +142,12 @@ pub struct CascadeGains {
     /// `lift tan(reference_tilt)` — so an agile trajectory gets the vehicle's authority while a large error
     /// from hover is still corrected within `max_tilt`.
     pub reference_tilt: Real,
+    /// Tilt in the measured heading (off = the reference's, the paper's eq. 10): `(φ_d, θ_d)` of eq. 10 are
+    /// computed with the measured yaw `ψ` instead of `ψ_d`, so the commanded thrust vector `v + g e3` is
+    /// realised whatever the heading error — when the yaw cannot follow its reference (a heading that turns
+    /// faster than the yaw torque allows, or yaw torque given up to roll and pitch by the allocation) the
+    /// heading lags while the position holds ("yaw last").
+    pub measured_heading: bool,
 }
 
 impl Default for CascadeGains {
@@ -163,6 +169,7 @@ impl Default for CascadeGains {
             attitude_reference_lead: 0.0,
             reference_smoothing: 0.0,
             reference_tilt: 0.0,
+            measured_heading: false,
         }
     }
 }
@@ -255,6 +262,9 @@ impl Tunable for CascadeGains {
             "reference_tilt" => {
                 gains::set_scalar(&mut self.reference_tilt, "reference_tilt", value)
             }
+            "measured_heading" => {
+                gains::set_flag(&mut self.measured_heading, "measured_heading", value)
+            }
             _ => match key.strip_prefix("attitude_filter.") {
                 Some(k) => (self.attitude_filter.set(k, value))
                     .map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS)),
@@ -275,6 +285,7 @@ impl Tunable for CascadeGains {
             "attitude_reference_lead" => gains::get_scalar(self.attitude_reference_lead, out),
             "reference_smoothing" => gains::get_scalar(self.reference_smoothing, out),
             "reference_tilt" => gains::get_scalar(self.reference_tilt, out),
+            "measured_heading" => gains::get_scalar(flag(self.measured_heading), out),
             _ => self
                 .attitude_filter
                 .get(key.strip_prefix("attitude_filter.")?, out),
@@ -283,7 +294,7 @@ impl Tunable for CascadeGains {
 }
 
 /// The keys of [`CascadeGains`].
-pub const CASCADE_KEYS: [&str; 14] = [
+pub const CASCADE_KEYS: [&str; 15] = [
     "max_tilt",
     "min_lift",
     "attitude_filter.r",
@@ -298,6 +309,7 @@ pub const CASCADE_KEYS: [&str; 14] = [
     "attitude_reference_lead",
     "reference_smoothing",
     "reference_tilt",
+    "measured_heading",
 ];
 
 /// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
@@ -324,6 +336,7 @@ macro_rules! gain_keys {
             $crate::cascade::CASCADE_KEYS[11],
             $crate::cascade::CASCADE_KEYS[12],
             $crate::cascade::CASCADE_KEYS[13],
+            $crate::cascade::CASCADE_KEYS[14],
         ];
     };
 }
@@ -693,7 +706,12 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
             applied_input: applied_position,
         };
         let position = self.position.step(&position_input, dt);
-        let (sin_yaw, cos_yaw) = math::sin_cos(reference.yaw);
+        let heading = if self.gains.measured_heading {
+            state.attitude.z
+        } else {
+            reference.yaw
+        };
+        let (sin_yaw, cos_yaw) = math::sin_cos(heading);
         let (v, thrust, phi_d, theta_d, cut) =
             self.thrust_and_attitude(&position.output, &reference.acceleration, sin_yaw, cos_yaw);
 

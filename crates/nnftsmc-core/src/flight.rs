@@ -326,6 +326,7 @@ impl FlightDesign {
             motor_lead: self.motor_lead,
             attitude_reference_lead: REFERENCE_LEAD,
             reference_tilt: self.reference_tilt,
+            measured_heading: true,
             ..CascadeGains::default()
         }
     }

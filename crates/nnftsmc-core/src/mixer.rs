@@ -5,14 +5,15 @@
 //!
 //! Body frame FLU: `x` forward, `y` left, `z` up (thrust along `+z`). Rotors sit at the distance `l`
 //! ([`QuadrotorParams::arm_length`]) from the centre, numbered counter-clockwise seen from above, with
-//! alternating spin; the X frame is the plus frame turned by 45° (RotorPy's and most flight stacks' layout):
+//! alternating spin; the X frame has its rotors on the diagonals with the spins of RotorPy's and PX4's X
+//! quadrotors (front-left and rear-right clockwise):
 //!
-//! | rotor | plus frame | X frame | spin (seen from above) | reaction torque on the body |
-//! |---|---|---|---|---|
-//! | 1 | front, `(+l, 0, 0)` | front-left, `(+a, +a, 0)` | counter-clockwise (`+z`) | `−d ω1²` about `z` |
-//! | 2 | right, `(0, −l, 0)` | front-right, `(+a, −a, 0)` | clockwise (`−z`) | `+d ω2²` |
-//! | 3 | rear, `(−l, 0, 0)` | rear-right, `(−a, −a, 0)` | counter-clockwise | `−d ω3²` |
-//! | 4 | left, `(0, +l, 0)` | rear-left, `(−a, +a, 0)` | clockwise | `+d ω4²` |
+//! | rotor | plus frame | spin | reaction torque | X frame | spin | reaction torque |
+//! |---|---|---|---|---|---|---|
+//! | 1 | front, `(+l, 0, 0)` | counter-clockwise (`+z`) | `−d ω1²` about `z` | front-left, `(+a, +a, 0)` | clockwise (`−z`) | `+d ω1²` |
+//! | 2 | right, `(0, −l, 0)` | clockwise (`−z`) | `+d ω2²` | front-right, `(+a, −a, 0)` | counter-clockwise | `−d ω2²` |
+//! | 3 | rear, `(−l, 0, 0)` | counter-clockwise | `−d ω3²` | rear-right, `(−a, −a, 0)` | clockwise | `+d ω3²` |
+//! | 4 | left, `(0, +l, 0)` | clockwise | `+d ω4²` | rear-left, `(−a, +a, 0)` | counter-clockwise | `−d ω4²` |
 //!
 //! with `a = l/√2`. Each rotor's thrust is `b ωi²` along body `+z`; summing thrusts, their moments
 //! `r_i × (0, 0, b ωi²)` and the reaction torques gives, for the plus frame (the Bouabdallah convention),
@@ -24,9 +25,14 @@
 //! τψ = d (−ω1² + ω2² − ω3² + ω4²)
 //! ```
 //!
-//! and for the X frame `τφ = a b (ω1² − ω2² − ω3² + ω4²)`, `τθ = a b (−ω1² − ω2² + ω3² + ω4²)` (same `U`, `τψ`).
-//! The rotors' net angular momentum along body `z` is `Jr Ω_r` with `Ω_r = ω1 − ω2 + ω3 − ω4`
-//! ([`Mixer::residual_speed`]), the gyroscopic term of both plants. Speeds are in rad/s, always `≥ 0`.
+//! and for the X frame `τφ = a b (ω1² − ω2² − ω3² + ω4²)`, `τθ = a b (−ω1² − ω2² + ω3² + ω4²)`,
+//! `τψ = d (ω1² − ω2² + ω3² − ω4²)` (same `U`). (Until issue 18 the X frame had the plus frame's spins, rotor
+//! 1 counter-clockwise: the yaw mirror image of RotorPy's vehicles, whose rotors the allocation then bounded
+//! into the wrong envelope — commands it took as realisable asked RotorPy's rotors for negative thrust at the
+//! authority's edge.)
+//! The rotors' net angular momentum along body `z` is `Jr Ω_r` with `Ω_r` the counter-clockwise rotors'
+//! speeds less the clockwise ones' ([`Mixer::rotor_momentum_speed`]; `ω1 − ω2 + ω3 − ω4` on the plus frame,
+//! [`Mixer::residual_speed`]), the gyroscopic term of both plants. Speeds are in rad/s, always `≥ 0`.
 //!
 //! # Allocation with priorities (SPEC §2.7)
 //!
@@ -66,7 +72,7 @@ const PLUS: Signs = Signs {
 const X: Signs = Signs {
     roll: [1.0, -1.0, -1.0, 1.0],
     pitch: [-1.0, -1.0, 1.0, 1.0],
-    yaw: [-1.0, 1.0, -1.0, 1.0],
+    yaw: [1.0, -1.0, 1.0, -1.0],
 };
 
 /// Maps rotor speeds to `(U, τ)` and back (SPEC §1.3, §2.7). Built once from validated parameters.
@@ -172,11 +178,16 @@ impl Mixer {
         // Math note: near hover the torques are small differences of large squares; `a² − b² = (a − b)(a + b)`
         // keeps their relative precision at a few ε instead of ε ω²/|a² − b²| (it matters in f32).
         let diff_sq = |a: Real, b: Real| (a - b) * (a + b);
-        let (roll, pitch) = match self.frame {
-            Frame::Plus => (diff_sq(w4, w2), diff_sq(w3, w1)),
+        let (roll, pitch, yaw) = match self.frame {
+            Frame::Plus => (
+                diff_sq(w4, w2),
+                diff_sq(w3, w1),
+                diff_sq(w2, w1) + diff_sq(w4, w3),
+            ),
             Frame::X => (
                 diff_sq(w1, w2) + diff_sq(w4, w3),
                 diff_sq(w3, w2) + diff_sq(w4, w1),
+                diff_sq(w1, w2) + diff_sq(w3, w4),
             ),
         };
         Command {
@@ -184,7 +195,7 @@ impl Mixer {
             torque: Vec3::new(
                 self.arm_thrust * roll,
                 self.arm_thrust * pitch,
-                self.drag_coefficient * (diff_sq(w2, w1) + diff_sq(w4, w3)),
+                self.drag_coefficient * yaw,
             ),
         }
     }
@@ -300,7 +311,11 @@ impl Mixer {
             torque: Vec3::new(
                 self.arm_thrust * roll,
                 self.arm_thrust * pitch,
-                self.drag_coefficient * (sq[1] - sq[0] + sq[3] - sq[2]),
+                self.drag_coefficient
+                    * (self.signs.yaw[0] * sq[0]
+                        + self.signs.yaw[1] * sq[1]
+                        + self.signs.yaw[2] * sq[2]
+                        + self.signs.yaw[3] * sq[3]),
             ),
         }
     }
@@ -408,6 +423,17 @@ impl Mixer {
     #[inline]
     pub fn residual_speed(speeds: &[Real; 4]) -> Real {
         speeds[0] - speeds[1] + speeds[2] - speeds[3]
+    }
+
+    /// The rotors' net speed about body `z`, counter-clockwise rotors positive, for this mixer's frame:
+    /// [`Mixer::residual_speed`] on the plus frame (rotors 1 and 3 counter-clockwise), its negative on the X
+    /// frame (rotors 1 and 3 clockwise, module docs).
+    #[inline]
+    pub fn rotor_momentum_speed(&self, speeds: &[Real; 4]) -> Real {
+        match self.frame {
+            Frame::Plus => Self::residual_speed(speeds),
+            Frame::X => -Self::residual_speed(speeds),
+        }
     }
 
     /// Lowest rotor speed [rad/s].
@@ -544,7 +570,8 @@ mod tests {
             Vec3::new(-a, -a, 0.0),
             Vec3::new(-a, a, 0.0),
         ];
-        let spin = [1.0, -1.0, 1.0, -1.0];
+        // counter-clockwise +1: rotors 2 and 4 on the X frame
+        let spin = [-1.0, 1.0, -1.0, 1.0];
         let mut torque = Vec3::zeros();
         for i in 0..4 {
             let f = p.thrust_coefficient * speeds[i] * speeds[i];

@@ -217,17 +217,25 @@ fn a_lost_rotor_loses_its_share_of_thrust_and_yaw_torque() {
     };
     for frame in [Frame::Plus, Frame::X] {
         let p = params(frame);
-        // rotor 1 (index 0): the plus frame's front rotor, the X frame's front-left, spinning
-        // counter-clockwise (reaction torque −d ω1² about z); at hover each rotor carries T1 = m g / 4
+        // rotor 1 (index 0): the plus frame's front rotor, spinning counter-clockwise (reaction torque
+        // −d ω1² about z), the X frame's front-left, clockwise (+d ω1², RotorPy's and PX4's spins); at hover
+        // each rotor carries T1 = m g / 4
         let t1 = p.hover_thrust() / 4.0;
         let lost = fraction * t1;
-        let lever = match frame {
-            Frame::Plus => Vec3::new(p.arm_length, 0.0, 0.0),
-            Frame::X => Vec3::new(1.0, 1.0, 0.0) * (p.arm_length / (2.0 as Real).sqrt()),
+        let (lever, reaction) = match frame {
+            Frame::Plus => (Vec3::new(p.arm_length, 0.0, 0.0), -1.0),
+            Frame::X => (
+                Vec3::new(1.0, 1.0, 0.0) * (p.arm_length / (2.0 as Real).sqrt()),
+                1.0,
+            ),
         };
-        // losing a force `lost` at `lever` along +z and a reaction torque −(d/b) lost about z
+        // losing a force `lost` at `lever` along +z and its reaction torque ±(d/b) lost about z
         let torque = -lever.cross(&Vec3::new(0.0, 0.0, lost))
-            + Vec3::new(0.0, 0.0, p.drag_coefficient / p.thrust_coefficient * lost);
+            - Vec3::new(
+                0.0,
+                0.0,
+                reaction * p.drag_coefficient / p.thrust_coefficient * lost,
+            );
         let u = Uncertainty {
             rotor_loss: RotorLoss {
                 time: 0.0,

@@ -190,7 +190,8 @@ impl EulerPlant {
             angular_acceleration: realised.torque.component_mul(&c.inv_inertia) + angular,
             linear_acceleration: linear,
             residual_speed: if self.gyroscopic {
-                Mixer::residual_speed(&self.mixer.unlimited_speeds(command))
+                self.mixer
+                    .rotor_momentum_speed(&self.mixer.unlimited_speeds(command))
             } else {
                 0.0
             },

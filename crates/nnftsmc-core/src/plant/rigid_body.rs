@@ -270,7 +270,7 @@ impl RigidBodyPlant {
         let dqv = (w * qw + qv.cross(&w)) * 0.5;
 
         let residual = if self.gyroscopic {
-            Mixer::residual_speed(&rotors)
+            self.mixer.rotor_momentum_speed(&rotors)
         } else {
             0.0
         };
