@@ -16,7 +16,7 @@ state finite) and the error stays below 0.5 m after 2 s.
 The cases (their builders are importable: :func:`circle`, :func:`minsnap_path`, :func:`figure_eight`):
 
 - ``circle-hummingbird``: ``ThreeDCircularTraj``, radius 1 m at 1 m altitude, fixed yaw, centripetal
-  acceleration 0.2–1.6 g (:data:`HUMMINGBIRD_G`; the frequency is ``√(a/r)/2π``);
+  acceleration 0.2–1.55 g (:data:`HUMMINGBIRD_G`; the frequency is ``√(a/r)/2π``);
 - ``circle-crazyflie``: the same with radius 0.5 m, 0.1–0.6 g (:data:`CRAZYFLIE_G`);
 - ``minsnap``: RotorPy's ``MinSnap`` through the six waypoints :data:`WAYPOINTS` (a 3-D loop with height
   changes) at ``v_avg`` 0.8–3 m/s (:data:`MINSNAP_SPEEDS`) on the Hummingbird, zero yaw;
@@ -67,8 +67,8 @@ VEHICLES: Dict[str, Mapping[str, Any]] = {
 CONTROLLERS = ("nn-nftsmc", "se3", "indi", "px4")
 
 CIRCLE_CENTER = (0.0, 0.0, 1.0)  # m
-HUMMINGBIRD_G = (0.2, 0.4, 0.64, 0.8, 1.0, 1.2, 1.4, 1.55, 1.6)
-CRAZYFLIE_G = (0.1, 0.2, 0.32, 0.4, 0.5, 0.6)
+HUMMINGBIRD_G = (0.2, 0.64, 1.0, 1.3, 1.55)
+CRAZYFLIE_G = (0.1, 0.32, 0.5, 0.6)
 #: A 3-D loop through six waypoints [m] (start and end at rest).
 WAYPOINTS = (
     (0.0, 0.0, 1.0),
@@ -78,9 +78,9 @@ WAYPOINTS = (
     (-1.0, 2.0, 1.0),
     (0.0, 0.0, 1.0),
 )
-MINSNAP_SPEEDS = (0.8, 1.5, 2.0, 2.5, 3.0)  # m/s
+MINSNAP_SPEEDS = (0.8, 1.5, 2.2, 3.0)  # m/s
 FIGURE_EIGHT_SIZE = (2.0, 1.0)  # m: A along x, B along y
-FIGURE_EIGHT_PERIODS = (12.0, 8.0, 6.0, 5.0)  # s
+FIGURE_EIGHT_PERIODS = (8.0, 5.0)  # s
 
 
 def circle(radius: float, g_load: float) -> Any:

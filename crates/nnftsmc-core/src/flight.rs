@@ -48,12 +48,26 @@
 //!   3.0 (100 Hz, calm, aerodynamics on, 10 s, RMS after 2 s, the adapter's defaults — the gains for
 //!   `ekf-mocap`, a perfect state flown): the Hummingbird's 1 m circle at 0.40 Hz (0.64 g) 1234 mm with the
 //!   35° cap, **9.7 mm** now (SE3Control 27.5 mm); the Crazyflie's 0.5 m circle at 0.40 Hz (0.32 g) 9.3 mm
-//!   and at 0.50 Hz (**0.50 g**) **18.4 mm** (SE3Control 152 and 312 mm). **Not flown: the Hummingbird at
-//!   1.0 g (0.50 Hz) and 1.55 g (0.62 Hz)** — lost (1.6 m, 2.6 m; SE3Control 93 and 197 mm). A single
-//!   66° cap flew 1.0 g (36.8 mm) but not 1.55 g; with the differentiator at `R = 30` (a perfect-state
-//!   design) 1.55 g flew at 101 mm. What fails (logged): the Euler-angle attitude loop swings roll and pitch
-//!   through ±45–60° on the circle, the rotors saturate, and after the cut the error grows to a metre
-//!   instead of recovering — the collapse past the authority of issue 18 is not fixed here.
+//!   and at 0.50 Hz (**0.50 g**) **18.4 mm** (SE3Control 152 and 312 mm). The Hummingbird at 1.0 g (0.50 Hz)
+//!   and 1.55 g (0.62 Hz) was lost then (1.6 m, 2.6 m; SE3Control 93 and 197 mm);
+//! - **yaw last, the tilt in the measured heading** ([`CascadeGains::measured_heading`], on; issue 18): eq. 10
+//!   is solved with the measured yaw, so the commanded thrust vector is realised whatever the heading error.
+//!   What was logged on the lost 1.0 g circle: the start's 45° tilt step and the torque it took left the yaw
+//!   torque to the allocation's last priority, the heading drifted 40–80° off its (constant) reference, and
+//!   eq. 10 in the reference heading then pointed the thrust up to 80° away from where the position loop
+//!   wanted it — the error grew to metres instead of the lag. With the tilt in the measured heading a heading
+//!   that cannot follow (a turn beyond the yaw torque, or torque given to roll and pitch) lags while the
+//!   position holds: 1.0 g 1589 → **21.8 mm**, the slow circles and the gusty forward-yaw circle unchanged
+//!   to the digits measured (1.22, 1.19, 5.29 mm). Before the allocation's envelope was RotorPy's (next
+//!   item) 1.55 g still failed (413 mm);
+//! - **the X frame's spins** ([`crate::mixer`]): RotorPy's and PX4's X quadrotors spin front-left clockwise;
+//!   ours had the plus frame's spins, the yaw mirror image, so the cascade bounded its commands into an
+//!   envelope that was not the vehicle's and, at the edge of the authority, sent commands that asked a RotorPy
+//!   rotor for negative thrust (239 of 1000 steps at 1.55 g still touch a rotor limit, now as real
+//!   saturation). With both: 1.55 g **128 mm** (SE3Control 197 mm). What is still not the best a flight
+//!   stack does: the attitude loop tracks Euler angles (a body-frame reduced-attitude variant, tried, flew
+//!   1.55 g at 1.1 m and was dropped), so past ≈ 50° of tilt the roll/pitch coupling is left to the observer;
+//!   `docs/FLIGHT.md` (*Agile flight*) has the whole sweep and where the law loses.
 //!
 //! **Sensing** ([`FlightDesign::with_sensing`]; [`FlightDesign::new`] and every `for_vehicle` design for
 //! [`DEFAULT_PRESET`], an EKF fusing motion capture with the IMU, see [`crate::noise`]; `SensorNoise::none()`

@@ -78,6 +78,13 @@ fn fly(
     f
 }
 
+/// Prints a measured figure when `NNFTSMC_PRINT` is set (the bounds' margins, for the docs).
+fn show(what: &str, value: Real) {
+    if std::env::var_os("NNFTSMC_PRINT").is_some() {
+        println!("{what}: {value:.5}");
+    }
+}
+
 fn rms(v: &[Real]) -> Real {
     math::sqrt(v.iter().map(|e| e * e).sum::<Real>() / v.len() as Real)
 }
@@ -172,6 +179,10 @@ fn a_heading_beyond_the_yaw_authority_lags_while_the_position_holds() {
         duration,
     );
     let e_euler = rms(&g.error[after..]);
+    show("calm circle RMS [m]", e0);
+    show("turning heading RMS [m]", e);
+    show("largest heading lag [rad]", lag);
+    show("reference-heading variant RMS [m]", e_euler);
     assert!(
         e_euler > 3.0 * e,
         "reference heading {e_euler} vs measured {e}"
@@ -210,6 +221,10 @@ fn a_demand_beyond_the_authority_recovers_without_wind_up() {
         .position(|e| *e < 0.1)
         .expect("the vehicle reaches the target");
     let overshoot = max(&f.error[arrival..]);
+    show("steps cut", f.limited as Real);
+    show("overshoot [m]", overshoot);
+    show("settled error [m]", max(&f.error[arrival + (4.0 * RATE) as usize..]));
+    show("final observer estimate [m/s2]", f.observer[f.observer.len() - 1]);
     assert!(
         overshoot < 0.05 * distance,
         "overshoot {overshoot} m after a {distance} m cut demand"
@@ -286,5 +301,9 @@ fn a_circle_beyond_the_authority_stays_bounded_and_recovers() {
     let back = ((switch + 3.0) * RATE) as usize;
     let e = rms(&f.error[back..]);
     let e_ref = rms(&reference.error[back..]);
+    show("largest error while beyond reach [m]", during);
+    show("error at the switch [m]", f.error[(switch * RATE) as usize - 1]);
+    show("recovered RMS [m]", e);
+    show("reachable circle RMS [m]", e_ref);
     assert!(e < 1.5 * e_ref + 0.005, "recovered {e} vs {e_ref}");
 }
