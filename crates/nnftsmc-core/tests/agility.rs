@@ -223,8 +223,14 @@ fn a_demand_beyond_the_authority_recovers_without_wind_up() {
     let overshoot = max(&f.error[arrival..]);
     show("steps cut", f.limited as Real);
     show("overshoot [m]", overshoot);
-    show("settled error [m]", max(&f.error[arrival + (4.0 * RATE) as usize..]));
-    show("final observer estimate [m/s2]", f.observer[f.observer.len() - 1]);
+    show(
+        "settled error [m]",
+        max(&f.error[arrival + (4.0 * RATE) as usize..]),
+    );
+    show(
+        "final observer estimate [m/s2]",
+        f.observer[f.observer.len() - 1],
+    );
     assert!(
         overshoot < 0.05 * distance,
         "overshoot {overshoot} m after a {distance} m cut demand"
@@ -302,7 +308,10 @@ fn a_circle_beyond_the_authority_stays_bounded_and_recovers() {
     let e = rms(&f.error[back..]);
     let e_ref = rms(&reference.error[back..]);
     show("largest error while beyond reach [m]", during);
-    show("error at the switch [m]", f.error[(switch * RATE) as usize - 1]);
+    show(
+        "error at the switch [m]",
+        f.error[(switch * RATE) as usize - 1],
+    );
     show("recovered RMS [m]", e);
     show("reachable circle RMS [m]", e_ref);
     assert!(e < 1.5 * e_ref + 0.005, "recovered {e} vs {e_ref}");

@@ -204,6 +204,7 @@ fn round_trip(g: &mut impl Tunable) {
             "freeze_when_saturated",
             "actuator_limits",
             "motor_lag",
+            "measured_heading",
         ];
         let expected = if flag.iter().any(|f| key.ends_with(f)) {
             [1.0; 3]

@@ -18,18 +18,19 @@ use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::sim::{self, SimConfig, Status};
 use nnftsmc_core::{scenario, QuadrotorParams, Real};
 
-// The tolerances are about twice (steady state, torque) to four times (RMSE, thrust) the largest difference
-// measured over these cases (docs/EMBEDDING.md): f32 moves the steady state by up to 9 % (0.7 µm, paper sim
-// 1) and 4 % (10 µm, rigid body), the RMSE by 3e-4, the thrust's RMS by 8e-5 and the torques' by 1.4 %.
+// The tolerances are about twice the largest difference measured over these cases (docs/EMBEDDING.md; the
+// thrust's about 2.3×): f32 moves the steady state by up to 9 % (0.7 µm, paper sim 1) and 4 % (10 µm, rigid
+// body), the RMSE by 1.1e-3, the thrust's RMS by 1.3e-4 and the torques' by 2.5 % (rigid sim 2 at 200 Hz,
+// since the flight gains tilt in the measured heading; 3e-4 and 1.4 % before, with tolerances 1e-3 and 3e-2).
 /// Relative tolerance on the steady-state RMS error, or the absolute one [m], whichever is larger.
 const STEADY_REL: f64 = 0.10;
 const STEADY_ABS: f64 = 2e-6;
 /// Relative tolerance on the RMSE over the run.
-const RMSE_REL: f64 = 1e-3;
+const RMSE_REL: f64 = 2e-3;
 /// Relative tolerance on the thrust's RMS.
 const THRUST_REL: f64 = 3e-4;
 /// Relative tolerance on the torque norm's RMS.
-const TORQUE_REL: f64 = 3e-2;
+const TORQUE_REL: f64 = 5e-2;
 
 struct Case {
     name: &'static str,
@@ -95,52 +96,52 @@ const F64: [Numbers; 11] = [
         0.14601086217338488,
     ], // paper-sim3
     [
-        0.0005054921817943469,
-        0.05316286580739707,
-        4.064700587486076,
-        0.03557728167256758,
+        0.0005053260394103766,
+        0.053095302713273416,
+        4.064544057452715,
+        0.0352924680584528,
     ], // rigid-sim2-100
     [
-        0.0002118482439515722,
-        0.05064545071465064,
-        4.074717983271603,
-        0.06379403138651074,
+        0.0002114428969890363,
+        0.05008280098005233,
+        4.073685730629132,
+        0.06123768275640166,
     ], // rigid-sim2-200
     [
-        0.00016653628980261803,
-        0.052426785316696985,
-        4.068653899694188,
-        0.041206598598596066,
+        0.0001665416903623315,
+        0.0523047150206196,
+        4.067332667993633,
+        0.038741111356982015,
     ], // rigid-sim2-500
     [
-        0.00017553200583423408,
-        0.05250301466383555,
-        4.068835733005421,
-        0.041304532863572246,
+        0.00017553741414785162,
+        0.05241861449698364,
+        4.067505483784717,
+        0.038876360175045185,
     ], // rigid-sim2-1000
     [
-        0.000695960982604974,
-        0.04686031865254468,
-        5.504493373925356,
-        0.03811748534458076,
+        0.000696638403098879,
+        0.04686443548789472,
+        5.503951059197331,
+        0.03795837695734449,
     ], // rigid-sim3-100
     [
-        0.0003034155889186369,
-        0.0440152390465286,
-        5.513876237476398,
-        0.06621433423364093,
+        0.00030340354812975106,
+        0.043776121631171096,
+        5.5137159739036115,
+        0.06702433628291711,
     ], // rigid-sim3-200
     [
-        0.0002205912138627779,
-        0.042586700516386584,
-        5.510884164216021,
-        0.04653293274736032,
+        0.00022058648562852146,
+        0.04251547076920829,
+        5.510337815751343,
+        0.04498433381924892,
     ], // rigid-sim3-500
     [
-        0.0002328740102132466,
-        0.04257457601999876,
-        5.510916389614478,
-        0.04688521797730838,
+        0.00023286905351633925,
+        0.04250440013119961,
+        5.510331364323516,
+        0.04535674957329226,
     ], // rigid-sim3-1000
 ];
 
