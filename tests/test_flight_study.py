@@ -78,7 +78,7 @@ def test_se3_tuned_is_skipped_with_a_message_when_missing(monkeypatch, capsys):
     assert "se3-tuned" not in grids[0]["controllers"] and "se3" in grids[0]["controllers"]
     assert "'se3-tuned' is not available" in capsys.readouterr().err
     # and flown through the hook once a factory is there
-    monkeypatch.setattr(matrix.rotorpy_integration, "PEERS", {"se3-tuned": matrix.SE3Control}, raising=False)
+    monkeypatch.setattr(matrix.rotorpy_integration, "PEERS", {"se3-tuned": lambda qp, rate: matrix.SE3Control(qp)}, raising=False)
     assert matrix.available(["se3-tuned"]) == (["se3-tuned"], [])
     assert type(matrix.make_controller("se3-tuned", matrix.VEHICLES["crazyflie"].quad_params)).__name__ == "SE3Control"
 

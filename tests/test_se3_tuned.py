@@ -132,6 +132,19 @@ def test_a_cached_entry_is_reproduced_by_its_objective():
     assert isinstance(adapter.se3_tuned(crazyflie, "crazyflie", 100).kp_att, float)
 
 
+@needs_table
+def test_the_study_finds_se3_tuned_by_mass_and_rate():
+    """PEERS['se3-tuned'] (the flight study's factory) picks the cached entry of the vehicle with that mass."""
+    assert adapter.PEERS["se3-tuned"] is adapter.se3_tuned_for
+    for vehicle, (quad_params, _) in adapter.se3_vehicles().items():
+        se3 = adapter.se3_tuned_for(quad_params, 100)
+        assert se3.kp_att == adapter.se3_tuned_gains(vehicle, 100)["kp_att"]
+    with pytest.raises(ValueError, match="quad_params: no tuned SE3Control gains for a 123.0 kg vehicle at 100 Hz"):
+        adapter.se3_tuned_for({**crazyflie, "mass": 123.0}, 100)
+    with pytest.raises(ValueError, match="at 12345 Hz"):
+        adapter.se3_tuned_for(crazyflie, 12345.0)
+
+
 def test_a_rejected_gain_costs_infinity_without_flying():
     ev = adapter.evaluate_se3(crazyflie, {**adapter.se3_default_gains(crazyflie), "kd_pos": -1.0}, 100)
     assert ev.cost == math.inf and not ev.completed

@@ -116,7 +116,7 @@ def fly(
         # the same flight whatever the caller's filters (pytest turns warnings into errors): record, don't raise
         warnings.simplefilter("always")
         quad_params = VEHICLES[vehicle].quad_params
-        timed = _LastTime(make_controller(controller, quad_params, sensing or "perfect", design),
+        timed = _LastTime(make_controller(controller, quad_params, sensing or "perfect", design, rate),
                           None if sensing is None else LOST_BOUND)
         env = build_environment(vehicle, trajectory, wind, rate, timed)
         try:

@@ -46,6 +46,7 @@ except ImportError as e:  # pragma: no cover - depends on the environment
 
 from nnftsmc.integrations import rotorpy as rotorpy_integration
 from nnftsmc.integrations.rotorpy import (
+    MeasuredController,
     RotorPyController,
     initial_state_on,
     quaternion_from_euler,
@@ -214,51 +215,22 @@ def noise_of(name: str) -> Optional[Dict[str, Any]]:
     return scaled
 
 
-def body_rate_from_euler_rate(attitude: Sequence[float], euler_rate: Sequence[float]) -> np.ndarray:
-    """``ω = W(η) η̇``, the inverse of :func:`nnftsmc.integrations.rotorpy.euler_rate_from_body_rate`."""
-    phi, theta = float(attitude[0]), float(attitude[1])
-    dphi, dtheta, dpsi = (float(v) for v in euler_rate)
-    sf, cf, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
-    return np.array([dphi - st * dpsi, cf * dtheta + sf * ct * dpsi, -sf * dtheta + cf * ct * dpsi])
-
-
-class EstimatedState:
-    """A RotorPy controller of someone else's (``SE3Control``) given the state estimate our laws are given:
-    the same :class:`nnftsmc.Sensor` draws (same noise dict and seed, one draw per update with the time since the
-    previous one) on our state, converted back to RotorPy's (quaternion, body rate)."""
-
-    def __init__(self, controller: Any, noise: Mapping[str, Any]) -> None:
-        self.controller = controller
-        self.sensor = nnftsmc.Sensor(dict(noise))
-        self._last_t: Optional[float] = None
-
-    def update(self, t: float, state: Mapping[str, Any], flat_output: Any) -> Dict[str, Any]:
-        if self._last_t is not None and t < self._last_t:
-            self.sensor.reset()
-            self._last_t = None
-        dt = 0.0 if self._last_t is None else float(t) - self._last_t
-        self._last_t = float(t)
-        measured = self.sensor.measure(state_from_rotorpy(state), dt)
-        attitude = np.asarray(measured["attitude"], dtype=float)
-        noisy = dict(state)
-        noisy.update(
-            x=np.asarray(measured["position"], dtype=float),
-            v=np.asarray(measured["velocity"], dtype=float),
-            q=quaternion_from_euler(attitude),
-            w=body_rate_from_euler_rate(attitude, measured["attitude_rate"]),
-        )
-        return self.controller.update(t, noisy, flat_output)
+#: A RotorPy controller of someone else's (``SE3Control``) given the state estimate our laws are given (the same
+#: :class:`nnftsmc.Sensor` draws on our state, converted back to RotorPy's): the adapter's own wrapper.
+EstimatedState = MeasuredController
+body_rate_from_euler_rate = rotorpy_integration.body_rate_from_euler_rate
 
 
 # --- controllers -----------------------------------------------------------------------------------------------
 
 
-def peer_factory(name: str) -> Optional[Callable[[Mapping[str, Any]], Any]]:
-    """A RotorPy controller factory ``f(quad_params)`` for a peer that is not a law of ours, or None when this
-    installation has none by that name: ``se3`` is RotorPy's ``SE3Control``; other peers are looked up in
-    ``nnftsmc.integrations.rotorpy.PEERS`` (a mapping name → factory), where ``se3-tuned`` is to live."""
+def peer_factory(name: str) -> Optional[Callable[[Mapping[str, Any], float], Any]]:
+    """A RotorPy controller factory ``f(quad_params, rate)`` for a peer that is not a law of ours, or None when
+    this installation has none by that name: ``se3`` is RotorPy's ``SE3Control`` (its default gains, whatever
+    the rate); other peers are looked up in ``nnftsmc.integrations.rotorpy.PEERS`` (a mapping name → factory),
+    where ``se3-tuned`` lives (:func:`nnftsmc.integrations.rotorpy.se3_tuned_for`)."""
     if name == BASELINE:
-        return SE3Control
+        return lambda quad_params, rate: SE3Control(quad_params)
     peers = getattr(rotorpy_integration, "PEERS", None)
     if isinstance(peers, Mapping) and callable(peers.get(name)):
         return peers[name]
@@ -294,19 +266,22 @@ def is_peer(name: str) -> bool:
 
 
 def make_controller(
-    name: str, quad_params: Mapping[str, Any], sensing: str = "perfect", design: Optional[str] = None
+    name: str, quad_params: Mapping[str, Any], sensing: str = "perfect", design: Optional[str] = None,
+    rate: float = 100.0,
 ) -> Any:
     """The controller of a flight: a peer (:func:`peer_factory`) given the estimate of ``sensing`` through
     :class:`EstimatedState`; otherwise our law, built as a user does: ``RotorPyController(quad_params, name)``
     for a perfect state, ``RotorPyController(quad_params, name, noise=...)`` under an estimate (its flight rule
-    then designs for that estimate), ``sensing=design`` when ``design`` names another one."""
+    then designs for that estimate), ``sensing=design`` when ``design`` names another one. ``rate`` [Hz] is the
+    loop rate the peer's gains are for (``se3-tuned``'s table has one entry per vehicle and rate); our laws take
+    theirs from the first two updates, as a user's do."""
     name = canonical_controller(name)
     noise = noise_of(sensing)
     if is_peer(name):
         factory = peer_factory(name)
         if factory is None:
             raise ValueError(f"controller: {name!r} is not available in this installation (see peer_factory)")
-        peer = factory(quad_params)
+        peer = factory(quad_params, rate)
         return peer if noise is None else EstimatedState(peer, noise)
     law = name[len(OURS_PREFIX) :] if name.startswith(OURS_PREFIX) else name
     kwargs: Dict[str, Any] = {}

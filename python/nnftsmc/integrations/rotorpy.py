@@ -646,6 +646,28 @@ def se3_tuned(quad_params: Mapping[str, Any], vehicle: str, rate: float = DESIGN
     return make_se3(quad_params, se3_tuned_gains(vehicle, rate, quad_params, path))
 
 
+def se3_tuned_for(quad_params: Mapping[str, Any], rate: float = DESIGN_RATE, path: Any = None) -> Any:
+    """:func:`se3_tuned` for whichever vehicle of the cached table has ``quad_params``' mass at ``rate`` — the
+    factory ``PEERS['se3-tuned']`` of the flight study (``f(quad_params, rate)``); ``ValueError`` naming the
+    cached entries when none matches."""
+    table = load_se3_table(path)
+    mass = float(quad_params["mass"])
+    for key, entry in sorted(table.items()):
+        vehicle, _, at = key.rpartition("@")
+        if float(at) == float(rate) and abs(mass - float(entry["mass"])) <= 1e-9 * float(entry["mass"]):
+            return se3_tuned(quad_params, vehicle, rate, path)
+    raise ValueError(
+        f"quad_params: no tuned SE3Control gains for a {mass} kg vehicle at {float(rate):g} Hz (cached: "
+        f"{', '.join(sorted(table)) or 'none'}; tune with python -m nnftsmc.integrations.rotorpy tune-se3)"
+    )
+
+
+#: RotorPy controllers that are peers, not laws of ours, by name → factory ``f(quad_params, rate)``: what the
+#: flight study (``benches/flight.py study``) flies beside RotorPy's ``SE3Control``. ``se3-tuned`` is there when
+#: the cached table (:data:`SE3_TABLE`) is.
+PEERS: Dict[str, Any] = {"se3-tuned": se3_tuned_for} if SE3_TABLE.exists() else {}
+
+
 def write_se3_table(vehicles: Mapping[str, Tuple[Mapping[str, Any], float]], rates: Sequence[float],
                     path: Any = None, log: Any = print) -> Dict[str, Any]:
     """Runs :func:`tune_se3` for every ``{name: (quad_params, scale)}`` at every rate and writes the table
