@@ -62,6 +62,23 @@ def test_simulate_flies_flight_gains_on_the_rigid_body_and_the_paper_set_on_the_
     assert pid.gain_set == "default"
 
 
+def test_simulate_takes_the_gain_set_and_the_rate_like_montecarlo():
+    # the paper's set on the rigid body by name, the same run as spelling every default out
+    by_name = nnftsmc.simulate(3, plant="rigid-body", dt=1e-3, duration=1.0, gain_set="default")
+    spelled = nnftsmc.simulate(3, plant="rigid-body", dt=1e-3, duration=1.0, gains=nnftsmc.paper_gains("nn-nftsmc"))
+    assert by_name.gain_set == "default" and by_name.gains == nnftsmc.default_gains("nn-nftsmc")
+    assert np.array_equal(by_name.position, spelled.position)
+    # the flight rule for another rate than 1/dt (a 100 Hz design flown at 200 Hz), and on the paper plant
+    other = nnftsmc.simulate(3, plant="rigid-body", dt=0.005, duration=1.0, rate=100.0)
+    assert other.gain_set == "flight" and other.gains == nnftsmc.flight_gains("nn-nftsmc", SET_A, 100, sensing="perfect")
+    forced = nnftsmc.simulate(3, dt=0.01, duration=1.0, gain_set="flight")
+    assert forced.gain_set == "flight" and forced.gains == nnftsmc.flight_gains("nn-nftsmc", SET_A, 100, sensing="perfect")
+    for kwargs, name in ((dict(gain_set="paper"), "gain_set"), (dict(rate=0.0), "rate"), (dict(rate=float("nan")), "rate"),
+                         (dict(gain_set="flight", controller="pid"), "controller")):
+        with pytest.raises(ValueError, match=name):
+            nnftsmc.simulate(3, plant="rigid-body", dt=0.01, duration=0.1, **kwargs)
+
+
 def test_simulate_batch_says_which_gains_each_run_flew():
     b = nnftsmc.simulate_batch(
         [3, 3, 3], controller=["nn-nftsmc", "nn-nftsmc", "pid"], plant=["rigid-body", "paper", "rigid-body"],

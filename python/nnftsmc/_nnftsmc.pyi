@@ -219,6 +219,8 @@ def simulate(
     max_memory: Optional[int] = None,
     on_chunk: Optional[Callable[[Dict[str, Any]], Any]] = None,
     chunk_size: int = 65536,
+    gain_set: str = "auto",
+    rate: Optional[float] = None,
 ) -> Dict[str, Any]: ...
 def simulate_batch(
     scenarios: Sequence[Mapping[str, Any]],

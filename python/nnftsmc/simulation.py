@@ -74,6 +74,8 @@ def simulate(
     max_memory: Optional[int] = None,
     on_chunk: Optional[Callable[[Dict[str, np.ndarray]], None]] = None,
     chunk_size: int = CHUNK_SIZE,
+    gain_set: str = "auto",
+    rate: Optional[float] = None,
 ) -> "SimulationResult":
     """Flies ``scenario`` with the named controller (see :func:`nnftsmc.controllers`) on the named plant
     (``"paper"``: the seed's Euler-angle model; ``"rigid-body"``: 6-DOF with rotor lag and saturation) at a
@@ -83,11 +85,14 @@ def simulate(
 
     - ``params``: the nominal :class:`QuadrotorParams` (Set A by default). The controller knows these; the
       plant flies them with the scenario's ``mass_error`` and ``inertia_error``.
-    - ``gains``: ``{key: number | [3 numbers]}`` over the controller's starting gains: on the rigid-body plant,
-      for the controllers :func:`nnftsmc.flight_gains` covers, its flight gains for ``params`` at the rate
-      ``1/dt``; everywhere else its paper-tuned defaults (:func:`nnftsmc.default_gains`, which also lists the
-      keys). Pass ``gains=nnftsmc.default_gains(name)`` to fly the defaults on the rigid body.
-      ``result.gains`` and ``result.gain_set`` (``"flight"`` or ``"default"``) say what flew.
+    - ``gain_set``: where the starting gains come from (the core's rule, as :func:`nnftsmc.montecarlo`'s):
+      ``"auto"`` (default) — on the rigid-body plant, for the controllers :func:`nnftsmc.flight_gains` covers,
+      their flight gains for ``params`` at ``rate``; everywhere else the paper-tuned defaults —, ``"default"``
+      the paper-tuned defaults on any plant (:func:`nnftsmc.default_gains`, which also lists the keys),
+      ``"flight"`` the flight rule's on any plant (a ``ParameterError`` naming ``controller`` for a law
+      without one). ``rate`` [Hz]: the loop rate the flight rule designs for (default ``1/dt``; > 0).
+    - ``gains``: ``{key: number | [3 numbers]}`` over the starting gains. ``result.gains`` and
+      ``result.gain_set`` (``"flight"`` or ``"default"``) say what flew.
     - ``duration``: overrides the scenario's [s].
     - ``envelope``: divergence limits ``max_tilt`` [rad], ``max_speed`` [m/s], ``max_tracking_error`` [m],
       ``max_saturation_time`` [s].
@@ -141,6 +146,8 @@ def simulate(
         max_memory=max_memory,
         on_chunk=on_chunk,
         chunk_size=chunk_size,
+        gain_set=gain_set,
+        rate=rate,
     )
     return SimulationResult(raw, scenario=sc, controller=controller, plant=plant, dt=dt, sample_every=sample_every)
 

@@ -14,7 +14,7 @@ use crate::watch;
 use nnftsmc_core::batch::{self, BatchError, Job, Trajectories, Watch, WIDTH};
 use nnftsmc_core::params::QuadrotorParams;
 use nnftsmc_core::plant::PlantModel;
-use nnftsmc_core::registry::AnyGains;
+use nnftsmc_core::registry::{AnyGains, GainSet};
 use nnftsmc_core::scenario::Scenario;
 use nnftsmc_core::sim::{SimConfig, Status, Summary};
 use nnftsmc_core::Real;
@@ -234,11 +234,12 @@ pub(crate) fn simulate_batch<'py>(
             None => {
                 let (c, p, m) = triple;
                 let (g, set) = controller::run_gains(
+                    GainSet::Auto,
                     kinds[c],
                     controllers[c].1.as_ref(),
                     plants[m],
                     &params[p],
-                    config.dt,
+                    1.0 / config.dt,
                     &config.noise,
                 )?;
                 triples.push(triple);

@@ -41,30 +41,19 @@ pub(crate) fn gains(kind: ControllerKind, gains: Option<&Bound<'_, PyDict>>) -> 
     gains_over(AnyGains::default_for(kind), gains)
 }
 
-/// The gains a run starts from under [`GainSet::Auto`] with the user's entries over them, and the set that
-/// decided them (the core's rule, [`AnyGains::for_run`]; the rate is `1/dt`).
+/// The gains a run starts from under the gain set `set` for the control rate `rate` [Hz] (callers pass `1/dt`
+/// unless told otherwise), with the user's entries over them, and the set that decided them: the core's rule,
+/// [`AnyGains::for_run`] — the binding holds none of its own.
 pub(crate) fn run_gains(
-    kind: ControllerKind,
-    gains: Option<&Bound<'_, PyDict>>,
-    plant: PlantModel,
-    nominal: &QuadrotorParams,
-    dt: Real,
-    sensing: &SensorNoise,
-) -> PyResult<(AnyGains, &'static str)> {
-    run_gains_in(GainSet::Auto, kind, gains, plant, nominal, dt, sensing)
-}
-
-/// As [`run_gains`] under the gain set `set`.
-pub(crate) fn run_gains_in(
     set: GainSet,
     kind: ControllerKind,
     gains: Option<&Bound<'_, PyDict>>,
     plant: PlantModel,
     nominal: &QuadrotorParams,
-    dt: Real,
+    rate: Real,
     sensing: &SensorNoise,
 ) -> PyResult<(AnyGains, &'static str)> {
-    let (base, set) = AnyGains::for_run(kind, set, plant, nominal, 1.0 / dt, sensing).py()?;
+    let (base, set) = AnyGains::for_run(kind, set, plant, nominal, rate, sensing).py()?;
     Ok((gains_over(base, gains)?, set.name()))
 }
 
@@ -186,11 +175,12 @@ pub(crate) fn run_gains_dict<'py>(
 ) -> PyResult<(Bound<'py, PyDict>, &'static str)> {
     let dt = error::positive("dt", dt).py()?;
     let (g, set) = run_gains(
+        GainSet::Auto,
         kind(name)?,
         gains,
         crate::plant::model(plant)?,
         &nominal(params),
-        dt,
+        1.0 / dt,
         &simulate::noise(noise)?,
     )?;
     Ok((gains_dict(py, &g)?, set))

@@ -332,13 +332,13 @@ pub(crate) fn montecarlo<'py>(
     let mut gain_sets = Vec::with_capacity(controllers.len());
     for (name, overrides) in &controllers {
         let kind = controller::kind(name)?;
-        let (g, set) = controller::run_gains_in(
+        let (g, set) = controller::run_gains(
             set,
             kind,
             overrides.as_ref(),
             plant,
             &nominal,
-            config.dt,
+            1.0 / config.dt,
             &perturbation.noise,
         )?;
         gains.push(g);

@@ -680,8 +680,9 @@ fn check_memory(
 /// Runs `scenario` (the dict layout of `check_scenario`) with the named controller and plant at period `dt`
 /// [s]. `params` are the nominal parameters (Set A when `None`): the controller knows them, the plant flies
 /// them with the scenario's mass and inertia errors. `gains` (`{key: number | [3 numbers]}`) change the
-/// controller's starting gains: its flight gains for the nominal vehicle at `1/dt` on the rigid-body plant
-/// (for the controllers the flight rule covers), its defaults otherwise; `duration` overrides the scenario's; `envelope` (`max_tilt`, `max_speed`,
+/// controller's starting gains, chosen by `gain_set` (the core's `GainSet`: `"auto"` — its flight gains for
+/// the nominal vehicle at `rate` [Hz, default `1/dt`] on the rigid-body plant for the controllers the flight
+/// rule covers, its defaults otherwise —, `"default"` the paper's, `"flight"` the flight rule's); `duration` overrides the scenario's; `envelope` (`max_tilt`, `max_speed`,
 /// `max_tracking_error`, `max_saturation_time`) and `setpoint_filter` (`r`, `a1`, `a2`, `b1`, `b2`) change
 /// the defaults of `nnftsmc_core::sim::SimConfig`; `settling_band` [m]. Every `sample_every`-th step is
 /// recorded (metrics always use every step).
@@ -702,7 +703,8 @@ fn check_memory(
 #[pyfunction]
 #[pyo3(signature = (scenario, controller = "nn-nftsmc", plant = "paper", dt = 1e-3, *, params = None,
     gains = None, duration = None, envelope = None, settling_band = None, setpoint_filter = None,
-    noise = None, sample_every = 1, max_memory = None, on_chunk = None, chunk_size = 65536))]
+    noise = None, sample_every = 1, max_memory = None, on_chunk = None, chunk_size = 65536,
+    gain_set = "auto", rate = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -721,6 +723,8 @@ pub(crate) fn simulate<'py>(
     #[pyo3(from_py_with = max_memory_arg)] max_memory: Option<u64>,
     on_chunk: Option<&Bound<'py, PyAny>>,
     #[pyo3(from_py_with = chunk_size_arg)] chunk_size: usize,
+    gain_set: &str,
+    rate: Option<Real>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let scenario = scenario::from_py(scenario)?;
     let kind = controller::kind(controller)?;
@@ -736,7 +740,13 @@ pub(crate) fn simulate<'py>(
     let every = sample_every;
     let (dt, duration) = (config.dt, config.duration);
     let nominal = nominal(params);
-    let (gains, gain_set) = controller::run_gains(kind, gains, model, &nominal, dt, &config.noise)?;
+    let set = controller::gain_set(gain_set)?;
+    let rate = match rate {
+        Some(r) => error::positive("rate", r).py()?,
+        None => 1.0 / dt,
+    };
+    let (gains, gain_set) =
+        controller::run_gains(set, kind, gains, model, &nominal, rate, &config.noise)?;
     let mut controller = AnyController::new(&nominal, &gains).py()?;
     let mut plant = scenario.plant(model, &nominal).py()?;
     let steps = sim::steps(duration.unwrap_or(scenario.duration), dt).py()?;

@@ -14,7 +14,7 @@ use crate::scenario;
 use crate::simulate;
 use crate::watch;
 use nnftsmc_core::cancel::Cancel;
-use nnftsmc_core::registry::AnyGains;
+use nnftsmc_core::registry::{AnyGains, GainSet};
 use nnftsmc_core::vec_env::{
     Mode, Outputs, TaskConfig, Termination, Tracking, VecEnv, ACTION_SIZE, OBSERVATION_SIZE,
     STATE_SIZE,
@@ -227,7 +227,15 @@ impl PyVecEnv {
             let (g, set) = match designed.iter().find(|(p, _)| *p == nominal) {
                 Some((_, gs)) => *gs,
                 None => {
-                    let gs = controller::run_gains(kind, gains, model, &nominal, dt, &noise)?;
+                    let gs = controller::run_gains(
+                        GainSet::Auto,
+                        kind,
+                        gains,
+                        model,
+                        &nominal,
+                        1.0 / dt,
+                        &noise,
+                    )?;
                     designed.push((nominal, gs));
                     gs
                 }
