@@ -79,6 +79,18 @@ def test_simulate_takes_the_gain_set_and_the_rate_like_montecarlo():
             nnftsmc.simulate(3, plant="rigid-body", dt=0.01, duration=0.1, **kwargs)
 
 
+def test_run_gains_is_simulates_rule_for_other_loops():
+    from nnftsmc._nnftsmc import run_gains
+    g, where = run_gains("nn-nftsmc", "rigid-body", params=SET_A, rate=100.0, noise="ekf-mocap")
+    assert where == "flight" and g == nnftsmc.flight_gains("nn-nftsmc", SET_A, 100)
+    assert run_gains("nn-nftsmc", "rigid-body", 0.01) == run_gains("nn-nftsmc", "rigid-body", rate=100.0)
+    assert run_gains("nn-nftsmc", "rigid-body", 0.01, gain_set="default") == (nnftsmc.default_gains("nn-nftsmc"), "default")
+    assert run_gains("pid", "rigid-body", rate=100.0)[1] == "default"
+    for kwargs, name in ((dict(), "dt"), (dict(rate=-1.0), "rate"), (dict(dt=0.0), "dt"), (dict(dt=0.01, gain_set="x"), "gain_set")):
+        with pytest.raises(ValueError, match=name):
+            run_gains("nn-nftsmc", "rigid-body", **kwargs)
+
+
 def test_simulate_batch_says_which_gains_each_run_flew():
     b = nnftsmc.simulate_batch(
         [3, 3, 3], controller=["nn-nftsmc", "nn-nftsmc", "pid"], plant=["rigid-body", "paper", "rigid-body"],

@@ -197,10 +197,13 @@ def flight_controllers() -> List[str]: ...
 def run_gains(
     name: str,
     plant: str,
-    dt: float,
+    dt: Optional[float] = None,
     params: Optional[QuadrotorParams] = None,
     gains: Optional[_Gains] = None,
     noise: Any = None,
+    *,
+    rate: Optional[float] = None,
+    gain_set: str = "auto",
 ) -> Tuple[Dict[str, Union[float, List[float]]], str]: ...
 def simulate(
     scenario: Mapping[str, Any],

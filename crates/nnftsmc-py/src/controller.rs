@@ -160,27 +160,37 @@ pub(crate) fn flight_gains<'py>(
 }
 
 /// The gains a run of `name` on `plant` at period `dt` [s] flies with `gains` over them, and where they started
-/// (`"flight"` or `"default"`): the rule of `simulate`, for other loops that fly our plants (the gym
-/// environment); `noise` is the run's sensing (`simulate`'s noise), which the flight gains are designed for.
+/// (`"flight"` or `"default"`): the rule of `simulate` (`gain_set`, `rate` as there: the flight rule's rate is
+/// `rate` [Hz] when given, else `1/dt`; one of the two is needed), for other loops that fly our plants (the gym
+/// environment, the RotorPy adapter); `noise` is the sensing the flight gains are designed for (`simulate`'s
+/// noise: a perfect state when `None`).
 #[pyfunction]
-#[pyo3(name = "run_gains", signature = (name, plant, dt, params = None, gains = None, noise = None))]
+#[pyo3(name = "run_gains", signature = (name, plant, dt = None, params = None, gains = None, noise = None, *,
+    rate = None, gain_set = "auto"))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run_gains_dict<'py>(
     py: Python<'py>,
     name: &str,
     plant: &str,
-    dt: Real,
+    dt: Option<Real>,
     params: Option<PyRef<'py, PyQuadrotorParams>>,
     gains: Option<&Bound<'py, PyDict>>,
     noise: Option<&Bound<'py, PyAny>>,
+    rate: Option<Real>,
+    gain_set: &str,
 ) -> PyResult<(Bound<'py, PyDict>, &'static str)> {
-    let dt = error::positive("dt", dt).py()?;
+    let rate = match (rate, dt) {
+        (Some(r), _) => error::positive("rate", r).py()?,
+        (None, Some(dt)) => 1.0 / error::positive("dt", dt).py()?,
+        (None, None) => return Err(invalid("dt", "dt: give the period dt [s] or the rate [Hz]")),
+    };
     let (g, set) = run_gains(
-        GainSet::Auto,
+        self::gain_set(gain_set)?,
         kind(name)?,
         gains,
         crate::plant::model(plant)?,
         &nominal(params),
-        1.0 / dt,
+        rate,
         &simulate::noise(noise)?,
     )?;
     Ok((gains_dict(py, &g)?, set))

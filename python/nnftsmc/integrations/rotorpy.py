@@ -77,7 +77,8 @@ try:
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("nnftsmc.integrations.rotorpy needs RotorPy: pip install 'nnftsmc[rotorpy]'") from e
 
-from .._nnftsmc import ControlOutput, Controller, QuadrotorParams, Sensor, flight_controllers, flight_gains
+from .. import DEFAULT_SENSING
+from .._nnftsmc import ControlOutput, Controller, QuadrotorParams, Sensor, flight_controllers, run_gains
 
 __all__ = [
     "RotorPyController",
@@ -277,19 +278,17 @@ class RotorPyController:
         self.sensor = Sensor(dict(noise) if isinstance(noise, Mapping) else noise)
         if sensing is None and noise is not None:
             sensing = self.sensor.noise
-        if controller in flight_controllers():
-            kwargs = {} if sensing is None else {"sensing": dict(sensing) if isinstance(sensing, Mapping) else sensing}
-            base = flight_gains(controller, self.params, rate, **kwargs)
-            self.gain_set = "flight"
-        elif sensing is not None:
+        if sensing is not None and controller not in flight_controllers():
             raise ValueError(
                 f"sensing: {controller!r} has no flight rule to design for a sensing (flight rules: "
                 f"{', '.join(flight_controllers())})"
             )
-        else:
-            base = {}
-            self.gain_set = "default"
-        self.controller = Controller(controller, self.params, {**base, **dict(gains or {})})
+        # the core's rule (simulate's gain_set="auto" on the rigid body): the flight rule where the law has one,
+        # designed for the expected sensing (default the estimator DEFAULT_SENSING), else the law's defaults
+        design = DEFAULT_SENSING if sensing is None else (dict(sensing) if isinstance(sensing, Mapping) else sensing)
+        base, self.gain_set = run_gains(controller, "rigid-body", params=self.params,
+                                        gains=dict(gains) if gains is not None else None, noise=design, rate=rate)
+        self.controller = Controller(controller, self.params, base)
         self.control_abstraction = control_abstraction
         # RotorPy's own allocation for this vehicle: [T, M] = f_to_TM @ rotor thrusts.
         self._thrust_moment_to_forces = np.asarray(Multirotor(dict(quad_params)).TM_to_f, dtype=float)
