@@ -83,6 +83,18 @@ def test_se3_tuned_is_skipped_with_a_message_when_missing(monkeypatch, capsys):
     assert type(matrix.make_controller("se3-tuned", matrix.VEHICLES["crazyflie"].quad_params)).__name__ == "SE3Control"
 
 
+def test_a_peer_without_a_controller_for_a_rate_skips_those_cells_only(monkeypatch):
+    def only_100(quad_params, rate):
+        if rate != 100.0:
+            raise ValueError(f"rate: none at {rate}")
+        return matrix.SE3Control(quad_params)
+
+    monkeypatch.setattr(matrix.rotorpy_integration, "PEERS", {"se3-tuned": only_100}, raising=False)
+    tasks = matrix.grid_tasks(dict(vehicles=["crazyflie"], trajectories=["circle"], winds=["none"],
+                                   sensing=["perfect"], rates=[100, 500], controllers=["se3", "se3-tuned", "nn-nftsmc"]))
+    assert matrix.unavailable_cells(tasks) == [("se3-tuned", "crazyflie", 500)]
+
+
 def test_bad_study_command_lines_are_argparse_errors(capsys):
     for argv in (["--sensing", "gps"], ["--sensing", "mocap*-1"], ["--trajectories", "spiral"],
                  ["--controllers", "lqr"], ["--from-json", "x.json", "--rates", "100"]):

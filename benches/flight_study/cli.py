@@ -272,6 +272,12 @@ def study_main(argv: Sequence[str]) -> int:
         skipped = _skip_unavailable(grids)
         duration = args.duration or DURATION
         tasks = matrix.union_tasks(grids, duration)
+        gaps = matrix.unavailable_cells(tasks)
+        if gaps:
+            tasks = [t for t in tasks if (t[5], t[0], int(t[4])) not in gaps]
+            for c, v, r in gaps:
+                print(f"benches/flight.py: {c!r} has no controller for {v} at {r} Hz: its flights skipped",
+                      file=sys.stderr)
         if args.count:
             full = full_grid_size()
             cost = measured_cost(sorted({t[4] for t in tasks} | set(FULL_GRID["rates"])), duration)
@@ -318,6 +324,7 @@ def study_main(argv: Sequence[str]) -> int:
             "grid": "custom" if any(getattr(args, d) is not None for d in STUDY_OPTIONS[:6]) else (args.grid or "reduced"),
             "grids": grids,
             "skipped": skipped,
+            "skipped_cells": [list(g) for g in gaps],
             "duration": duration,
             "load_before": load_before,
             "load_after": load_average(),

@@ -606,6 +606,22 @@ def figure_point(flight: Mapping[str, Any]) -> List[Tuple[str, float]]:
     return out
 
 
+def unavailable_cells(tasks: Sequence[Task]) -> List[Tuple[str, str, int]]:
+    """The ``(controller, vehicle, rate)`` of the study's tasks whose peer factory has no controller for that
+    vehicle and rate (``se3-tuned`` where the cached table has no entry: its ``ValueError``); sorted, distinct."""
+    out = set()
+    for task in tasks:
+        vehicle, rate, name = task[0], int(task[4]), task[5]
+        if not is_peer(name) or (name, vehicle, rate) in out:
+            continue
+        factory = peer_factory(name)
+        try:
+            factory(VEHICLES[vehicle].quad_params, float(rate))
+        except ValueError:
+            out.add((name, vehicle, rate))
+    return sorted(out)
+
+
 def available(controllers: Sequence[str]) -> Tuple[List[str], List[str]]:
     """``(flown, skipped)``: the controllers this installation can build, and those it cannot (``se3-tuned``
     where :func:`peer_factory` finds none)."""

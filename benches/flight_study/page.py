@@ -171,6 +171,10 @@ def render_study(meta: Mapping[str, Any], flights: Sequence[Mapping[str, Any]],
     if meta.get("skipped"):
         out.append(f"- **Not flown**: {', '.join(meta['skipped'])} — not available in this installation "
                    f"(`nnftsmc.integrations.rotorpy.PEERS` has no such entry).")
+    if meta.get("skipped_cells"):
+        out.append("- **Not flown where the peer has no controller**: " + "; ".join(
+            f"{c} on {v} at {r} Hz" for c, v, r in meta["skipped_cells"]) + " (no tuned gains cached for that "
+            "vehicle and rate: `python -m nnftsmc.integrations.rotorpy tune-se3` writes them).")
     out += [
         f"- **Run**: {meta['date']}; {meta['wall_time']:.0f} s wall on {meta['jobs']} process(es), {cpu:.0f} s of "
         f"flight CPU time; load average before {meta.get('load_before')}, after {meta.get('load_after')}.",

@@ -502,6 +502,8 @@ pub struct Cascade<P, A> {
     /// lag, the rotors' modelled response to them.
     rotors: MotorLag,
     last_time: Option<Real>,
+    /// The heading the commanded tilt was last computed in (with [`CascadeGains::measured_heading`]).
+    last_heading: Option<Real>,
     /// The attitude loop's `G u` sent on the last call.
     applied_attitude: Vec3,
     /// The plant said the actuators saturated on its last step.
@@ -568,6 +570,7 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             plant_saturated: false,
             limited: false,
             lead_weight: 1.0,
+            last_heading: None,
         })
     }
 
@@ -715,6 +718,18 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         let (v, thrust, phi_d, theta_d, cut) =
             self.thrust_and_attitude(&position.output, &reference.acceleration, sin_yaw, cos_yaw);
 
+        // In the measured heading the commanded tilt is read in a frame that turns with the vehicle: the
+        // filter's state is turned with it, so a turning heading is no tilt change for it to lag behind.
+        if self.gains.measured_heading {
+            if let Some(last) = self.last_heading {
+                let turn = math::shortest_angle(heading - last);
+                if turn != 0.0 {
+                    let (s, c) = math::sin_cos(turn);
+                    self.filter.turn_xy(c, s);
+                }
+            }
+            self.last_heading = Some(heading);
+        }
         // Attitude loop (G = J0⁻¹) on the filtered commanded angles and the reference yaw.
         let (angle, rate, acceleration) = self.filter.step(&Vec3::new(phi_d, theta_d, 0.0), dt);
         let desired = if self.reference_lead_time > 0.0 {
@@ -729,7 +744,13 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         } else {
             Vec3::new(angle.x, angle.y, reference.yaw)
         };
-        let desired_rate = Vec3::new(rate.x, rate.y, reference.yaw_rate);
+        let mut desired_rate = Vec3::new(rate.x, rate.y, reference.yaw_rate);
+        if self.gains.measured_heading {
+            // ... and the turn's own share of the tilt's rate, `d(φ, θ)/dt = ψ̇ (θ, −φ)`.
+            let turn_rate = state.attitude_rate.z;
+            desired_rate.x += turn_rate * angle.y;
+            desired_rate.y -= turn_rate * angle.x;
+        }
         let desired_acceleration =
             Vec3::new(acceleration.x, acceleration.y, reference.yaw_acceleration);
         let mut error = state.attitude - desired;
@@ -789,6 +810,7 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         self.plant_saturated = false;
         self.limited = false;
         self.lead_weight = 1.0;
+        self.last_heading = None;
     }
 
     fn set_saturated(&mut self, saturated: bool) {

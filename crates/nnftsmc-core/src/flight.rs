@@ -57,7 +57,9 @@
 //!   eq. 10 in the reference heading then pointed the thrust up to 80° away from where the position loop
 //!   wanted it — the error grew to metres instead of the lag. With the tilt in the measured heading a heading
 //!   that cannot follow (a turn beyond the yaw torque, or torque given to roll and pitch) lags while the
-//!   position holds: 1.0 g 1589 → **21.8 mm**, the slow circles and the gusty forward-yaw circle unchanged
+//!   position holds (and the commanded-angle differentiator turns with the measured heading, so a yawing
+//!   vehicle's tilt is no lagged rotation: the PX4 SIH forward-yaw figure-eight at 1.6 × its yaw authority
+//!   flies at 170 mm, largest 0.25 m, where it was lost at 0.69 m): 1.0 g 1589 → **21.8 mm**, the slow circles and the gusty forward-yaw circle unchanged
 //!   to the digits measured (1.22, 1.19, 5.29 mm). Before the allocation's envelope was RotorPy's (next
 //!   item) 1.55 g still failed (413 mm);
 //! - **the X frame's spins** ([`crate::mixer`]): RotorPy's and PX4's X quadrotors spin front-left clockwise;

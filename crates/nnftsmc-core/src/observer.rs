@@ -119,6 +119,17 @@ impl TrackingDifferentiator {
         (self.z1, self.z2, self.z2_dot)
     }
 
+    /// Turns the first two channels of the state (`z1`, `z2`, `ż2`) by the angle whose cosine and sine are `c`
+    /// and `s`: `x' = c x + s y`, `y' = c y − s x` — how roll and pitch angles commanded in a heading frame
+    /// read in a frame turned by that angle about the vertical (small tilts).
+    pub fn turn_xy(&mut self, c: Real, s: Real) {
+        for v in [&mut self.z1, &mut self.z2, &mut self.z2_dot] {
+            let (x, y) = (v.x, v.y);
+            v.x = c * x + s * y;
+            v.y = c * y - s * x;
+        }
+    }
+
     /// The last `(z1, z2, ż2)`.
     pub fn output(&self) -> (Vec3, Vec3, Vec3) {
         (self.z1, self.z2, self.z2_dot)
@@ -283,6 +294,22 @@ impl DisturbanceObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_turned_differentiator_reads_the_tilt_in_the_turned_frame() {
+        let mut td = TrackingDifferentiator::new(TanhGains::default()).unwrap();
+        td.reset_to(Vec3::new(0.0, 0.2, 0.5));
+        let turn: Real = 0.3;
+        td.turn_xy(math::cos(turn), math::sin(turn));
+        let (z1, _, _) = td.output();
+        // a pure pitch seen from a heading turned by `turn`: pitch cos, roll sin; the third channel untouched
+        assert!((z1.x - 0.2 * math::sin(turn)).abs() < 1e-15);
+        assert!((z1.y - 0.2 * math::cos(turn)).abs() < 1e-15);
+        assert_eq!(z1.z, 0.5);
+        td.turn_xy(math::cos(-turn), math::sin(-turn));
+        let (back, _, _) = td.output();
+        assert!((back - Vec3::new(0.0, 0.2, 0.5)).norm() < 1e-15);
+    }
 
     #[test]
     fn observer_converges_to_constant_disturbance() {
