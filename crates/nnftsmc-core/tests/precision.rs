@@ -18,19 +18,18 @@ use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::sim::{self, SimConfig, Status};
 use nnftsmc_core::{scenario, QuadrotorParams, Real};
 
-// The tolerances are about twice the largest difference measured over these cases (docs/EMBEDDING.md; the
-// thrust's about 2.3×): f32 moves the steady state by up to 9 % (0.7 µm, paper sim 1) and 4 % (10 µm, rigid
-// body), the RMSE by 1.1e-3, the thrust's RMS by 1.3e-4 and the torques' by 2.5 % (rigid sim 2 at 200 Hz,
-// since the flight gains tilt in the measured heading; 3e-4 and 1.4 % before, with tolerances 1e-3 and 3e-2).
+// The tolerances are about 1.2 times (steady state) to four times (torque) the largest difference measured
+// over these cases (docs/EMBEDDING.md): f32 moves the steady state by up to 9 % (0.7 µm, paper sim 1) and
+// 4 % (10 µm, rigid body), the RMSE by 4e-4, the thrust's RMS by 1.3e-4 and the torques' by 0.8 %.
 /// Relative tolerance on the steady-state RMS error, or the absolute one [m], whichever is larger.
 const STEADY_REL: f64 = 0.10;
 const STEADY_ABS: f64 = 2e-6;
 /// Relative tolerance on the RMSE over the run.
-const RMSE_REL: f64 = 2e-3;
+const RMSE_REL: f64 = 1e-3;
 /// Relative tolerance on the thrust's RMS.
 const THRUST_REL: f64 = 3e-4;
 /// Relative tolerance on the torque norm's RMS.
-const TORQUE_REL: f64 = 5e-2;
+const TORQUE_REL: f64 = 3e-2;
 
 struct Case {
     name: &'static str,
@@ -96,52 +95,52 @@ const F64: [Numbers; 11] = [
         0.14601086217338488,
     ], // paper-sim3
     [
-        0.0005053260394103766,
-        0.053095302713273416,
-        4.064544057452715,
-        0.0352924680584528,
+        0.0005053724452827366,
+        0.05308164339186531,
+        4.064503610208375,
+        0.03524367834719154,
     ], // rigid-sim2-100
     [
-        0.0002114428969890363,
-        0.05008280098005233,
-        4.073685730629132,
-        0.06123768275640166,
+        0.00021250933936924638,
+        0.05011537170669,
+        4.0735244368542585,
+        0.06036538496717051,
     ], // rigid-sim2-200
     [
-        0.0001665416903623315,
-        0.0523047150206196,
-        4.067332667993633,
-        0.038741111356982015,
+        0.00016653329671879077,
+        0.052292801095497395,
+        4.067466083171842,
+        0.038683508490833615,
     ], // rigid-sim2-500
     [
-        0.00017553741414785162,
-        0.05241861449698364,
-        4.067505483784717,
-        0.038876360175045185,
+        0.00017552922014142558,
+        0.05240562924289069,
+        4.067678594609956,
+        0.03884533186455792,
     ], // rigid-sim2-1000
     [
-        0.000696638403098879,
-        0.04686443548789472,
-        5.503951059197331,
-        0.03795837695734449,
+        0.0006966356919500638,
+        0.0468530196215805,
+        5.50402331868716,
+        0.03810344533277819,
     ], // rigid-sim3-100
     [
-        0.00030340354812975106,
-        0.043776121631171096,
-        5.5137159739036115,
-        0.06702433628291711,
+        0.00030247426213336753,
+        0.0437662033352813,
+        5.513983736889136,
+        0.0664507005178704,
     ], // rigid-sim3-200
     [
-        0.00022058648562852146,
-        0.04251547076920829,
-        5.510337815751343,
-        0.04498433381924892,
+        0.000220586684712145,
+        0.042510785376015575,
+        5.510295528431342,
+        0.04493290036920338,
     ], // rigid-sim3-500
     [
-        0.00023286905351633925,
-        0.04250440013119961,
-        5.510331364323516,
-        0.04535674957329226,
+        0.00023286924382314388,
+        0.042499726669306195,
+        5.51030066239225,
+        0.04527348274376843,
     ], // rigid-sim3-1000
 ];
 
