@@ -5,7 +5,7 @@ flight rules, RotorPy's own ``SE3Control`` with its default gains as ``se3``).
 
     python benches/agility.py                              # every case, table on stdout
     python benches/agility.py --cases circle-hummingbird --controllers nn-nftsmc,se3
-    python benches/agility.py --png docs/figures/agility.png --json agility.json
+    python benches/agility.py --png docs/figures/agility.png --json docs/figures/agility.json --out docs/FLIGHT_AGILITY.md
     python benches/agility.py --gains '{"measured_heading": 0}'   # our law with a gain changed (an ablation)
 
 Every flight: RotorPy 3.0 ``Multirotor`` (aerodynamics on, ``cmd_ctbm``), 100 Hz (``--rate``), calm air, a
@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 import warnings
@@ -272,6 +273,94 @@ def plot(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], path: st
     fig.savefig(path, dpi=110)
 
 
+def losses(rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], ours: str = "nn-nftsmc") -> List[str]:
+    """Every row where ``ours`` does not complete while a peer does, or completes with a larger RMS than the best
+    peer that completes: one line each, with the numbers."""
+    out = []
+    for r in rows:
+        f = r["flights"]
+        peers = [(c, f[c]) for c in controllers if c != ours and c in f and f[c]["completes"]]
+        if ours not in f or not peers:
+            continue
+        best_name, best = min(peers, key=lambda p: p[1]["rms"])
+        if not f[ours]["completes"]:
+            out.append(f"- {r['case']} {r['label']}: {ours} lost, {best_name} {_mm(best['rms'])} mm")
+        elif f[ours]["rms"] > best["rms"]:
+            out.append(f"- {r['case']} {r['label']}: {ours} {_mm(f[ours]['rms'])} mm against {best_name} "
+                       f"{_mm(best['rms'])} mm (× {f[ours]['rms'] / best['rms']:.2f})")
+    return out
+
+
+ABOUT = """\
+**The flights.** RotorPy 3.0 `Multirotor` (aerodynamics on, `cmd_ctbm`), 100 Hz, calm air, a perfect state,
+started on the trajectory, 10 s; RMS and largest error of ‖x − x_d‖ after 2 s. A flight *completes* when RotorPy's
+run times out with every state finite and the error below 0.5 m after 2 s. Cases: the Hummingbird's 1 m circle at
+0.2–1.55 g centripetal (fixed yaw), the Crazyflie's 0.5 m circle at 0.1–0.6 g, RotorPy's `MinSnap` through six
+waypoints (a 3-D loop with height changes) at v_avg 0.8–3 m/s on the Hummingbird, and RotorPy's PX4 SIH quad
+(`px4_sihsim_quadx_params`: 1 kg, T/W 2, τ_m 50 ms) on a forward-yaw figure-eight (`TwoDLissajous`, 2 m × 1 m) whose
+heading asks for up to 1.6 times the yaw acceleration its rotors give at hover (the row label gives both).
+Controllers: NN-NFTSMC, INDI and PX4's cascade through `RotorPyController` with their flight rules (the adapter's
+defaults: gains designed for `ekf-mocap`), RotorPy's `SE3Control` with its default gains. The builders (`circle`,
+`minsnap_path`, `figure_eight`) are importable from `benches/agility.py`.
+
+**What failed before, and the mechanism (logged).** (1) On the Hummingbird's 1.0 g circle the start's 45° tilt
+step took the torque, the allocation clamped yaw last and the heading drifted 40–80° off its constant reference;
+eq. 10 solved in the *reference* heading then pointed the thrust vector up to 80° away from where the position loop
+wanted it, and the error grew to metres (1.6 m) instead of the lag. (2) At 1.55 g our X frame had the plus frame's
+rotor spins, the yaw mirror image of RotorPy's (and PX4's) vehicles, so the cascade bounded its commands into an
+envelope that was not the vehicle's and, at the edge of the authority, asked a RotorPy rotor for negative thrust
+(2.6 m). (3) On the PX4 SIH figure-eight the heading that cannot follow swung 100–170° off; with the tilt in the
+measured heading the same thrust vector is then fast-turning roll and pitch angles, which the commanded-angle
+differentiator lagged behind (0.69 m, lost).
+
+**What changed** (`CascadeGains.measured_heading`, on in the flight rule, off in the paper's cascade): eq. 10 is
+solved in the *measured* heading, so the commanded thrust vector is realised whatever the heading error and a
+heading that cannot follow lags while the position holds ("yaw last"); the commanded-angle differentiator's state
+turns with the measured heading and the turn's own rate `ψ̇ (θ_d, −φ_d)` is fed forward; the X frame spins as
+RotorPy's and PX4's quadrotors (front-left clockwise). Tried and dropped: a body-frame reduced-attitude error for
+roll and pitch (1.55 g: 1.1 m); a heading governor limiting the yaw reference's acceleration to a share of the
+authority (figure-eight, 0.3 of it: 327 mm; 0.5: 2.6 m) — the turning differentiator is what held the position.
+
+**Rigid-body plant** (`crates/nnftsmc-core/tests/agility.rs`, X frame, 100 Hz, motor lag, priority allocation;
+`NNFTSMC_PRINT=1 cargo test -p nnftsmc-core --test agility -- --nocapture` prints the figures): a heading beyond
+the yaw authority lags while the position holds; a demand beyond the authority is cut, overshoots less than 5 % of
+the distance and settles without wind-up (the observer's estimate returns); a circle beyond reach stays bounded
+and recovers to within 1.5 × the reachable circle's RMS once the demand returns within reach."""
+
+
+def render(meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], png: Optional[str]
+           ) -> str:
+    """The Markdown page of a sweep: what was flown, the table, the figure, where NN-NFTSMC loses, fixed text."""
+    from flight_study.stamp import machine_lines
+
+    lost = losses(rows, controllers)
+    out = [
+        "# Agile flight to the authority (issue 18, item 3)",
+        "",
+        f"<!-- Written by `{meta['command']}`; regenerate with `python benches/agility.py --from-json FILE "
+        "--out PAGE`. -->",
+        "",
+        "## What was flown (computed)",
+        "",
+        f"- **Run**: {meta['date']}; {len(rows) * len(controllers)} flights, {meta['wall_time']:.0f} s wall on "
+        f"{meta['jobs']} process(es); load average before {meta.get('load_before')}, after {meta.get('load_after')}.",
+        *machine_lines(meta["machine"]),
+        "",
+        "## RMS of ‖x − x_d‖ after 2 s [mm] (computed)",
+        "",
+        "`lost (RMS)`: the flight did not complete (it left the 0.5 m bound, or RotorPy's run ended early).",
+        "",
+        table(rows, controllers),
+        "",
+    ]
+    if png:
+        out += [f"![RMS against speed, every controller]({png})", ""]
+    out += ["## Where NN-NFTSMC loses (computed)", ""]
+    out += lost if lost else ["Nowhere: it completes every flight and has the smallest RMS of those that complete."]
+    out += ["", "## About this sweep (fixed text)", "", ABOUT]
+    return "\n".join(out)
+
+
 _JOB: Dict[str, Any] = {}
 
 
@@ -291,7 +380,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--png")
     ap.add_argument("--json")
+    ap.add_argument("--out", help="also write the Markdown page here (e.g. docs/FLIGHT_AGILITY.md)")
+    ap.add_argument("--from-json", help="regenerate the page (--out) from a --json file: nothing is flown")
     args = ap.parse_args(argv)
+    if args.from_json:
+        if not args.out:
+            print("--from-json needs --out", file=sys.stderr)
+            return 2
+        with open(args.from_json) as fh:
+            saved = json.load(fh)
+        page = render(saved["meta"], saved["rows"], saved["meta"]["controllers"], saved["meta"].get("png"))
+        with open(args.out, "w") as fh:
+            fh.write(page + "\n")
+        return 0
     selected = [c for c in args.cases.split(",") if c]
     controllers = [c for c in args.controllers.split(",") if c]
     bad = [c for c in selected if c not in CASES] + [c for c in controllers if c not in CONTROLLERS]
@@ -301,6 +402,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 2
     gains = json.loads(args.gains)
     rows = cases(selected)
+    from flight_study.stamp import load_average, machine, utc_now
+
+    meta: Dict[str, Any] = {"command": "python benches/agility.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+                            "date": utc_now(), "load_before": load_average(), "jobs": args.jobs,
+                            "controllers": controllers, "rate": args.rate, "duration": args.duration, "gains": gains}
+    start = time.perf_counter()
     _JOB.update(rows=rows, rate=args.rate, duration=args.duration, gains=gains)
     jobs = [(i, c) for i in range(len(rows)) for c in controllers]
     if args.jobs > 1:
@@ -316,12 +423,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         r["flights"] = {}
     for i, c, f in results:
         rows[i]["flights"][c] = f
+    meta.update(wall_time=time.perf_counter() - start, load_after=load_average(), machine=machine())
     print(table(rows, controllers))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump([{k: v for k, v in r.items() if k != "make"} for r in rows], fh, indent=1)
+    saved = [{k: v for k, v in r.items() if k != "make"} for r in rows]
+    png = None
     if args.png:
         plot(rows, controllers, args.png)
+        if args.out:
+            png = os.path.relpath(args.png, os.path.dirname(os.path.abspath(args.out)))
+    meta["png"] = png
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"meta": meta, "rows": saved}, fh, indent=1)
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(render(meta, saved, controllers, png) + "\n")
     return 0
 
 

@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import platform
 import statistics
 import time
 from typing import Callable, Dict, Tuple
@@ -312,16 +311,9 @@ def rotorpy_per_step(seconds: float) -> float:
 
 
 def machine() -> str:
-    model = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, numpy {np.__version__}"
+    from flight_study.stamp import machine_line  # benches/ is this script's directory
+
+    return machine_line()
 
 
 def main() -> None:

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
 from typing import Callable, Dict, List, Optional, Tuple
 
@@ -52,16 +51,9 @@ def load() -> str:
 
 
 def machine() -> str:
-    model = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, numpy {np.__version__}"
+    from flight_study.stamp import machine_line  # benches/ is this script's directory
+
+    return machine_line()
 
 
 #: vehicle-seconds per CPU second (all threads of this process) of each measurement, by its wall figure

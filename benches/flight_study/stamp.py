@@ -39,17 +39,27 @@ def commit() -> str:
     return out.stdout.strip() if out.returncode == 0 and out.stdout.strip() else "unknown"
 
 
-def machine() -> Dict[str, Any]:
-    """What the flights ran on and with."""
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else what :mod:`platform` says."""
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as fh:
             cpu = next((line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")), cpu)
     except OSError:
         pass
+    return cpu
+
+
+def machine_line() -> str:
+    """One line for the benches that print rather than write a page: CPU, logical CPUs, Python, numpy."""
+    return f"{cpu_model()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, numpy {np.__version__}"
+
+
+def machine() -> Dict[str, Any]:
+    """What the flights ran on and with."""
     return {
         "platform": platform.platform(),
-        "cpu": cpu,
+        "cpu": cpu_model(),
         "cpu_count": os.cpu_count(),
         "python": platform.python_version(),
         "versions": {
