@@ -502,8 +502,9 @@ pub struct Cascade<P, A> {
     /// lag, the rotors' modelled response to them.
     rotors: MotorLag,
     last_time: Option<Real>,
-    /// The heading the commanded tilt was last computed in (with [`CascadeGains::measured_heading`]).
-    last_heading: Option<Real>,
+    /// The sine and cosine of the heading the commanded tilt was last computed in (with
+    /// [`CascadeGains::measured_heading`]).
+    last_heading: Option<(Real, Real)>,
     /// The attitude loop's `G u` sent on the last call.
     applied_attitude: Vec3,
     /// The plant said the actuators saturated on its last step.
@@ -721,14 +722,14 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         // In the measured heading the commanded tilt is read in a frame that turns with the vehicle: the
         // filter's state is turned with it, so a turning heading is no tilt change for it to lag behind.
         if self.gains.measured_heading {
-            if let Some(last) = self.last_heading {
-                let turn = math::shortest_angle(heading - last);
-                if turn != 0.0 {
-                    let (s, c) = math::sin_cos(turn);
+            if let Some((s0, c0)) = self.last_heading {
+                // the turn since, from the two headings' sines and cosines (no trigonometry)
+                let (c, s) = (cos_yaw * c0 + sin_yaw * s0, sin_yaw * c0 - cos_yaw * s0);
+                if s != 0.0 {
                     self.filter.turn_xy(c, s);
                 }
             }
-            self.last_heading = Some(heading);
+            self.last_heading = Some((sin_yaw, cos_yaw));
         }
         // Attitude loop (G = J0⁻¹) on the filtered commanded angles and the reference yaw.
         let (angle, rate, acceleration) = self.filter.step(&Vec3::new(phi_d, theta_d, 0.0), dt);
