@@ -217,7 +217,7 @@ def cases(selected: Sequence[str]) -> List[Dict[str, Any]]:
             make = lambda p=period: figure_eight(p)  # noqa: E731
             need = largest_yaw_acceleration(make, period)
             out.append(dict(case="figure-eight", vehicle="px4-sih",
-                            label=f"T {period:.0f} s, |ψ̈| {need:.1f} vs {alpha:.1f} rad/s²", speed=2 * math.pi / period,
+                            label=f"T {period:.0f} s, max ψ̈ {need:.1f} vs {alpha:.1f} rad/s²", speed=2 * math.pi / period,
                             make=make))
     return out
 
