@@ -74,40 +74,13 @@ both flights ran to the time-out (even if one left the completion bound); a flig
 its exit and time, or its largest error after {TRANSIENT:g} s when it timed out but left the
 {COMPLETION_BOUND} m bound. Wall and CPU times of every flight are in the JSON results (`--json`).
 
-**Under a state estimate, and the design for it (issue 18; measured by hand, not yet a cell of this study).**
-The tables above fly a perfect state with the flight gains of the date they were generated. Since issue 18 the
-adapter's default flight gains are designed for the default estimator `ekf-mocap` (`nnftsmc.flight_gains(...,
-sensing=...)`, `RotorPyController(quad_params, noise=..., sensing=...)`), which slows the position observer and
-the commanded-angle differentiator to what the estimate's noise allows. Measured on RotorPy 3.0, 100 Hz, calm
-air, aerodynamics on, 10 s, RMS after 2 s, on the 0.2 Hz circles of this study (before the reference tilt of
-issue 18, which these circles do not reach):
-
-| vehicle | state given | NN-NFTSMC, gains for a perfect state | NN-NFTSMC, gains for `ekf-mocap` (default) | SE3Control |
-|---|---|---|---|---|
-| Hummingbird | perfect | 0.46 mm | 1.22 mm | 55.7 mm |
-| Hummingbird | velocity noise σ = 2 cm/s | **380 mm** (leaves the trajectory) | **2.9 mm** | 55.8 mm |
-| Crazyflie | perfect | 0.97 mm | 1.19 mm | 6.2 mm |
-| Crazyflie | velocity noise σ = 2 cm/s | 49 mm | **2.9 mm** | 6.4 mm |
-
-The perfect-state cells cost 0.5–0.8 mm with the estimator's design (the slower observer); `sensing="perfect"`
-keeps the earlier gains. The cells of the tables above were not regenerated with the new default; that and
-the sensing axis of the study (every preset, every cell) are left to the study of issue 18, item 5.
-
-**RMS against noise level on RotorPy** (the same flights, the adapter's default gains designed once for
-`ekf-mocap`, flown under `ekf-mocap` with every standard deviation × k, seed 5; SE3Control given the same
-estimate errors on position, velocity, attitude and body rate), RMS after 2 s [mm]:
-
-| vehicle | controller | ×0 | ×1 | ×2 | ×3 | ×4 |
-|---|---|---|---|---|---|---|
-| Hummingbird | NN-NFTSMC | 1.2 | 4.2 | 8.0 | **762 (lost)** | **687 (lost)** |
-| Hummingbird | SE3Control | 55.7 | 56.6 | 61.9 | 71.3 | 77.1 |
-| Crazyflie | NN-NFTSMC | 1.2 | 5.3 | 9.9 | 15.1 | 23.9 |
-| Crazyflie | SE3Control | 6.2 | 13.1 | 23.7 | 34.7 | 45.9 |
-
-**Where it loses:** the Hummingbird flown at 3× and 4× the noise its gains were designed for leaves the
-trajectory — a cliff, not the smooth growth the Crazyflie and the rigid-body plant show. Designed for the noise
-it flies, it holds 3× (17.5 mm; designed for 2×: 23.4 mm) but not 4× (171 mm against SE3Control's 77 mm). The
-rule's budgets carry no margin beyond the sensing it is given; that margin is not built here.
+**Since issue 18.** The tables above fly a perfect state with the flight gains of the date they were generated
+(before the design for the expected sensing, the tilt in the measured heading and the X frame's spins). The
+study of issue 18 — INDI, PX4's cascade and SE3Control default and tuned, every sensing preset, winds and
+turbulence, agile trajectories, RMS against noise level and against speed — is
+[`docs/FLIGHT_STUDY.md`](FLIGHT_STUDY.md); flight up to the vehicle's authority is
+[`docs/FLIGHT_AGILITY.md`](FLIGHT_AGILITY.md). (This section replaced two hand-measured tables of the earlier
+design, superseded by those pages.)
 """
 
 
