@@ -74,7 +74,7 @@
 //! **Sensing** ([`FlightDesign::with_sensing`]; [`FlightDesign::new`] and every `for_vehicle` design for
 //! [`DEFAULT_PRESET`], an EKF fusing motion capture with the IMU, see [`crate::noise`]; `SensorNoise::none()`
 //! designs for a perfect state). With `σ_p, σ_v, σ_a, σ_r` the sensing's total standard deviations per
-//! sample ([`SensorNoise::total`]) at the control period `dt`:
+//! sample ([`SensorNoise::total`]) at the control period `dt`, each times the **margin** 4 (below):
 //!
 //! - **observers**: a tanh observer of bandwidth `ω` fed white rate noise `σ` gives an estimate whose noise
 //!   is `σ √(ω³ dt / 4ζ)` (linearised, `ζ = 0.71`); each loop's observer bandwidth is at most the one that
@@ -90,7 +90,18 @@
 //!   observer's, `K1 σ_p`) is a tilt noise `σ_u / g`, which the differentiator's `ż2` passes with the gain
 //!   `2R²` into the attitude loop's feedforward: `R` at most `√(0.025 α_max g / 2σ_u)` (a quarter of the
 //!   attitude `η̂` bound), never below `ω_a/√2` (its bandwidth at least the loop's);
-//! - **boundary layers**: three times the surface's noise for the larger of the sensing and the floor above.
+//! - **boundary layers**: three times the surface's noise for the larger of the sensing and the floor above;
+//! - **the margin** (`SENSING_MARGIN` = 4): every budget above is computed for estimate errors four times
+//!   what the sensing states, so that an estimate worse than announced degrades smoothly. Designed for the
+//!   stated errors alone, RotorPy's Hummingbird on its 0.2 Hz circle (100 Hz, gains for `ekf-mocap`) flew
+//!   1.1 / 4.4 mm at ×0 / ×1 and was **lost from ×2 on** (≈ 250 mm, a cliff; designed for ×2: 3.9 / 6.9 /
+//!   15.7 / 170 mm at ×1–×4, the cliff moved to ×4). With the margin: 1.8 / 3.9 / 7.1 / 35 mm at ×0 / ×1 /
+//!   ×2 / ×4 (Crazyflie 3.3 / 5.9 / 17.7 mm at ×0 / ×1 / ×4, was 1.4 / 4.3 / 37; PX4 SIH 13.7 / 15.5 / 38.8,
+//!   was 11.1 / 17.2 / 35): a perfect state pays 1–2 mm, the announced noise about nothing, four times it
+//!   is flown. Beyond four times the stated errors the rule promises nothing. The rigid-body Monte Carlo
+//!   under `ekf-mocap` (1000 draws, `examples/sensing_study.rs nn-nftsmc 1000 0.01 --default-study --noise
+//!   ekf-mocap`): 100 Hz 1000/1000 on seeds 2022 and 7 (median 5.6 mm, worst 9.9 / 18.2 mm; without the
+//!   margin 1000/1000, median 4.9 mm, worst 8.0 mm, seed 2022), 1 kHz 1000/1000 (median 3.8 mm, worst 5.0 mm).
 //!
 //! The mechanism this fixes (measured, issue 18): velocity noise alone, `σ_v = 2 cm/s`, made the
 //! perfect-state design converge in 5 of 40 rigid-body draws at 100 Hz (median steady RMS 66 mm; PID and
@@ -105,12 +116,15 @@
 //!
 //! | sims 2 / 3, rigid body, steady RMS [mm] (`tests/flight_gains.rs`) | noise ×0 | ×1 | ×2 | ×3 | ×4 | perfect-state design at ×1 |
 //! |---|---|---|---|---|---|---|
-//! | sim 2, 100 Hz | 1.0 | 4.6 | 8.7 | 13.8 | 21.0 | 158 |
-//! | sim 3, 100 Hz | 1.25 | 4.9 | 9.5 | 15.0 | 21.0 | 25.7 |
-//! | sim 2, 500 Hz | 0.50 | 3.3 | 7.0 | 14.3 | 21.6 | 29.0 |
-//! | sim 3, 500 Hz | 0.51 | 2.6 | 5.2 | 8.2 | 11.6 | 5.8 |
+//! | sim 2, 100 Hz | 1.6 | 5.3 | 9.3 | 13.7 | 18.8 | 157 |
+//! | sim 3, 100 Hz | 1.9 | 5.3 | 10.2 | 15.1 | 20.6 | 25.7 |
+//! | sim 2, 500 Hz | 0.88 | 4.2 | 7.5 | 12.5 | 19.4 | 29.0 |
+//! | sim 3, 500 Hz | 0.95 | 3.2 | 5.8 | 8.7 | 11.9 | 5.8 |
 //!
-//! (noise ×k: `ekf-mocap` with every standard deviation times k, seed 7; before the observer floor: sim 2 at
+//! (with the margin; `NNFTSMC_PRINT=1 cargo test --release -p nnftsmc-core --test flight_gains
+//! the_sensing_design -- --nocapture` prints them. Before it: sim 2 at 100 Hz 1.0 / 4.6 / 8.7 / 13.8 / 21.0, sim 3
+//! 1.25 / 4.9 / 9.5 / 15.0 / 21.0, sim 2 at 500 Hz 0.50 / 3.3 / 7.0 / 14.3 / 21.6, sim 3 0.51 / 2.6 / 5.2 / 8.2 /
+//! 11.6. Noise ×k: `ekf-mocap` with every standard deviation times k, seed 7; before the observer floor: sim 2 at
 //! 100 Hz 2.5 / 4.9 / 9.1 / 13.4 / 17.8 mm, sim 3 1.9 / 5.0 / 9.6 / 14.5 / 19.3). The cost on a perfect state:
 //! sim 2 at 100 Hz 0.50 → 1.0 mm, sim 3 0.70 → 1.25 mm (the slower observer rejects the disturbances less); the
 //! perfect-state design is still [`FlightDesign::with_sensing`] with `SensorNoise::none()`, and
@@ -220,6 +234,10 @@ const POSITION_OBSERVER_FLOOR: Real = 2.0;
 /// commanded-tilt noise) the position observer's floor may raise, as a share of the torque authority `α_max`
 /// (module docs, *Sensing*: on RotorPy's Hummingbird the flights were lost from ≈ 0.4 on).
 const DEMAND_NOISE_SHARE: Real = 0.2;
+/// The rule designs for estimate errors this many times the sensing's standard deviations and biases (module
+/// docs, *Sensing*, the margin): an estimate worse than announced degrades the tracking smoothly instead of
+/// past a cliff.
+const SENSING_MARGIN: Real = 4.0;
 /// Sensor noise the boundary layer is sized for at least: position [m], velocity [m/s], angle [rad], rate
 /// [rad/s] (the expected sensing raises it, never lowers it).
 const NOISE: [Real; 4] = [1e-3, 1e-2, 1e-3, 1e-2];
@@ -310,7 +328,7 @@ impl FlightDesign {
         let reference_tilt = MAX_REFERENCE_TILT.min(authority_tilt);
         let position_bandwidth = attitude_bandwidth / 4.0;
         let dt = 1.0 / rate;
-        let noise = sensing.total();
+        let noise = sensing.total().map(|sigma| SENSING_MARGIN * sigma);
         // The loops' own (equivalent-control) noise from the rate channel: (βγ2)⁻¹ σ^(2−γ2), β = 1/ω.
         let own =
             |bandwidth: Real, sigma: Real| bandwidth / GAMMA2 * math::powf(sigma, 2.0 - GAMMA2);
