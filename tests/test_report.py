@@ -207,6 +207,11 @@ def test_evaluate_flies_the_gains() -> None:
     assert start["position.k1"] == d["position.k1"][0] and start["rbf.learning_rate"] == d["position.rbf.learning_rate"]
 
 
+def _each(fake):
+    """A fake of :func:`tuning.evaluate` as the :func:`tuning.evaluate_many` the search calls."""
+    return lambda sets, *args, **kwargs: [fake(g, *args) for g in sets]
+
+
 def test_search_finds_a_known_optimum(monkeypatch: pytest.MonkeyPatch) -> None:
     """On an objective with a known minimum (a bowl in log-gains) the search ends within one finest grid step
     of it, deterministically, inside the bounds."""
@@ -217,7 +222,7 @@ def test_search_finds_a_known_optimum(monkeypatch: pytest.MonkeyPatch) -> None:
         j = sum((math.log(gains[k] / optimum[k])) ** 2 * (1 + i) for i, k in enumerate(optimum))
         return tuning.Evaluation(dict(gains), j, {1: {"status": "completed"}})
 
-    monkeypatch.setattr(tuning, "evaluate", fake)
+    monkeypatch.setattr(tuning, "evaluate_many", _each(fake))
     res = tuning.coordinate_search({"a": 1.0, "b": 1.0, "c": 1.0}, space=space)
     step = math.log(tuning.FACTORS[-1])
     assert abs(math.log(res.best.gains["a"] / 7.3)) <= step and abs(math.log(res.best.gains["b"] / 0.05)) <= step
@@ -234,7 +239,7 @@ def test_search_needs_a_finite_start(monkeypatch: pytest.MonkeyPatch) -> None:
     def fake(gains, *args, **kwargs):
         return tuning.Evaluation(dict(gains), math.inf, {2: {"status": "diverged"}})
 
-    monkeypatch.setattr(tuning, "evaluate", fake)
+    monkeypatch.setattr(tuning, "evaluate_many", _each(fake))
     with pytest.raises(ValueError, match="does not complete"):
         tuning.coordinate_search(tuning.start_point("neutral"))
     with pytest.raises(ValueError, match="no value"):
@@ -251,7 +256,7 @@ def test_cli_tune_prints_and_writes_the_gains(monkeypatch: pytest.MonkeyPatch, t
         return tuning.Evaluation(dict(gains), j, {n: {"status": "completed", "steady": 1e-5, "rmse": 0.1, "itae": 1.0,
                                                       "tv_u": 1.0, "tv_tau": 1.0} for n in sims})
 
-    monkeypatch.setattr(tuning, "evaluate", fake)
+    monkeypatch.setattr(tuning, "evaluate_many", _each(fake))
     out = io.StringIO()
     path = tmp_path / "best.toml"
     assert cli.main(["tune", "--quiet", "--write", str(path)], out=out) == 0

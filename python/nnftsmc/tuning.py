@@ -70,12 +70,14 @@ finite start.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from . import _nnftsmc
 from ._nnftsmc import QuadrotorParams
-from .simulation import paper_gains, simulate
+from .batch import simulate_batch
+from .simulation import paper_gains
 
 __all__ = [
     "Gain",
@@ -91,6 +93,7 @@ __all__ = [
     "Evaluation",
     "TuningResult",
     "evaluate",
+    "evaluate_many",
     "cost",
     "start_point",
     "coordinate_search",
@@ -227,41 +230,143 @@ def evaluate(
     params: Optional[QuadrotorParams] = None,
     fixed: Optional[Mapping[str, float]] = None,
     slow_dt: Optional[float] = SLOW_DT,
-) -> Evaluation:
+    *,
+    threads: int = 0,
+    memo: Optional[Dict[Any, "Evaluation"]] = None,
+) -> "Evaluation":
     """Flies ``gains`` (search keys) and ``fixed`` (controller keys, not searched), over the controller's
     defaults (on either plant: the search is over the paper-tuned set, :func:`~nnftsmc.simulation.paper_gains`),
     on the paper's simulations ``sims``, at ``dt`` (runs keyed ``n``) and, unless ``slow_dt`` is ``None``, at
-    ``slow_dt`` too (runs keyed ``"n @ 200 Hz"``)."""
-    expanded = paper_gains(controller, {**dict(fixed or {}), **_expand(gains)})
+    ``slow_dt`` too (runs keyed ``"n @ 200 Hz"``). The runs stop at the first that fails (its entry says why).
+    ``threads`` and ``memo`` as :func:`evaluate_many`'s."""
+    return evaluate_many([gains], controller, plant, sims, dt, params, fixed, slow_dt, threads=threads, memo=memo)[0]
+
+
+_JOB_PREFIX = re.compile(r"^jobs\[\d+\]: ")
+
+
+def evaluate_many(
+    gain_sets: Sequence[Mapping[str, float]],
+    controller: str = "nn-nftsmc",
+    plant: str = "paper",
+    sims: Sequence[int] = (1, 2, 3),
+    dt: float = 1e-3,
+    params: Optional[QuadrotorParams] = None,
+    fixed: Optional[Mapping[str, float]] = None,
+    slow_dt: Optional[float] = SLOW_DT,
+    *,
+    threads: int = 0,
+    memo: Optional[Dict[Any, "Evaluation"]] = None,
+) -> List["Evaluation"]:
+    """:func:`evaluate` for several gain sets at once: their runs at one control period are one
+    :func:`nnftsmc.simulate_batch` on ``threads`` threads (0: every core), and the runs at ``slow_dt`` only
+    for the sets whose runs at ``dt`` all completed. Each evaluation is the one :func:`evaluate` gives alone,
+    bit for bit, whatever ``threads`` (the runs are the core's, the same at any thread count; the entries and
+    the stop at the first failed run are taken in :func:`evaluate`'s order).
+
+    ``memo``, a dict kept by the caller, holds the evaluations already made (keyed by the gains and every
+    argument above but ``threads``): a gain set found there is not flown again. Evaluations are deterministic,
+    so this changes nothing but the time (the report's two searches on the paper plant pass through the same
+    points)."""
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
+        raise ValueError(f"threads: expected an integer >= 0 (0: every core), got {threads!r}")
     limit = thrust_limit(params)
-    runs: Dict[Any, Dict[str, object]] = {}
-    flights: List[Tuple[Any, int, float]] = [(n, n, dt) for n in sims]
+    setting = (
+        controller,
+        plant,
+        tuple(sims),
+        dt,
+        slow_dt,
+        tuple(sorted(dict(fixed or {}).items())),
+        repr(sorted(params.to_dict().items())) if params is not None else None,
+    )
+    keys = [(setting, tuple(sorted((k, float(v)) for k, v in g.items()))) for g in gain_sets]
+    out: List[Optional[Evaluation]] = [memo.get(k) if memo is not None else None for k in keys]
+    todo = [i for i, ev in enumerate(out) if ev is None]
+    expanded = {i: paper_gains(controller, {**dict(fixed or {}), **_expand(gain_sets[i])}) for i in todo}
+    runs: Dict[int, Dict[Any, Dict[str, object]]] = {i: {} for i in todo}
+    rates: List[Tuple[Callable[[int], Any], float]] = [(lambda n: n, dt)]
     if slow_dt is not None:
-        flights += [(f"{n} @ {1.0 / slow_dt:g} Hz", n, slow_dt) for n in sims]
-    for key, n, step in flights:
-        try:
-            # metrics use every step whatever is recorded: record almost nothing
-            r = simulate(n, controller, plant, step, params=params, gains=expanded, sample_every=1_000_000)
-        except ValueError as e:  # a gain outside the controller's rules
-            runs[key] = {"status": f"rejected: {e}"}
-            return Evaluation(dict(gains), math.inf, runs)
-        m = r.metrics
-        peak = float(m["peak_input"][0])
-        too_much = r.completed and peak > limit
-        runs[key] = {
-            "status": f"asks {peak:.3g} N of thrust, above the rotors' {limit:.3g} N" if too_much else r.status,
-            "diverged_at": r.diverged_at,
-            "divergence": r.divergence,
-            "steady": float(m["steady_state_rms_norm"]),
-            "rmse": float(m["rmse_norm"]),
-            "itae": float(sum(m["itae"])),
-            "tv_u": float(m["chattering"][0]),
-            "tv_tau": float(sum(m["chattering"][1:])),
-            "peak_thrust": peak,
-        }
-        if runs[key]["status"] != "completed":
-            break
-    return Evaluation(dict(gains), cost(runs), runs)
+        rates.append((lambda n: f"{n} @ {1.0 / slow_dt:g} Hz", slow_dt))
+    open_ = list(todo)
+    for label, step in rates:
+        flown = _fly(open_, sims, step, controller, plant, params, expanded, threads)
+        for i in list(open_):
+            for n, outcome in zip(sims, flown[i]):
+                entry = _entry(outcome, limit)
+                runs[i][label(n)] = entry
+                if entry["status"] != "completed":
+                    open_.remove(i)
+                    break
+    for i in todo:
+        ev = Evaluation(dict(gain_sets[i]), cost(runs[i]), runs[i])
+        out[i] = ev
+        if memo is not None:
+            memo[keys[i]] = ev
+    return out  # type: ignore[return-value]
+
+
+def _fly(
+    sets: Sequence[int],
+    sims: Sequence[int],
+    step: float,
+    controller: str,
+    plant: str,
+    params: Optional[QuadrotorParams],
+    expanded: Mapping[int, Mapping[str, Any]],
+    threads: int,
+) -> Dict[int, List[Any]]:
+    """Per gain set of ``sets`` (indices into ``expanded``), the outcome of each of ``sims`` at ``step``: a
+    ``(status, diverged_at, divergence, metrics)`` row, or a rejection message (``str``) where the controller
+    rejected the gains (then nothing after it is flown, as :func:`evaluate` would not)."""
+    if not sets:
+        return {}
+    jobs = [(i, n) for i in sets for n in sims]
+    try:
+        # metrics use every step whatever is kept: keep metrics only
+        b = simulate_batch([n for _, n in jobs], controller, plant, step, params=params,
+                           gains=[expanded[i] for i, _ in jobs], threads=threads)
+    except ValueError as e:
+        if len(jobs) == 1:
+            return {sets[0]: [_JOB_PREFIX.sub("", str(e))]}
+        # some set is rejected (a batch names only its first bad run): each run on its own, in order
+        out: Dict[int, List[Any]] = {}
+        for i in sets:
+            out[i] = []
+            for n in sims:
+                (row,) = _fly([i], [n], step, controller, plant, params, expanded, threads)[i]
+                out[i].append(row)
+                if isinstance(row, str):
+                    break
+        return out
+    out = {i: [] for i in sets}
+    for j, (i, _) in enumerate(jobs):
+        if b.status[j] == "completed":
+            at: Optional[float] = None
+        else:
+            at = float(b.diverged_at[j])
+        out[i].append((b.status[j], at, b.divergence[j], {k: v[j] for k, v in b.metrics.items()}))
+    return out
+
+
+def _entry(outcome: Any, limit: float) -> Dict[str, object]:
+    """A run's entry of :attr:`Evaluation.runs` from an outcome of :func:`_fly`."""
+    if isinstance(outcome, str):  # a gain outside the controller's rules
+        return {"status": f"rejected: {outcome}"}
+    status, diverged_at, divergence, m = outcome
+    peak = float(m["peak_input"][0])
+    too_much = status == "completed" and peak > limit
+    return {
+        "status": f"asks {peak:.3g} N of thrust, above the rotors' {limit:.3g} N" if too_much else status,
+        "diverged_at": diverged_at,
+        "divergence": divergence,
+        "steady": float(m["steady_state_rms_norm"]),
+        "rmse": float(m["rmse_norm"]),
+        "itae": float(sum(m["itae"])),
+        "tv_u": float(m["chattering"][0]),
+        "tv_tau": float(sum(m["chattering"][1:])),
+        "peak_thrust": peak,
+    }
 
 
 def thrust_limit(params: Optional[QuadrotorParams] = None) -> float:
@@ -310,6 +415,9 @@ def coordinate_search(
     fixed: Optional[Mapping[str, float]] = None,
     slow_dt: Optional[float] = SLOW_DT,
     evaluator: Optional[Callable[[Mapping[str, float]], Evaluation]] = None,
+    *,
+    threads: int = 0,
+    memo: Optional[Dict[Any, Evaluation]] = None,
 ) -> TuningResult:
     """The search of the module docs from ``start`` (values for every gain of ``space``); ``fixed`` gains
     (controller keys) are set in every evaluation and not searched.
@@ -318,7 +426,14 @@ def coordinate_search(
     ``plant``, ``sims``, ``dt``, ``params``, ``fixed``, ``slow_dt``): the same search over another law's gains
     or other flights, e.g. RotorPy's ``SE3Control`` (:func:`nnftsmc.integrations.rotorpy.tune_se3`).
 
-    ``on_evaluation(evaluation, count)`` is called after each evaluation (a progress bar). Raises
+    The two candidates of a gain (``value × f`` and ``value / f``) are flown together
+    (:func:`evaluate_many`, on ``threads`` threads, 0: every core) and then taken in that order, so the search
+    makes the same decisions as one evaluating them one after the other, whatever ``threads``; ``memo`` as
+    :func:`evaluate_many`'s (the report shares one between its searches). With ``evaluator`` the candidates
+    are evaluated one at a time.
+
+    ``on_evaluation(evaluation, count)`` is called after each evaluation (a progress bar), in the search's
+    order. Raises
     ``ValueError`` if the start point itself does not complete every scenario (the search needs a finite
     ``J`` to improve on)."""
     keys = [g.key for g in space]
@@ -328,18 +443,19 @@ def coordinate_search(
     bounds = {g.key: (g.low, g.high) for g in space}
     count = 0
 
-    def run(gains: Mapping[str, float]) -> Evaluation:
+    def run(candidates: Sequence[Mapping[str, float]]) -> List[Evaluation]:
         nonlocal count
         if evaluator is not None:
-            ev = evaluator(gains)
+            evs = [evaluator(gains) for gains in candidates]
         else:
-            ev = evaluate(gains, controller, plant, sims, dt, params, fixed, slow_dt)
-        count += 1
-        if on_evaluation is not None:
-            on_evaluation(ev, count)
-        return ev
+            evs = evaluate_many(candidates, controller, plant, sims, dt, params, fixed, slow_dt, threads=threads, memo=memo)
+        for ev in evs:
+            count += 1
+            if on_evaluation is not None:
+                on_evaluation(ev, count)
+        return evs
 
-    current = run({k: float(start[k]) for k in keys})
+    (current,) = run([{k: float(start[k]) for k in keys}])
     if not math.isfinite(current.cost):
         failed = {n: r["status"] for n, r in current.runs.items() if r["status"] != "completed"}
         raise ValueError(f"start: the start point does not complete every scenario: {failed}")
@@ -353,11 +469,9 @@ def coordinate_search(
                 lo, hi = bounds[key]
                 value = current.gains[key]
                 best = current
-                for candidate in (value * f, value / f):
-                    candidate = min(max(candidate, lo), hi)
-                    if abs(candidate - value) <= 1e-12 * abs(value):
-                        continue
-                    ev = run({**current.gains, key: candidate})
+                candidates = [min(max(c, lo), hi) for c in (value * f, value / f)]
+                moved = [c for c in candidates if abs(c - value) > 1e-12 * abs(value)]
+                for ev in run([{**current.gains, key: c} for c in moved]):
                     if ev.cost < best.cost - (MIN_IMPROVEMENT if best is current else 0.0):
                         best = ev
                 if best is not current:

@@ -194,10 +194,13 @@ def _fly_the_rest(
             tuning_progress(count, tuning.budget(), ev.cost)
 
     if opt.plant == "paper" and opt.full_length and PROPOSED in controllers and set(opt.sims) == set(_scenarios.PAPER):
-        rep.defaults_cost = tuning.evaluate(tuning.start_point("defaults"), params=params)
+        # the searches fly a gain's two candidates at once (every core) and share the points they both pass
+        # through: the same results as one evaluation at a time, in less time
+        memo: dict = {}
+        rep.defaults_cost = tuning.evaluate(tuning.start_point("defaults"), params=params, memo=memo)
         if opt.tune:
             for which in tuning.STARTS:
-                rep.tuning[which] = tuning.coordinate_search(tuning.start_point(which), params=params, on_evaluation=on_eval)
+                rep.tuning[which] = tuning.coordinate_search(tuning.start_point(which), params=params, on_evaluation=on_eval, memo=memo)
                 tick(f"tuning from the {which}: J = {rep.tuning[which].best.cost:.3f}")
 
     if opt.rigid_body and opt.plant == "paper":
