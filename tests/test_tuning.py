@@ -43,7 +43,22 @@ def _one_run_at_a_time(gains: Dict[str, float], sims=(1, 2), dt=1e-3, slow_dt=5e
     return runs
 
 
-def test_a_batch_of_evaluations_is_each_evaluation_alone() -> None:
+def _count_runs(monkeypatch: pytest.MonkeyPatch) -> List[int]:
+    """The runs of each ``simulate_batch`` the evaluations make, as they make them."""
+    flown: List[int] = []
+    batch = tuning.simulate_batch
+
+    def counting(*args: Any, **kwargs: Any) -> Any:
+        result = batch(*args, **kwargs)
+        flown.append(len(result))
+        return result
+
+    monkeypatch.setattr(tuning, "simulate_batch", counting)
+    return flown
+
+
+def test_a_batch_of_evaluations_is_each_evaluation_alone(monkeypatch: pytest.MonkeyPatch) -> None:
+    flown = _count_runs(monkeypatch)
     s = tuning.start_point("defaults")
     sets = [
         s,
@@ -52,6 +67,8 @@ def test_a_batch_of_evaluations_is_each_evaluation_alone() -> None:
         {**s, "position.k1": -1.0},  # rejected by the controller
     ]
     evs = tuning.evaluate_many(sets, sims=(1, 2), threads=2)
+    # no run that the evaluations one at a time would not fly: 4 + 2 + 3 + 0 (the rejected set flies nothing)
+    assert sum(flown) == 9 and max(flown) == 3
     statuses = []
     for g, ev in zip(sets, evs):
         want = _one_run_at_a_time(g)
@@ -89,14 +106,7 @@ def test_the_batched_search_decides_as_one_evaluation_at_a_time() -> None:
 
 
 def test_a_shared_memo_saves_flights_only(monkeypatch: pytest.MonkeyPatch) -> None:
-    flown: List[int] = []
-    batch = tuning.simulate_batch
-
-    def counting(scenarios: Any, *args: Any, **kwargs: Any) -> Any:
-        flown.append(len(scenarios))
-        return batch(scenarios, *args, **kwargs)
-
-    monkeypatch.setattr(tuning, "simulate_batch", counting)
+    flown = _count_runs(monkeypatch)
     start = {g.key: g.neutral for g in SPACE}
     alone = tuning.coordinate_search(start, space=SPACE, **FAST)  # type: ignore[arg-type]
     without = sum(flown)

@@ -258,11 +258,11 @@ def evaluate_many(
     threads: int = 0,
     memo: Optional[Dict[Any, "Evaluation"]] = None,
 ) -> List["Evaluation"]:
-    """:func:`evaluate` for several gain sets at once: their runs at one control period are one
-    :func:`nnftsmc.simulate_batch` on ``threads`` threads (0: every core), and the runs at ``slow_dt`` only
-    for the sets whose runs at ``dt`` all completed. Each evaluation is the one :func:`evaluate` gives alone,
-    bit for bit, whatever ``threads`` (the runs are the core's, the same at any thread count; the entries and
-    the stop at the first failed run are taken in :func:`evaluate`'s order).
+    """:func:`evaluate` for several gain sets at once: flight after flight in :func:`evaluate`'s order,
+    the sets whose earlier runs all completed fly it side by side, one :func:`nnftsmc.simulate_batch` on
+    ``threads`` threads (0: every core). So no run is flown that the sets' evaluations one at a time would not
+    fly, and each evaluation is the one :func:`evaluate` gives alone, bit for bit, whatever ``threads`` (the
+    core's runs are the same at any thread count).
 
     ``memo``, a dict kept by the caller, holds the evaluations already made (keyed by the gains and every
     argument above but ``threads``): a gain set found there is not flown again. Evaluations are deterministic,
@@ -285,19 +285,15 @@ def evaluate_many(
     todo = [i for i, ev in enumerate(out) if ev is None]
     expanded = {i: paper_gains(controller, {**dict(fixed or {}), **_expand(gain_sets[i])}) for i in todo}
     runs: Dict[int, Dict[Any, Dict[str, object]]] = {i: {} for i in todo}
-    rates: List[Tuple[Callable[[int], Any], float]] = [(lambda n: n, dt)]
+    flights: List[Tuple[Any, int, float]] = [(n, n, dt) for n in sims]
     if slow_dt is not None:
-        rates.append((lambda n: f"{n} @ {1.0 / slow_dt:g} Hz", slow_dt))
+        flights += [(f"{n} @ {1.0 / slow_dt:g} Hz", n, slow_dt) for n in sims]
     open_ = list(todo)
-    for label, step in rates:
-        flown = _fly(open_, sims, step, controller, plant, params, expanded, threads)
-        for i in list(open_):
-            for n, outcome in zip(sims, flown[i]):
-                entry = _entry(outcome, limit)
-                runs[i][label(n)] = entry
-                if entry["status"] != "completed":
-                    open_.remove(i)
-                    break
+    for key, n, step in flights:
+        for i, outcome in _fly(open_, n, step, controller, plant, params, expanded, threads).items():
+            runs[i][key] = _entry(outcome, limit)
+            if runs[i][key]["status"] != "completed":
+                open_.remove(i)
     for i in todo:
         ev = Evaluation(dict(gain_sets[i]), cost(runs[i]), runs[i])
         out[i] = ev
@@ -308,45 +304,31 @@ def evaluate_many(
 
 def _fly(
     sets: Sequence[int],
-    sims: Sequence[int],
+    n: int,
     step: float,
     controller: str,
     plant: str,
     params: Optional[QuadrotorParams],
     expanded: Mapping[int, Mapping[str, Any]],
     threads: int,
-) -> Dict[int, List[Any]]:
-    """Per gain set of ``sets`` (indices into ``expanded``), the outcome of each of ``sims`` at ``step``: a
-    ``(status, diverged_at, divergence, metrics)`` row, or a rejection message (``str``) where the controller
-    rejected the gains (then nothing after it is flown, as :func:`evaluate` would not)."""
+) -> Dict[int, Any]:
+    """Per gain set of ``sets`` (indices into ``expanded``), the outcome of sim ``n`` at ``step``: a
+    ``(status, diverged_at, divergence, metrics)`` row, or the message (``str``) if the controller rejected
+    the gains."""
     if not sets:
         return {}
-    jobs = [(i, n) for i in sets for n in sims]
     try:
         # metrics use every step whatever is kept: keep metrics only
-        b = simulate_batch([n for _, n in jobs], controller, plant, step, params=params,
-                           gains=[expanded[i] for i, _ in jobs], threads=threads)
+        b = simulate_batch(n, controller, plant, step, params=params, gains=[expanded[i] for i in sets], threads=threads)
     except ValueError as e:
-        if len(jobs) == 1:
-            return {sets[0]: [_JOB_PREFIX.sub("", str(e))]}
-        # some set is rejected (a batch names only its first bad run): each run on its own, in order
-        out: Dict[int, List[Any]] = {}
-        for i in sets:
-            out[i] = []
-            for n in sims:
-                (row,) = _fly([i], [n], step, controller, plant, params, expanded, threads)[i]
-                out[i].append(row)
-                if isinstance(row, str):
-                    break
-        return out
-    out = {i: [] for i in sets}
-    for j, (i, _) in enumerate(jobs):
-        if b.status[j] == "completed":
-            at: Optional[float] = None
-        else:
-            at = float(b.diverged_at[j])
-        out[i].append((b.status[j], at, b.divergence[j], {k: v[j] for k, v in b.metrics.items()}))
-    return out
+        if len(sets) == 1:
+            return {sets[0]: _JOB_PREFIX.sub("", str(e))}
+        # a batch names only its first rejected run: each set on its own
+        return {i: _fly([i], n, step, controller, plant, params, expanded, threads)[i] for i in sets}
+    return {
+        i: (b.status[j], None if b.completed[j] else float(b.diverged_at[j]), b.divergence[j], {k: v[j] for k, v in b.metrics.items()})
+        for j, i in enumerate(sets)
+    }
 
 
 def _entry(outcome: Any, limit: float) -> Dict[str, object]:
