@@ -169,6 +169,19 @@ def test_metrics_match_the_recorded_arrays() -> None:
     assert flat["attitude_rmse_psi"] == m["attitude_rmse"][2] and flat["status"] == "completed"
 
 
+def test_the_metrics_of_the_samples_are_computed_when_first_read(monkeypatch: pytest.MonkeyPatch) -> None:
+    calls = []
+    share = nnftsmc.SimulationResult._high_frequency_share
+    monkeypatch.setattr(nnftsmc.SimulationResult, "_high_frequency_share", lambda self: calls.append(1) or share(self))
+    r = nnftsmc.simulate(3, duration=2.0)
+    assert calls == []  # a run whose metrics are never read pays no FFT
+    m = r.metrics
+    assert calls == [1] and r.metrics is m and calls == [1]  # once, then kept
+    assert np.array_equal(m["high_frequency_share"], share(r)) and "overshoot" in m
+    r.metrics = {"rmse_norm": 1.0}  # still an attribute one may set
+    assert r.metrics == {"rmse_norm": 1.0}
+
+
 def test_sample_every_keeps_every_kth_step_and_the_metrics() -> None:
     full = nnftsmc.simulate(3, duration=1.0)
     thin = nnftsmc.simulate(3, duration=1.0, sample_every=10)

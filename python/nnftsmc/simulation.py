@@ -263,12 +263,27 @@ class SimulationResult:
         self.plant = plant
         self.dt = dt
         self.sample_every = sample_every
-        self.metrics: Dict[str, Any] = dict(raw["metrics"])
+        self._core_metrics: Mapping[str, Any] = raw["metrics"]
+        self._metrics: Optional[Dict[str, Any]] = None
         #: every gain the controller flew with, and where they started (``"flight"`` or ``"default"``)
         self.gains: Dict[str, Any] = dict(raw["gains"])
         self.gain_set: str = raw["gain_set"]
-        self.metrics["overshoot"] = self._overshoot()
-        self.metrics["high_frequency_share"] = self._high_frequency_share()
+
+    @property
+    def metrics(self) -> Dict[str, Any]:
+        """The metrics of the class docs. The two from the recorded samples (``overshoot``, and
+        ``high_frequency_share``: an FFT of the command, ≈ 5 ms for sim 3) are computed when ``metrics`` is first
+        read, so a run whose metrics are never read does not pay for them; the values are the same either way."""
+        if self._metrics is None:
+            m = dict(self._core_metrics)
+            m["overshoot"] = self._overshoot()
+            m["high_frequency_share"] = self._high_frequency_share()
+            self._metrics = m
+        return self._metrics
+
+    @metrics.setter
+    def metrics(self, value: Dict[str, Any]) -> None:
+        self._metrics = value
 
     @property
     def completed(self) -> bool:
@@ -311,7 +326,7 @@ class SimulationResult:
         # Over the steady-state window: there chattering is what remains, while a transient's sharp edges
         # (a set-point step, the first instants) would count as high frequency too.
         out = np.full(4, math.nan)
-        window = self.t >= self.metrics["steady_state_start"]
+        window = self.t >= self._core_metrics["steady_state_start"]
         if self.sample_every != 1 or np.count_nonzero(window) < 16:
             return out
         u = np.column_stack([self.thrust[window], self.torque[window]])  # self.command[window], copying less
