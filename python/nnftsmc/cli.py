@@ -154,7 +154,8 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-nn-study", action="store_true", help="skip the network's Monte Carlo study (the longest part)")
     rep.add_argument("--full", action="store_true",
                      help="the network's study exhaustive: every cell flies all 100 seeds instead of stopping once its "
-                     "verdicts are decided (the whole reproduction ≈ 20 min on two cores instead of ≈ 9)")
+                     "verdicts are decided (22 700 runs instead of 12 860; the default reproduction is 1300 CPU s, at least "
+                     "11 min on two cores)")
     rep.add_argument("--no-continuous", action="store_true", help="skip the continuous variant's section (nn-nftsmc-st)")
     rep.add_argument("--quick", action="store_true",
                      help="the network's study on a reduced grid with 8 seeds (seconds; for CI — the committed report is the full one)")
