@@ -275,10 +275,14 @@ class SimulationResult:
         ``high_frequency_share``: an FFT of the command, ≈ 5 ms for sim 3) are computed when ``metrics`` is first
         read, so a run whose metrics are never read does not pay for them; the values are the same either way."""
         if self._metrics is None:
-            m = dict(self._core_metrics)
-            m["overshoot"] = self._overshoot()
-            m["high_frequency_share"] = self._high_frequency_share()
-            self._metrics = m
+            # set first: the two read the core's metrics through this property
+            m = self._metrics = dict(self._core_metrics)
+            try:
+                m["overshoot"] = self._overshoot()
+                m["high_frequency_share"] = self._high_frequency_share()
+            except BaseException:
+                self._metrics = None
+                raise
         return self._metrics
 
     @metrics.setter
@@ -326,7 +330,7 @@ class SimulationResult:
         # Over the steady-state window: there chattering is what remains, while a transient's sharp edges
         # (a set-point step, the first instants) would count as high frequency too.
         out = np.full(4, math.nan)
-        window = self.t >= self._core_metrics["steady_state_start"]
+        window = self.t >= self.metrics["steady_state_start"]
         if self.sample_every != 1 or np.count_nonzero(window) < 16:
             return out
         u = np.column_stack([self.thrust[window], self.torque[window]])  # self.command[window], copying less
