@@ -271,17 +271,11 @@ def evaluate_many(
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
         raise ValueError(f"threads: expected an integer >= 0 (0: every core), got {threads!r}")
     limit = thrust_limit(params)
-    setting = (
-        controller,
-        plant,
-        tuple(sims),
-        dt,
-        slow_dt,
-        tuple(sorted(dict(fixed or {}).items())),
-        repr(sorted(params.to_dict().items())) if params is not None else None,
-    )
-    keys = [(setting, tuple(sorted((k, float(v)) for k, v in g.items()))) for g in gain_sets]
-    out: List[Optional[Evaluation]] = [memo.get(k) if memo is not None else None for k in keys]
+    setting = (controller, plant, list(sims), dt, slow_dt, sorted(dict(fixed or {}).items()),
+               sorted(params.to_dict().items()) if params is not None else None)
+    # repr: exact for floats, and hashable whatever the values
+    keys = [repr((setting, sorted(g.items()))) for g in gain_sets] if memo is not None else []
+    out: List[Optional[Evaluation]] = [memo.get(k) for k in keys] if memo is not None else [None] * len(gain_sets)
     todo = [i for i, ev in enumerate(out) if ev is None]
     expanded = {i: paper_gains(controller, {**dict(fixed or {}), **_expand(gain_sets[i])}) for i in todo}
     runs: Dict[int, Dict[Any, Dict[str, object]]] = {i: {} for i in todo}
