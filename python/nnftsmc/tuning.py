@@ -45,8 +45,10 @@ the three channels of its loop), in that fixed order: for each gain, try ``value
 (clipped to the gain's bounds) and keep the best if it lowers ``J`` by more than :data:`MIN_IMPROVEMENT`
 (0.05); repeat sweeps over all gains until one sweep improves nothing (at most :data:`MAX_SWEEPS` sweeps),
 then refine ``f`` through :data:`FACTORS` (2, √2, 2^¼). Ties keep the current value, so the result is a
-deterministic function of the start point. The threshold is there because ``J`` is noisy: ``sign(s)``
-switching makes the closed loop sensitive to the last digits, so moving the gains by parts in 10⁹ moves ``J``
+deterministic function of the start point (a gain's two candidates are flown side by side on every core,
+:func:`evaluate_many`, and taken in that order: the same result at any thread count). The threshold is there
+because ``J`` is noisy: ``sign(s)`` switching makes the closed loop sensitive to the last digits, so moving the
+gains by parts in 10⁹ moves ``J``
 with a standard deviation of 0.009 (24 draws around the defaults: range 0.036), and without a threshold the
 search chases that noise (steps of 6e-4 from converged points were seen); 0.05 is about five standard
 deviations. The surface exponents ``γ1 = 2``, ``γ2 = 5/3`` (SPEC §2.1), the observer's shape
