@@ -124,7 +124,10 @@ def test_a_stopped_cell_s_own_interval_says_what_was_decided():
         for b, below in ((up, True), (low, False)):
             r = np.array([0.5] * b + [2.0] * (n - b))
             assert (nn_study.median_ci(r)[2] < 1.0) == below, (n, b)
-            assert nn_study.decided(r, (n, up, low))
+            # helps (and material: every ratio below 1 is 0.5) has b on its side, hurts the other n - b: the cell
+            # is decided when that count too is at a boundary (the boundaries need not be symmetric)
+            other = n - b
+            assert nn_study.decided(r, (n, up, low)) == (other >= up or other <= low), (n, b, up, low)
         if low + 1 < up:
             r = np.array([0.5] * (low + 1) + [2.0] * (n - low - 1))
             assert not nn_study.decided(r, (n, up, low))
@@ -134,13 +137,14 @@ def test_a_stopped_cell_s_own_interval_says_what_was_decided():
 
 
 def test_the_sequential_study_is_the_exhaustive_one_cut_where_each_cell_stopped():
-    kw = dict(kinds=("payload",), scales=(1.0, 1.0 / 32.0), noises=("none",), rates=(), rate_kinds=(),
+    kw = dict(kinds=("payload",), scales=(1.0, 1.0 / 32.0), noises=(nn_study.DESIGN_NOISE,), rates=(), rate_kinds=(),
               designs=("tuned (Γ = 4, input [e, ė])", "Γ × 100"), design_kinds=("payload",), learning_rates=(4.0,),
               learning_scales=(1.0 / 32.0,), learning_kinds=("payload",), threads=2)
     seq = nn_study.run(runs=12, stages=(6, 12), **kw)
     full = nn_study.run(runs=12, **kw)
-    # the tuned network at ×1/32 is a grid, a design and a learning-rate cell: flown once
-    assert full.configurations == 4 and full.flown == 4 * 12
+    # the tuned network at ×1/32 (with and without learning) is a grid, a design and a learning-rate cell,
+    # flown once: the configurations are ×1 on and off, ×1/32 on and off, and the design Γ × 100
+    assert full.configurations == 5 and full.flown == 5 * 12
     assert seq.flown <= full.flown
     for s, f in zip(seq.cells, full.cells):
         assert s.coords == f.coords and s.runs in (6, 12)
