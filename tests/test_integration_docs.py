@@ -13,7 +13,8 @@ BLOCKS = re.findall(r"```python\n(.*?)```", DOC.read_text(encoding="utf-8"), fla
 
 
 def test_the_document_has_an_example_per_integration():
-    expected = ("nnftsmc.integrations.rotorpy", "nnftsmc.integrations.gym", "nnftsmc.integrations.dask", "export.write")
+    expected = ("nnftsmc.integrations.rotorpy", "nnftsmc.integrations.gym", "TrackingVectorEnv", "nnftsmc.integrations.dask",
+                "export.write")
     assert len(BLOCKS) == len(expected)
     for block, name in zip(BLOCKS, expected):
         assert name in block
