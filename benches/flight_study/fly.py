@@ -91,7 +91,8 @@ def fly(
 
     ``sensing`` (a name of :func:`matrix.parse_sensing`) is the state estimate the controller is given and
     ``design`` the one our laws' flight rule designs for (see :func:`matrix.make_controller`); without
-    ``sensing`` the flight is issue 11's (a perfect state, and no ``sensing`` key in the record).
+    ``sensing`` the flight is issue 11's (a perfect state, and no ``sensing`` key in the record), our laws
+    designed for the perfect state they fly (``sensing="perfect"``: the adapter's default designs for an EKF).
 
     A step that raises (RotorPy's integrator refuses a non-finite state; ``SE3Control`` cannot orient a
     non-finite force) ends the flight with the exit ``ERROR`` at the time of the last control update; a study
@@ -116,7 +117,8 @@ def fly(
         # the same flight whatever the caller's filters (pytest turns warnings into errors): record, don't raise
         warnings.simplefilter("always")
         quad_params = VEHICLES[vehicle].quad_params
-        timed = _LastTime(make_controller(controller, quad_params, sensing or "perfect", design, rate),
+        timed = _LastTime(make_controller(controller, quad_params, sensing or "perfect",
+                                          "perfect" if sensing is None and design is None else design, rate),
                           None if sensing is None else LOST_BOUND)
         env = build_environment(vehicle, trajectory, wind, rate, timed)
         try:

@@ -74,7 +74,8 @@ both flights ran to the time-out (even if one left the completion bound); a flig
 its exit and time, or its largest error after {TRANSIENT:g} s when it timed out but left the
 {COMPLETION_BOUND} m bound. Wall and CPU times of every flight are in the JSON results (`--json`).
 
-**Since issue 18.** The tables above fly a perfect state with the flight gains of the date they were generated
+**Since issue 18.** The tables above fly a perfect state, our laws designed for it (`RotorPyController(quad_params,
+sensing="perfect")`, since the adapter's default now designs for an EKF), with the flight gains of the date they were generated
 (before the design for the expected sensing, the tilt in the measured heading and the X frame's spins). The
 study of issue 18 — INDI, PX4's cascade and SE3Control default and tuned, every sensing preset, winds and
 turbulence, agile trajectories, RMS against noise level and against speed — is
