@@ -159,6 +159,7 @@ impl TaskConfig {
     }
 
     /// The observation's bounds (the `f32` values the Python spaces hold).
+    #[allow(clippy::unnecessary_cast)] // `Real` is `f32` in the `f32` build
     pub fn observation_high(&self) -> [f32; OBSERVATION_SIZE] {
         let (p, v, a) = (
             self.max_position_error as f32,
@@ -485,6 +486,7 @@ impl Tracking {
             s.attitude_rate.y,
             s.attitude_rate.z - r.yaw_rate,
         ];
+        #[allow(clippy::unnecessary_cast)] // `Real` is `f32` in the `f32` build
         for ((o, x), h) in out.iter_mut().zip(raw).zip(self.high) {
             let h = h as Real;
             *o = if x.is_nan() { 0.0 } else { x.clamp(-h, h) } as f32;

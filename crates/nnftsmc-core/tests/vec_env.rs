@@ -307,8 +307,11 @@ mod parallel {
         VecEnv::new(envs, threads).unwrap()
     }
 
+    /// One step's outputs: observations, rewards, terminations, and the rest the test compares.
+    type Step = (Vec<f32>, Vec<Real>, Vec<bool>, Vec<Real>);
+
     /// 120 steps (two and a half episodes, so automatic resets happen) of pseudo-random actions.
-    fn history(threads: usize, mode: Mode) -> Vec<(Vec<f32>, Vec<Real>, Vec<bool>, Vec<Real>)> {
+    fn history(threads: usize, mode: Mode) -> Vec<Step> {
         let n = 9;
         let mut v = vector(n, threads, mode, 0.5);
         let mut b = Buffers::new(n);
