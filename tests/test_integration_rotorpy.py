@@ -168,13 +168,18 @@ def gusty_circle() -> dict:
 
 
 def test_nn_nftsmc_tracks_rotorpys_circle_in_wind(gusty_circle):
-    """Measured (RotorPy 3.0.0, 200 Hz): RMS 0.95 mm and max 2.0 mm after 2 s, max 2.9 cm in the first 2 s."""
+    """Measured (RotorPy 3.0.0, 200 Hz, the adapter's default design: for ``ekf-mocap`` with the rule's 4×
+    sensing margin, a perfect state flown): RMS 5.9 mm after 2 s; designed for the perfect state it flies
+    (``sensing="perfect"``), 0.95 mm and max 2.0 mm after 2 s, max 2.9 cm in the first 2 s."""
     r = gusty_circle
     assert r["exit"].name == "TIMEOUT"  # ran the full 10 s: no fly-away, over-speed or over-spin exit
     assert r["time"][-1] == pytest.approx(10.0)
     e = tracking_error(r)
     after = r["time"] >= TRANSIENT
-    assert math.sqrt(np.mean(e[after] ** 2)) < 5e-3
+    assert math.sqrt(np.mean(e[after] ** 2)) < 1e-2
+    exact = fly(RotorPyController(hummingbird, sensing="perfect"), t_final=10.0, wind=gusts())
+    e_exact = tracking_error(exact)
+    assert math.sqrt(np.mean(e_exact[exact["time"] >= TRANSIENT] ** 2)) < 2e-3
     assert e[after].max() < 1.5e-2
     assert e.max() < 0.1
     # the rotors never hit their limits along the way (measured: 151 to 652 rad/s of 0 to 1500)
@@ -207,13 +212,14 @@ def test_motor_speed_abstraction_flies_the_same_as_thrust_and_moments():
 
 def test_at_100_hz_the_flight_gains_fly_where_the_paper_gains_diverge():
     """The paper's gains are tuned for 1 kHz and 200 Hz on a plant without rotor limits; at RotorPy's default
-    100 Hz they diverge on the gusty circle, where the default flight gains (designed for 100 Hz) hold it
-    within millimetres (docs/FLIGHT.md has the whole study)."""
+    100 Hz they diverge on the gusty circle, where the default flight gains (designed for 100 Hz and an EKF with
+    the rule's 4× sensing margin) hold it within millimetres (measured: RMS 5.4 mm after 2 s; docs/FLIGHT_STUDY.md
+    has the whole study)."""
     paper = fly(RotorPyController(hummingbird, gains=nnftsmc.paper_gains("nn-nftsmc")), t_final=10.0, wind=gusts(), rate=100)
     flight = fly(RotorPyController(hummingbird), t_final=10.0, wind=gusts(), rate=100)
     after = flight["time"] >= TRANSIENT
     e = tracking_error(flight)
-    assert flight["exit"].name == "TIMEOUT" and math.sqrt(np.mean(e[after] ** 2)) < 5e-3 and e[after].max() < 1.5e-2
+    assert flight["exit"].name == "TIMEOUT" and math.sqrt(np.mean(e[after] ** 2)) < 1e-2 and e[after].max() < 1.5e-2
     assert tracking_error(paper).max() > 1.0
 
 
