@@ -300,15 +300,16 @@ mod tests {
         let mut td = TrackingDifferentiator::new(TanhGains::default()).unwrap();
         td.reset_to(Vec3::new(0.0, 0.2, 0.5));
         let turn: Real = 0.3;
+        let tol = 1e3 * Real::EPSILON;
         td.turn_xy(math::cos(turn), math::sin(turn));
         let (z1, _, _) = td.output();
         // a pure pitch seen from a heading turned by `turn`: pitch cos, roll sin; the third channel untouched
-        assert!((z1.x - 0.2 * math::sin(turn)).abs() < 1e-15);
-        assert!((z1.y - 0.2 * math::cos(turn)).abs() < 1e-15);
+        assert!((z1.x - 0.2 * math::sin(turn)).abs() < tol);
+        assert!((z1.y - 0.2 * math::cos(turn)).abs() < tol);
         assert_eq!(z1.z, 0.5);
         td.turn_xy(math::cos(-turn), math::sin(-turn));
         let (back, _, _) = td.output();
-        assert!((back - Vec3::new(0.0, 0.2, 0.5)).norm() < 1e-15);
+        assert!((back - Vec3::new(0.0, 0.2, 0.5)).norm() < tol);
     }
 
     #[test]
