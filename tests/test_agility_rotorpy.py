@@ -10,25 +10,14 @@ skipped only when RotorPy is not installed. The builders and the flight record a
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 
 import pytest
+from bench_loader import load_bench
 
 pytest.importorskip("rotorpy", reason="RotorPy is not installed (pip install 'nnftsmc[rotorpy]')")
 
 
-def _load_study():
-    path = Path(__file__).resolve().parent.parent / "benches" / "agility.py"
-    spec = importlib.util.spec_from_file_location("nnftsmc_benches_agility", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-agility = _load_study()
+agility = load_bench("agility.py")
 DURATION = 6.0  # s: 4 s measured after the 2 s transient
 
 

@@ -11,27 +11,16 @@ verdict logic are also checked here without flying.
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from bench_loader import load_bench
 
 pytest.importorskip("rotorpy", reason="RotorPy is not installed (pip install 'nnftsmc[rotorpy]')")
 
 
-def _load_study():
-    path = Path(__file__).resolve().parent.parent / "benches" / "flight.py"
-    spec = importlib.util.spec_from_file_location("nnftsmc_benches_flight", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while the file runs
-    spec.loader.exec_module(module)
-    return module
-
-
-flight = _load_study()
+flight = load_bench("flight.py")
 
 DURATION = 6.0  # s: 4 s measured after the 2 s transient
 

@@ -5,27 +5,16 @@ page and figures rendered from records. Skipped only when RotorPy is not install
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from bench_loader import load_bench
 
 pytest.importorskip("rotorpy", reason="RotorPy is not installed (pip install 'nnftsmc[rotorpy]')")
 
 
-def _load_study():
-    path = Path(__file__).resolve().parent.parent / "benches" / "flight.py"
-    spec = importlib.util.spec_from_file_location("nnftsmc_benches_flight", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-flight = _load_study()
+flight = load_bench("flight.py")
 from flight_study import cli, fly, matrix, page, verdicts  # noqa: E402  (on sys.path through benches/flight.py)
 
 import nnftsmc  # noqa: E402
