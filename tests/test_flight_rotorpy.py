@@ -28,13 +28,9 @@ DURATION = 6.0  # s: 4 s measured after the 2 s transient
 #: default rate — the most, as the cheapest.
 CASES = [
     ("hummingbird", "forward", "gusty", 100),
-    pytest.param(
-        "hummingbird", "step", "none", 100,
-        marks=pytest.mark.xfail(strict=True, reason=(
-            "known defect (issue 18, left open): the perfect-state design's commanded-angle differentiator at "
-            "R dt = 0.3 loses RotorPy's Hummingbird on a raw 1 m step at 100 Hz (RMS 177 mm, 0.76 m after 2 s; "
-            "with R = 10: 1.3 mm); the adapter's default design (for ekf-mocap) flies it at 4.1 mm")),
-    ),
+    # a raw 1 m step on a thrust-to-weight-10 vehicle: the allocation's collective shift, bounded by the weight
+    # (mixer::THRUST_SHIFT_WEIGHT), no longer lifts the vehicle through a two-second attitude limit cycle
+    ("hummingbird", "step", "none", 100),
     ("crazyflie", "circle", "none", 100),
     ("crazyflie", "forward", "constant", 200),
     ("hummingbird", "circle", "gusty", 500),
@@ -53,7 +49,7 @@ def _describe(f: dict) -> str:
 
 
 @pytest.mark.parametrize(("vehicle", "trajectory", "wind", "rate"), CASES,
-                         ids=["-".join(map(str, c.values if hasattr(c, "values") else c)) for c in CASES])
+                         ids=["-".join(map(str, c)) for c in CASES])
 def test_flight_study_cell(vehicle, trajectory, wind, rate):
     flights = [flight.fly(vehicle, trajectory, wind, rate, c, DURATION) for c in (flight.STUDIED, flight.BASELINE)]
     (cell,) = flight.verdicts(flights)

@@ -42,7 +42,8 @@
 //! `[ω_min², ω_max²]`:
 //!
 //! 1. roll and pitch with the requested thrust; the collective thrust is shifted, up or down, just enough to
-//!    bring every rotor back into its range, by at most [`THRUST_SHIFT`] of the thrust range;
+//!    bring every rotor back into its range, by at most [`THRUST_SHIFT`] of the thrust range and
+//!    [`THRUST_SHIFT_WEIGHT`] of the weight;
 //! 2. if that is not enough, roll and pitch are scaled down together (the direction of the torque is kept)
 //!    until they fit;
 //! 3. yaw last, clamped into the room the rotors have left (no collective shift for yaw).
@@ -93,6 +94,9 @@ pub struct Mixer {
     per_yaw_torque: Real,
     speed_min: Real,
     speed_max: Real,
+    /// The largest collective shift of the allocation with priorities, in squared speed [rad²/s²]:
+    /// [`THRUST_SHIFT`] of the thrust range, at most [`THRUST_SHIFT_WEIGHT`] of the weight.
+    thrust_shift: Real,
 }
 
 /// The rotor speeds that realise a command, after the rotor limits.
@@ -162,6 +166,7 @@ impl Mixer {
             per_yaw_torque: 1.0 / (4.0 * d),
             speed_min: params.rotor_speed_min,
             speed_max: params.rotor_speed_max,
+            thrust_shift: shift_bound(params),
         })
     }
 
@@ -275,8 +280,9 @@ impl Mixer {
     }
 
     /// Allocation with priorities (module docs, SPEC §2.7): roll/pitch first, the collective thrust shifted
-    /// (by at most [`THRUST_SHIFT`] of its range) to bring every rotor into its range, roll and pitch scaled
-    /// down together if that is not enough; yaw last, into the room left. Never fails; a non-finite command
+    /// (by at most [`THRUST_SHIFT`] of its range and [`THRUST_SHIFT_WEIGHT`] of the weight) to bring every
+    /// rotor into its range, roll and pitch scaled down together if that is not enough; yaw last, into the
+    /// room left. Never fails; a non-finite command
     /// gives NaN speeds (for the caller's finiteness check) and `saturated`.
     #[inline]
     pub fn allocate(&self, command: &Command) -> Allocation {
@@ -339,7 +345,7 @@ impl Mixer {
         let tilt = self.tilt_squares(&command.torque);
         let (tmin, tmax) = min_max(&tilt);
         let wanted = command.thrust * self.per_thrust;
-        let delta = THRUST_SHIFT * (hi - lo);
+        let delta = self.thrust_shift;
         // Each bound divides only when it binds (the common, unsaturated case divides nothing).
         let mut k: Real = 1.0;
         if tmax - tmin > hi - lo {
@@ -450,8 +456,31 @@ impl Mixer {
 /// How far [`Mixer::allocate`] may shift the collective thrust to make room for roll and pitch, as a share of
 /// the rotors' thrust range: an unbounded shift (the pure "air mode") turns a large torque demand into a climb
 /// the position loop cannot stop (measured on the rigid body with a 30 % lighter vehicle: the collective sat at
-/// half the range, twice the weight, for seconds).
+/// half the range, twice the weight, for seconds). At most [`THRUST_SHIFT_WEIGHT`] of the weight as well.
 pub const THRUST_SHIFT: Real = 0.1;
+
+/// The largest collective shift of [`Mixer::allocate`] as a share of the weight `m g`. The shift is a vertical
+/// acceleration the position loop did not ask for; [`THRUST_SHIFT`] of the range alone grows with the
+/// thrust-to-weight ratio: a whole `g` on RotorPy's Hummingbird (T/W 10), where a raw 1 m step at 100 Hz with
+/// the perfect-state gains then flew a ±25° attitude limit cycle for two seconds, each torque demand lifting
+/// the collective to 1.2 `m g` while the position loop asked for 0.2 `m g` (0.8 m of climb, RMS after 2 s
+/// 177 mm; bounded by the weight: 0.13 mm). 0.3 is the share the default vehicle (T/W 3) had, where the
+/// bound of the range was measured (its results are unchanged); vehicles up to T/W ≈ 3 keep the range's.
+pub const THRUST_SHIFT_WEIGHT: Real = 0.3;
+
+/// The largest collective shift for `params` in squared rotor speed [rad²/s²] (see [`THRUST_SHIFT_WEIGHT`]).
+fn shift_bound(params: &QuadrotorParams) -> Real {
+    let range = params.rotor_speed_max * params.rotor_speed_max
+        - params.rotor_speed_min * params.rotor_speed_min;
+    let of_range = THRUST_SHIFT * range;
+    let of_weight = THRUST_SHIFT_WEIGHT * params.hover_thrust() / (4.0 * params.thrust_coefficient);
+    // ties (the default vehicle's T/W 3 exactly, up to round-off) keep the range's
+    if of_weight < of_range * (1.0 - 1e-9) {
+        of_weight
+    } else {
+        of_range
+    }
+}
 
 fn min_max(v: &[Real; 4]) -> (Real, Real) {
     v.iter()
@@ -604,6 +633,33 @@ mod tests {
     }
 
     #[test]
+    fn the_thrust_shift_is_bounded_by_the_range_and_by_the_weight() {
+        // the default vehicle (T/W 3): a tenth of the range, as before the weight's bound
+        let (p, m) = mixer();
+        assert_eq!(
+            m.thrust_shift,
+            THRUST_SHIFT
+                * (p.rotor_speed_max * p.rotor_speed_max - p.rotor_speed_min * p.rotor_speed_min)
+        );
+        // a vehicle with ten times its weight in thrust: the shift is at most 0.3 m g, and a roll demand beyond
+        // the hover thrust's room lifts the collective by exactly that
+        let mut strong = p;
+        strong.rotor_speed_max = math::sqrt(10.0) * p.hover_rotor_speed();
+        let m = Mixer::new(&strong).unwrap();
+        let weight_share = THRUST_SHIFT_WEIGHT * strong.hover_thrust();
+        let c = Command {
+            thrust: 0.2 * strong.hover_thrust(),
+            torque: Vec3::new(0.5, 0.0, 0.0),
+        };
+        let a = m.allocate(&c);
+        assert!(a.saturated);
+        assert!(
+            (a.realised.thrust - c.thrust - weight_share).abs() <= 1e-9 * weight_share,
+            "{a:?}"
+        );
+    }
+
+    #[test]
     fn allocation_keeps_roll_and_pitch_before_thrust_and_yaw() {
         let (p, m) = mixer();
         let authority = m.authority(p.hover_thrust()).unwrap();
@@ -627,7 +683,7 @@ mod tests {
             torque: Vec3::new(-10.0, 0.0, 0.5),
         };
         let a = m.allocate(&huge);
-        let shift = THRUST_SHIFT * p.rotor_speed_max * p.rotor_speed_max;
+        let shift = shift_bound(&p);
         let most = authority.torque.x + 2.0 * p.arm_length * p.thrust_coefficient * shift;
         assert!((a.realised.torque.x + most).abs() <= 1e-6 * most, "{a:?}");
         let thrust_shift = 4.0 * p.thrust_coefficient * shift;
