@@ -187,3 +187,29 @@ def test_the_report_states_the_design_and_what_it_flew():
     worst = max(nn_study.design_errors(q / 200)[0] for q in range(201))
     assert f"{worst:.2%}" in text
     assert nn_contribution._design(nn_study.Study(runs=8, seed=0, kinds=[], stages=(8,))) == ""
+
+
+def test_each_set_of_draws_flies_its_own_rotation_of_the_seeds():
+    assert nn_study.seed_offsets(["a", "b", "a", "c", "d"], 100) == {"a": 0, "b": 61, "c": 23, "d": 85}
+    assert nn_study.seed_blocks(85, 10, 20, 100) == [(95, 5), (0, 5)]
+    assert nn_study.seed_blocks(61, 0, 100, 100) == [(61, 39), (0, 61)]
+    assert nn_study.seed_blocks(7, 3, 3, 12) == []
+    for offset in range(12):  # whatever the rotation, its places 0 … runs − 1 are every seed once
+        blocks = nn_study.seed_blocks(offset, 0, 12, 12)
+        assert len(blocks) <= 2
+        assert sorted(s + i for s, c in blocks for i in range(c)) == list(range(12))
+    with pytest.raises(ValueError, match="first"):
+        nn_study.seed_blocks(0, 5, 3, 10)
+    # two sets of draws (two noise levels): the second flies seeds 18, 19, … (⌊0.618 · 30⌋ = 18); a stopped cell
+    # of the first set is the exhaustive study of seeds 0 … 9, of the second that of seeds 18 … 27
+    kw = dict(kinds=("rotor loss",), scales=(1.0 / 32.0,), rates=(), rate_kinds=(), designs=(), design_kinds=(),
+              learning_kinds=(), threads=2)
+    noises = ("none", nn_study.DESIGN_NOISE)
+    seq = nn_study.run(runs=30, stages=(10, 30), noises=noises, **kw)
+    stopped = [c for c in seq.cells if c.runs == 10]
+    assert [c.coords["noise"] for c in stopped] == list(noises), "both cells decide at 10 seeds (every ratio below 0.95, or none)"
+    first = nn_study.run(runs=10, noises=noises[:1], **kw).cells[0]
+    rotated = nn_study.run(runs=10, seed=18, noises=noises[1:], **kw).cells[0]
+    assert (stopped[0].steady, stopped[0].paired) == (first.steady, first.paired)
+    assert (stopped[1].steady, stopped[1].paired) == (rotated.steady, rotated.paired)
+    assert stopped[1].steady != nn_study.run(runs=10, noises=noises[1:], **kw).cells[0].steady

@@ -24,13 +24,17 @@ draws one heat map per kind; the report (``nnftsmc reproduce``) shows the tables
 
 **The sequential design** (the report's default; ``nnftsmc reproduce --full`` flies every cell with all 100
 seeds). A cell's verdicts are counts: with ``N = 100`` paired seeds the interval lies below a threshold exactly
-when at least 61 ratios do. The seeds are flown in :data:`STAGES` (10, 20, 40, 70, 100), seeds ``0 … n − 1``;
+when at least 61 ratios do. The seeds are flown in :data:`STAGES` (10, 20, 40, 70, 100);
 after a stage the cell stops once each of its three counts (ratios below 1: helps; above 1: hurts; below
 ``1 −`` :data:`MATERIAL`: helps materially) is in the region :func:`boundaries` decides, where the predictive
 probability (uniform prior on the per-seed probability) that the 100-seed count ends on the other side of 61 is
-at most :data:`DECIDE` (1 %). A cell that reaches 100 seeds is exactly the exhaustive one, and a stopped cell
-is exactly the exhaustive study with its fewer seeds; a cell with a run that did not complete is flown on to
-100. :func:`design_errors` computes the error rates exactly over the binomial paths for independent seeds:
+at most :data:`DECIDE` (1 %). Each set of draws (kind, plant, rate, noise) flies the seeds ``0 … 99`` in its
+own rotation (:func:`seed_offsets`: the ``n`` seeds of a stage start at that draws' offset and wrap), so the
+cells of different draws do not all stop on the same ten or twenty draws: with one shared prefix (seeds
+``0 … n − 1`` everywhere, as before) their stops erred together — five cells of the ground kind stopped at 20
+seeds on "not helps by 5 %" where the 100-seed study said it does. A cell that reaches 100 seeds is exactly the
+exhaustive one (the same seeds, in another order), and a stopped cell is the exhaustive study with its fewer
+seeds; a cell with a run that did not complete is flown on to 100. :func:`design_errors` computes the error rates exactly over the binomial paths for independent seeds:
 the probability that a stopped verdict differs from the 100-seed one is at most 1.3 % per verdict (its worst
 case, a per-seed probability near 0.6 where the 100-seed verdict is itself close to a coin toss between seed
 sets) and at most 0.01 % when that probability is ≤ 0.3 or ≥ 0.8; a true median of 1 is called "helps" with
@@ -226,6 +230,37 @@ def decided(ratios: np.ndarray, bounds: Tuple[int, int, int]) -> bool:
     return len(ratios) == n and all(c >= up or c <= low for c in _sides(ratios))
 
 
+#: The rotation between successive sets of draws, as a share of the seeds: the golden ratio's fractional part
+#: (a Weyl sequence: the offsets of the first ``k`` sets spread evenly over the seeds for every ``k``).
+ROTATION = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def seed_offsets(draws: Sequence[Any], runs: int) -> Dict[Any, int]:
+    """The sequential design's rotation (module docs): the ``k``-th distinct set of draws (in order of first
+    appearance) flies the seed ``(offset + i) mod runs`` at its ``i``-th place, ``offset = ⌊k φ runs⌋ mod runs``
+    with φ = :data:`ROTATION`: the first set ``0``, then 61, 23, 85, 47, … of 100. Every set's first ``runs``
+    places are the seeds ``0 … runs − 1``."""
+    out: Dict[Any, int] = {}
+    for d in draws:
+        if d not in out:
+            out[d] = int(math.floor(len(out) * ROTATION * runs)) % runs
+    return out
+
+
+def seed_blocks(offset: int, first: int, n: int, runs: int) -> List[Tuple[int, int]]:
+    """The places ``first … n − 1`` of a rotation starting at ``offset`` (:func:`seed_offsets`) as contiguous
+    ``(seed, count)`` blocks of seeds, in the order of the places (at most two: the rotation wraps once)."""
+    if not 0 <= first <= n <= runs:
+        raise ValueError(f"seed_blocks: expected 0 <= first <= n <= runs, got {first}, {n}, {runs}")
+    blocks, i = [], first
+    while i < n:
+        s = (offset + i) % runs
+        count = min(n - i, runs - s)
+        blocks.append((s, count))
+        i += count
+    return blocks
+
+
 def design_errors(q: float, stages: Sequence[int] = STAGES, decide: float = DECIDE) -> Tuple[float, float, float]:
     """The design for one verdict when each seed's ratio lies on the verdict's side with probability ``q``
     (independent seeds), computed exactly over the binomial paths: ``(disagree, p_true, seeds)``.
@@ -314,7 +349,8 @@ class Study:
 
 
 class _Series:
-    """The per-seed outcome of one configuration (kind, plant, rate, noise, gains), seeds ``seed …`` in order."""
+    """The per-seed outcome of one configuration (kind, plant, rate, noise, gains), in the order of its draws'
+    rotation (:func:`seed_offsets`; seeds ``seed …`` in order for an exhaustive study)."""
 
     def __init__(self) -> None:
         self.completed = np.zeros(0, dtype=bool)
@@ -390,7 +426,7 @@ def run(
     """Flies the study (module docs): ``runs`` seeds per cell, seeds ``seed … seed + runs − 1`` in every cell
     (the same draws throughout). With ``stages`` (increasing, the last ``runs``; e.g. :data:`STAGES`) the
     sequential design: a cell stops after the first stage at which :func:`decided` says its verdicts are
-    decided. A configuration two cells share (the tuned network at ×1/32 and 1 mm is a grid, a design and a
+    decided, each set of draws flying the seeds in its own rotation (:func:`seed_offsets`). A configuration two cells share (the tuned network at ×1/32 and 1 mm is a grid, a design and a
     learning-rate cell) is flown once. ``threads`` as :func:`nnftsmc.montecarlo`'s, or a function giving it
     before each flight (the report's: one thread while other work holds the other core). ``progress(label)``
     after each cell is done; ``stop()``, asked between
@@ -453,25 +489,29 @@ def run(
         if stop is not None and stop():
             raise KeyboardInterrupt
 
+    # the sequential design's rotations (module docs); an exhaustive study flies seeds seed … in order
+    offsets = seed_offsets([spec[3] for spec in specs], runs) if len(stages) > 1 else {}
+
     def fly(draws: Tuple[str, str, float, str], labels: Dict[Tuple[Any, ...], Dict[str, Any]], first: int, n: int) -> None:
         kind, plant, dt, noise = draws
         names = {f"c{i}": k for i, k in enumerate(labels)}
-        t = montecarlo(
-            scenario(kind, params),
-            {name: {"controller": PROPOSED, "gains": labels[k]} for name, k in names.items()},
-            n - first,
-            perturbation={"noise": NOISE_LEVELS[noise]},
-            seed=seed + first,
-            plant=plant,
-            dt=dt,
-            params=params,
-            threads=threads() if callable(threads) else threads,
-            progress=halt,
-        )
-        c = t.columns()
-        for name, k in names.items():
-            series[k].extend(c, c["label"] == name)
-        study.flown += len(c["label"])
+        for start, count in seed_blocks(offsets.get(draws, 0), first, n, runs):
+            t = montecarlo(
+                scenario(kind, params),
+                {name: {"controller": PROPOSED, "gains": labels[k]} for name, k in names.items()},
+                count,
+                perturbation={"noise": NOISE_LEVELS[noise]},
+                seed=seed + start,
+                plant=plant,
+                dt=dt,
+                params=params,
+                threads=threads() if callable(threads) else threads,
+                progress=halt,
+            )
+            c = t.columns()
+            for name, k in names.items():
+                series[k].extend(c, c["label"] == name)
+            study.flown += len(c["label"])
 
     done: Dict[int, Cell] = {}
     for stage, n in enumerate(stages):
