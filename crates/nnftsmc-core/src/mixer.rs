@@ -144,6 +144,11 @@ impl Mixer {
     /// [`crate::Error`] from [`QuadrotorParams::validate`], naming the offending field.
     pub fn new(params: &QuadrotorParams) -> Result<Self> {
         params.validate()?;
+        Ok(Self::from_validated(params))
+    }
+
+    /// [`Mixer::new`] for parameters the caller has validated ([`QuadrotorParams::validate`]).
+    pub(crate) fn from_validated(params: &QuadrotorParams) -> Self {
         let b = params.thrust_coefficient;
         let d = params.drag_coefficient;
         let l = params.arm_length;
@@ -155,7 +160,7 @@ impl Mixer {
                 (X, a * b, 1.0 / (4.0 * a * b))
             }
         };
-        Ok(Self {
+        Self {
             frame: params.frame,
             signs,
             thrust_coefficient: b,
@@ -167,7 +172,7 @@ impl Mixer {
             speed_min: params.rotor_speed_min,
             speed_max: params.rotor_speed_max,
             thrust_shift: shift_bound(params),
-        })
+        }
     }
 
     /// The rotor layout.

@@ -104,12 +104,17 @@ impl NftsmcLaw {
     /// See [`NftsmcLoopGains::validate`].
     pub fn new(gains: &NftsmcLoopGains) -> Result<Self> {
         gains.validate()?;
-        Ok(Self {
-            surface: Surface::new(gains.surface)?,
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`NftsmcLaw::new`] for gains the caller has validated ([`NftsmcLoopGains::validate`]).
+    pub(crate) fn from_validated(gains: &NftsmcLoopGains) -> Self {
+        Self {
+            surface: Surface::from_validated(gains.surface),
             k1: gains.k1,
             k2: gains.k2,
             boundary_layer: gains.boundary_layer,
-        })
+        }
     }
 
     /// The surface.
@@ -224,12 +229,13 @@ impl Cascade<NftsmcLaw, NftsmcLaw> {
     /// [`crate::Error`] naming the first invalid gain (see [`NftsmcGains::validate`]) or nominal parameter.
     pub fn new(nominal: &QuadrotorParams, gains: &NftsmcGains) -> Result<Self> {
         gains.validate()?;
-        Cascade::from_laws(
+        nominal.validate()?;
+        Cascade::from_validated_laws(
             "nftsmc",
             nominal,
             &gains.cascade,
-            NftsmcLaw::new(&gains.position)?,
-            NftsmcLaw::new(&gains.attitude)?,
+            NftsmcLaw::from_validated(&gains.position),
+            NftsmcLaw::from_validated(&gains.attitude),
         )
     }
 }

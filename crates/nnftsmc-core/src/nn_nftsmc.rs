@@ -244,21 +244,26 @@ impl<const N: usize> NnNftsmcLaw<N> {
     /// See [`NnLoopGains::validate`].
     pub fn new(gains: &NnLoopGains) -> Result<Self> {
         gains.validate()?;
-        Ok(Self {
-            surface: Surface::new(gains.surface)?,
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`NnNftsmcLaw::new`] for gains the caller has validated ([`NnLoopGains::validate`]).
+    pub(crate) fn from_validated(gains: &NnLoopGains) -> Self {
+        Self {
+            surface: Surface::from_validated(gains.surface),
             k1: gains.k1,
             boundary_layer: gains.boundary_layer,
             freeze_when_saturated: gains.freeze_when_saturated,
-            observer: DisturbanceObserver::new(gains.observer)?,
-            network: RbfNetwork::new(gains.rbf)?,
-            eta: AdaptiveGain::new(gains.eta)?,
+            observer: DisturbanceObserver::from_validated(gains.observer),
+            network: RbfNetwork::from_validated(gains.rbf),
+            eta: AdaptiveGain::from_validated(gains.eta),
             twisting_rate: gains.twisting_rate,
             network_input: gains.network_input,
             span_ratio: gains.rbf.error_span / gains.rbf.rate_span,
             twist: Vec3::zeros(),
             saturated: false,
             last_model: Vec3::zeros(),
-        })
+        }
     }
 
     /// The surface.
@@ -507,12 +512,13 @@ impl<const N: usize> Cascade<NnNftsmcLaw<N>, NnNftsmcLaw<N>> {
     /// [`crate::Error`] naming the first invalid gain (see [`NnNftsmcGains::validate`]) or nominal parameter.
     pub fn new(nominal: &QuadrotorParams, gains: &NnNftsmcGains) -> Result<Self> {
         gains.validate()?;
-        Cascade::from_laws(
+        nominal.validate()?;
+        Cascade::from_validated_laws(
             "nn-nftsmc",
             nominal,
             &gains.cascade,
-            NnNftsmcLaw::new(&gains.position)?,
-            NnNftsmcLaw::new(&gains.attitude)?,
+            NnNftsmcLaw::from_validated(&gains.position),
+            NnNftsmcLaw::from_validated(&gains.attitude),
         )
     }
 }

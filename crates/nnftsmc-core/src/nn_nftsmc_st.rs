@@ -149,12 +149,13 @@ impl NnNftsmcSt {
     pub fn new(nominal: &QuadrotorParams, gains: &NnNftsmcStGains) -> Result<Self> {
         let g = &gains.0;
         g.validate()?;
-        Ok(Self(Cascade::from_laws(
+        nominal.validate()?;
+        Ok(Self(Cascade::from_validated_laws(
             "nn-nftsmc-st",
             nominal,
             &g.cascade,
-            NnNftsmcLaw::new(&g.position)?,
-            NnNftsmcLaw::new(&g.attitude)?,
+            NnNftsmcLaw::from_validated(&g.position),
+            NnNftsmcLaw::from_validated(&g.attitude),
         )?))
     }
 

@@ -112,13 +112,18 @@ impl TrackingDifferentiator {
     /// See [`TanhGains::validate`].
     pub fn new(gains: TanhGains) -> Result<Self> {
         gains.validate()?;
-        Ok(Self {
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`TrackingDifferentiator::new`] for gains the caller has validated ([`TanhGains::validate`]).
+    pub(crate) fn from_validated(gains: TanhGains) -> Self {
+        Self {
             gains,
             z1: Vec3::zeros(),
             z2: Vec3::zeros(),
             z2_dot: Vec3::zeros(),
             started: false,
-        })
+        }
     }
 
     /// Forgets the state; the next [`step`](Self::step) starts at its input with zero derivatives.
@@ -211,13 +216,18 @@ impl ReferenceSmoother {
     /// [`crate::Error`] naming `reference_smoothing` when `pole` is not positive and finite.
     pub fn new(pole: Real) -> Result<Self> {
         error::positive("reference_smoothing", pole)?;
-        Ok(Self {
+        Ok(Self::from_validated(pole))
+    }
+
+    /// [`ReferenceSmoother::new`] for a pole the caller has checked (positive and finite).
+    pub(crate) fn from_validated(pole: Real) -> Self {
+        Self {
             pole,
             offset: Vector4::zeros(),
             offset_rate: Vector4::zeros(),
             offset_acceleration: Vector4::zeros(),
             last: None,
-        })
+        }
     }
 
     /// Forgets the offset and the last reference.
@@ -287,12 +297,17 @@ impl DisturbanceObserver {
     /// See [`TanhGains::validate`].
     pub fn new(gains: TanhGains) -> Result<Self> {
         gains.validate()?;
-        Ok(Self {
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`DisturbanceObserver::new`] for gains the caller has validated ([`TanhGains::validate`]).
+    pub(crate) fn from_validated(gains: TanhGains) -> Self {
+        Self {
             gains,
             velocity_hat: Vec3::zeros(),
             d_hat: Vec3::zeros(),
             started: false,
-        })
+        }
     }
 
     /// Forgets the estimate.

@@ -143,15 +143,20 @@ impl<const N: usize> RbfNetwork<N> {
     /// # Errors
     /// See [`RbfGains::validate`]. (`N = 0` does not compile.)
     pub fn new(gains: RbfGains) -> Result<Self> {
-        const { assert!(N > 0, "an RBF network needs at least one neuron") };
         gains.validate()?;
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`RbfNetwork::new`] for gains the caller has validated ([`RbfGains::validate`]).
+    pub(crate) fn from_validated(gains: RbfGains) -> Self {
+        const { assert!(N > 0, "an RBF network needs at least one neuron") };
         let mut xi = [0.0; N];
         let step = if N > 1 { 2.0 / (N - 1) as Real } else { 0.0 };
         for (j, x) in xi.iter_mut().enumerate() {
             *x = if N > 1 { -1.0 + step * j as Real } else { 0.0 };
         }
         let inv_width_sq = 1.0 / (gains.width * gains.width);
-        Ok(Self {
+        Self {
             gains,
             xi,
             inv_error_span: 1.0 / gains.error_span,
@@ -161,7 +166,7 @@ impl<const N: usize> RbfNetwork<N> {
             ratio_step: math::exp(-4.0 * step * step * inv_width_sq),
             weights: SMatrix::zeros(),
             basis: SMatrix::zeros(),
-        })
+        }
     }
 
     /// The gains.
@@ -392,10 +397,15 @@ impl AdaptiveGain {
     /// See [`EtaGains::validate`].
     pub fn new(gains: EtaGains) -> Result<Self> {
         gains.validate()?;
-        Ok(Self {
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`AdaptiveGain::new`] for gains the caller has validated ([`EtaGains::validate`]).
+    pub(crate) fn from_validated(gains: EtaGains) -> Self {
+        Self {
             gains,
             eta: Vec3::repeat(gains.initial),
-        })
+        }
     }
 
     /// The gains.

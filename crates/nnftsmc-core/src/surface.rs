@@ -140,13 +140,18 @@ impl Surface {
     /// See [`SurfaceGains::validate`].
     pub fn new(gains: SurfaceGains) -> Result<Self> {
         gains.validate()?;
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`Surface::new`] for gains the caller has validated ([`SurfaceGains::validate`]).
+    pub(crate) fn from_validated(gains: SurfaceGains) -> Self {
         let beta_gamma2 = gains.beta * gains.gamma2;
-        Ok(Self {
+        Self {
             gains,
             beta_gamma2,
             inv_beta_gamma2: beta_gamma2.map(|v| 1.0 / v),
             alpha_gamma1: gains.alpha * gains.gamma1,
-        })
+        }
     }
 
     /// The gains.

@@ -360,7 +360,8 @@ impl Cascade<GftsmcLaw, GftsmcLaw> {
     /// [`Error`] naming the first invalid gain (see [`GftsmcGains::validate`]) or nominal parameter.
     pub fn new(nominal: &QuadrotorParams, gains: &GftsmcGains) -> Result<Self> {
         gains.validate()?;
-        Cascade::from_laws(
+        nominal.validate()?;
+        Cascade::from_validated_laws(
             "gftsmc",
             nominal,
             &gains.cascade,

@@ -300,7 +300,7 @@ impl Indi {
     pub fn new(nominal: &QuadrotorParams, gains: &IndiGains) -> Result<Self> {
         nominal.validate()?;
         gains.validate()?;
-        let mixer = Mixer::new(nominal)?;
+        let mixer = Mixer::from_validated(nominal);
         mixer.authority(nominal.hover_thrust())?;
         let mut attitude_kp = gains.attitude_kp;
         attitude_kp.z /= gains.yaw_weight;

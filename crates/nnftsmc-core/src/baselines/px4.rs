@@ -409,7 +409,7 @@ impl Px4 {
     pub fn new(nominal: &QuadrotorParams, gains: &Px4Gains) -> Result<Self> {
         nominal.validate()?;
         gains.validate()?;
-        let mixer = Mixer::new(nominal)?;
+        let mixer = Mixer::from_validated(nominal);
         let authority = mixer.authority(nominal.hover_thrust())?;
         let hover = nominal.hover_thrust() / authority.thrust_max;
         if hover >= gains.thrust_max {

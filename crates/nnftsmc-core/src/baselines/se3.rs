@@ -274,7 +274,9 @@ impl Se3 {
             },
             position_integral: Vec3::zeros(),
             attitude_integral: Vec3::zeros(),
-            omega_d_filter: TrackingDifferentiator::new(gains.angular_feedforward_filter)?,
+            omega_d_filter: TrackingDifferentiator::from_validated(
+                gains.angular_feedforward_filter,
+            ),
             last_rd: None,
             last_t: None,
             saturated: false,

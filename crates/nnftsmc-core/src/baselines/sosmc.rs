@@ -285,8 +285,9 @@ impl Sosmc {
     /// [`Error`] naming the first invalid nominal parameter ([`QuadrotorParams::validate`]) or gain
     /// ([`SosmcGains::validate`]).
     pub fn new(nominal: &QuadrotorParams, gains: &SosmcGains) -> Result<Self> {
-        let model = NominalModel::new(nominal)?;
+        nominal.validate()?;
         gains.validate()?;
+        let model = NominalModel::new(nominal);
         Ok(Self {
             gains: *gains,
             model,
@@ -296,7 +297,7 @@ impl Sosmc {
                 max_tilt: gains.max_tilt,
             },
             min_tilt_cosine: math::cos(gains.max_tilt),
-            filter: TrackingDifferentiator::new(gains.attitude_filter)?,
+            filter: TrackingDifferentiator::from_validated(gains.attitude_filter),
             forward: SuperTwisting::default(),
             lateral: SuperTwisting::default(),
             altitude: SuperTwisting::default(),

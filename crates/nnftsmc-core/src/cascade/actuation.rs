@@ -58,11 +58,11 @@ impl Actuation {
     /// The actuation `gains` ask for on the `nominal` vehicle.
     ///
     /// # Errors
-    /// With the actuator limits on, [`QuadrotorParams::validate`]'s and [`Mixer::authority`]'s (rotors that
-    /// cannot carry the nominal weight, named `rotor_speed_max`).
+    /// With the actuator limits on, [`Mixer::authority`]'s (rotors that cannot carry the nominal weight,
+    /// named `rotor_speed_max`). The caller validated `nominal` and `gains`.
     pub(super) fn new(nominal: &QuadrotorParams, gains: &CascadeGains) -> Result<Self> {
         let bounds = if gains.actuator_limits {
-            let mixer = Mixer::new(nominal)?;
+            let mixer = Mixer::from_validated(nominal);
             let authority = mixer.authority(nominal.hover_thrust())?;
             Some(Bounds {
                 mixer,

@@ -161,22 +161,34 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
         attitude: A,
     ) -> Result<Self> {
         gains.validate()?;
-        let model = NominalModel::new(nominal)?;
+        nominal.validate()?;
+        Self::from_validated_laws(name, nominal, gains, position, attitude)
+    }
+
+    /// [`Cascade::from_laws`] for a `nominal` model and `gains` the caller has validated (each cascade
+    /// controller's constructor checks its whole gains once, then builds its laws and this unchecked).
+    ///
+    /// # Errors
+    /// With the actuator limits on, from [`Mixer::authority`](crate::mixer::Mixer::authority).
+    pub(crate) fn from_validated_laws(
+        name: &'static str,
+        nominal: &QuadrotorParams,
+        gains: &CascadeGains,
+        position: P,
+        attitude: A,
+    ) -> Result<Self> {
         let actuation = Actuation::new(nominal, gains)?;
         Ok(Self {
             name,
             position,
             attitude,
             gains: *gains,
-            model,
+            model: NominalModel::new(nominal),
             tan_max_tilt: math::tan(gains.max_tilt),
             tan_reference_tilt: math::tan(gains.reference_tilt),
-            filter: TrackingDifferentiator::new(gains.attitude_filter)?,
-            smoother: if gains.reference_smoothing > 0.0 {
-                Some(ReferenceSmoother::new(gains.reference_smoothing)?)
-            } else {
-                None
-            },
+            filter: TrackingDifferentiator::from_validated(gains.attitude_filter),
+            smoother: (gains.reference_smoothing > 0.0)
+                .then(|| ReferenceSmoother::from_validated(gains.reference_smoothing)),
             reference_lead_time: {
                 let f = &gains.attitude_filter;
                 gains.attitude_reference_lead * f.a2 * f.b2 / (f.a1 * f.b1 * f.r)

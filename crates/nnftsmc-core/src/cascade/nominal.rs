@@ -2,7 +2,6 @@
 //! `F` (eq. 8–9), eq. 7 forward (the virtual control a thrust realises at an attitude) and eq. 9–10 inverted
 //! (the thrust and tilt that realise a virtual control). The SOSMC baseline uses it too.
 
-use crate::error::Result;
 use crate::params::QuadrotorParams;
 use crate::{math, Real, Vec3};
 
@@ -31,9 +30,9 @@ pub(crate) struct ThrustAndTilt {
 }
 
 impl NominalModel {
-    pub(crate) fn new(p: &QuadrotorParams) -> Result<Self> {
-        p.validate()?;
-        Ok(Self {
+    /// The model of parameters the caller has validated ([`QuadrotorParams::validate`]).
+    pub(crate) fn new(p: &QuadrotorParams) -> Self {
+        Self {
             mass: p.mass,
             inertia: p.inertia,
             drag_per_mass: p.translational_drag / p.mass,
@@ -41,7 +40,7 @@ impl NominalModel {
             angular_drag_linear: p.angular_drag_linear,
             inv_inertia: p.inertia.map(|v| 1.0 / v),
             gravity: p.gravity,
-        })
+        }
     }
 
     /// Position loop's `F = −Kft ∘ ξ̇ / m0`.
