@@ -80,12 +80,6 @@ impl Actuation {
         })
     }
 
-    /// Whether the actuator limits are on.
-    #[inline]
-    pub(super) fn bounded(&self) -> bool {
-        self.bounds.is_some()
-    }
-
     /// Whether the attitude loop's observer is told the torque the rotors delivered (limits or lag on) rather
     /// than the law's last `G u`.
     #[inline]

@@ -31,6 +31,7 @@ pub trait LoopLaw {
     fn step(&mut self, input: &LoopInput, dt: Real) -> LoopDiagnostics;
     /// Forgets every internal state.
     fn reset(&mut self);
-    /// Told whether the actuators saturated on the last plant step.
+    /// Told whether the actuators saturated on the last plant step (by the cascade, on every update before
+    /// [`LoopLaw::step`]).
     fn set_saturated(&mut self, _saturated: bool) {}
 }

@@ -48,6 +48,11 @@
 //!   laws are told they saturated ([`LoopLaw::set_saturated`]: adaptation frozen where the gains say so)
 //!   whenever the demand was cut, the allocation could not realise it, or the plant reported saturation.
 //!
+//! Saturation takes effect at one time, limits on or off: [`Controller::set_saturated`] (the plant's report on
+//! the step it just took) is kept, and each [`Controller::update`] tells both laws, before they step, whether
+//! the last report since the last [`Controller::reset`] was saturation or, with the limits, the last command
+//! was cut.
+//!
 //! With [`CascadeGains::motor_lag`] the observers are told the command as the rotors deliver it: through a
 //! first-order lag `τ_m` (the nominal motor time constant; thrust and torque follow the squared speeds, taken
 //! as first order with the same `τ_m`, recorded), averaged over the step just ended. Without it, the command
@@ -115,9 +120,10 @@ pub struct Cascade<P, A> {
     last_heading: Option<(Real, Real)>,
     /// The attitude loop's `G u` sent on the last call.
     applied_attitude: Vec3,
-    /// The plant said the actuators saturated on its last step.
+    /// The plant said the actuators saturated on its last step ([`Controller::set_saturated`]; the laws are
+    /// told at the next update).
     plant_saturated: bool,
-    /// The cascade cut the demand or the allocation could not realise it on the last call.
+    /// The cascade cut the demand or the allocation could not realise it on the last call (limits on only).
     limited: bool,
     /// How much of the reference lead is in force: 0 while the demand is cut, back to 1 over
     /// [`LEAD_RECOVERY`].
@@ -358,12 +364,10 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
             }
             None => reference,
         };
-        if self.actuation.bounded() {
-            // anti-windup on what the last call and the plant's last step could not realise
-            let saturated = self.plant_saturated || self.limited;
-            self.position.set_saturated(saturated);
-            self.attitude.set_saturated(saturated);
-        }
+        // Anti-windup, told before the laws step: the plant's last step or the last command saturated.
+        let saturated = self.plant_saturated || self.limited;
+        self.position.set_saturated(saturated);
+        self.attitude.set_saturated(saturated);
         let (applied_position, applied_attitude) = self.applied_inputs(dt, state);
 
         // Position loop (eq. 8, G = I): its input is the virtual control v of eq. 7.
@@ -451,11 +455,6 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
     }
 
     fn set_saturated(&mut self, saturated: bool) {
-        if self.actuation.bounded() {
-            self.plant_saturated = saturated;
-        } else {
-            self.position.set_saturated(saturated);
-            self.attitude.set_saturated(saturated);
-        }
+        self.plant_saturated = saturated;
     }
 }

@@ -10,6 +10,9 @@ struct Fixed {
     output: Vec3,
     last: LoopInput,
     steps: usize,
+    /// The last [`LoopLaw::set_saturated`], and what it was when the law last stepped.
+    saturated: bool,
+    saturated_at_step: bool,
 }
 
 impl Fixed {
@@ -18,6 +21,8 @@ impl Fixed {
             output,
             last: LoopInput::default(),
             steps: 0,
+            saturated: false,
+            saturated_at_step: false,
         }
     }
 }
@@ -26,6 +31,7 @@ impl LoopLaw for Fixed {
     fn step(&mut self, input: &LoopInput, _dt: Real) -> LoopDiagnostics {
         self.last = *input;
         self.steps += 1;
+        self.saturated_at_step = self.saturated;
         LoopDiagnostics {
             output: self.output,
             ..LoopDiagnostics::default()
@@ -33,6 +39,9 @@ impl LoopLaw for Fixed {
     }
     fn reset(&mut self) {
         self.steps = 0;
+    }
+    fn set_saturated(&mut self, saturated: bool) {
+        self.saturated = saturated;
     }
 }
 
@@ -233,5 +242,46 @@ fn bad_cascade_gains_are_named() {
     assert_eq!(g.set("attitude_filter.q", &[1.0]), Err(gains::unknown()));
     for k in g.keys() {
         assert!(g.get(k, &mut out).is_some(), "{k}");
+    }
+}
+
+#[test]
+fn the_plants_saturation_reaches_both_laws_before_their_next_step_limits_on_or_off() {
+    for actuator_limits in [false, true] {
+        let gains = CascadeGains {
+            actuator_limits,
+            ..CascadeGains::default()
+        };
+        let mut c = Cascade::from_laws(
+            "test",
+            &QuadrotorParams::default(),
+            &gains,
+            Fixed::new(Vec3::zeros()),
+            Fixed::new(Vec3::zeros()),
+        )
+        .unwrap();
+        let (s, r) = (State::default(), Reference::default());
+        let seen = |c: &Cascade<Fixed, Fixed>| {
+            let (p, a) = (c.position_law(), c.attitude_law());
+            assert_eq!(p.saturated_at_step, a.saturated_at_step);
+            p.saturated_at_step
+        };
+        c.update(0.0, &s, &r);
+        assert!(!seen(&c) && !c.limited());
+        // the report is kept until the next update, which tells both laws before they step; the last one wins
+        c.set_saturated(true);
+        assert!(!c.position_law().saturated);
+        c.update(0.01, &s, &r);
+        assert!(seen(&c), "limits {actuator_limits}");
+        c.set_saturated(false);
+        c.set_saturated(true);
+        c.set_saturated(false);
+        c.update(0.02, &s, &r);
+        assert!(!seen(&c));
+        // a reset forgets the report, whatever the laws' own reset does
+        c.set_saturated(true);
+        c.reset();
+        c.update(0.0, &s, &r);
+        assert!(!seen(&c));
     }
 }
