@@ -304,8 +304,8 @@ impl Indi {
         mixer.authority(nominal.hover_thrust())?;
         let mut attitude_kp = gains.attitude_kp;
         attitude_kp.z /= gains.yaw_weight;
-        let angular = || LowPass2::new("filter.angular_cutoff", gains.angular_cutoff);
-        let linear = || LowPass2::new("filter.linear_cutoff", gains.linear_cutoff);
+        let angular = || LowPass2::from_validated(gains.angular_cutoff);
+        let linear = || LowPass2::from_validated(gains.linear_cutoff);
         Ok(Self {
             gains: *gains,
             mass: nominal.mass,
@@ -319,11 +319,11 @@ impl Indi {
             attitude_kp,
             mixer,
             rotors: MotorLag::new(gains.motor_lag.then_some(nominal.motor_time_constant)),
-            gyro: angular()?,
-            torque: angular()?,
-            velocity: linear()?,
-            specific_thrust: linear()?,
-            jerk: angular()?,
+            gyro: angular(),
+            torque: angular(),
+            velocity: linear(),
+            specific_thrust: linear(),
+            jerk: angular(),
             last_t: None,
         })
     }

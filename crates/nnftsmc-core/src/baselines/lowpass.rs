@@ -35,13 +35,18 @@ impl LowPass2 {
     /// [`crate::Error`] naming `name` unless `cutoff_hz` is positive and finite.
     pub fn new(name: &'static str, cutoff_hz: Real) -> Result<Self> {
         error::positive(name, cutoff_hz)?;
-        Ok(Self {
+        Ok(Self::from_validated(cutoff_hz))
+    }
+
+    /// [`LowPass2::new`] for a cut-off the caller has checked (positive and finite).
+    pub(crate) fn from_validated(cutoff_hz: Real) -> Self {
+        Self {
             omega: 2.0 * math::PI * cutoff_hz,
             value: Vec3::zeros(),
             rate: Vec3::zeros(),
             weights: (0.0, 1.0),
             primed: false,
-        })
+        }
     }
 
     /// Feeds the sample `u` taken `dt` [s] after the previous one and returns `(y, ẏ)`. The first sample

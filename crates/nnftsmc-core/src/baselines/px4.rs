@@ -438,12 +438,9 @@ impl Px4 {
             attitude_kp,
             mixer,
             velocity_integral: Vec3::zeros(),
-            velocity_filter: LowPass2::new(
-                "velocity.derivative_cutoff",
-                gains.velocity_derivative_cutoff,
-            )?,
+            velocity_filter: LowPass2::from_validated(gains.velocity_derivative_cutoff),
             rate_integral: Vec3::zeros(),
-            gyro_filter: LowPass2::new("rate.derivative_cutoff", gains.rate_derivative_cutoff)?,
+            gyro_filter: LowPass2::from_validated(gains.rate_derivative_cutoff),
             last_t: None,
         })
     }
