@@ -64,6 +64,17 @@ fn cascade(v: Vec3, tau_acc: Vec3) -> Cascade<Fixed, Fixed> {
     .unwrap()
 }
 
+/// A cascade with `gains` on the default vehicle whose laws ask for nothing.
+fn idle(gains: &CascadeGains) -> Result<Cascade<Fixed, Fixed>> {
+    Cascade::from_laws(
+        "test",
+        &QuadrotorParams::default(),
+        gains,
+        Fixed::new(Vec3::zeros()),
+        Fixed::new(Vec3::zeros()),
+    )
+}
+
 #[test]
 fn thrust_and_angles_realise_the_virtual_control() {
     let v = Vec3::new(0.8, -1.1, 0.4);
@@ -184,14 +195,7 @@ fn the_reference_lead_takes_the_filter_lag_out_of_a_ramp() {
             attitude_reference_lead: lead,
             ..CascadeGains::default()
         };
-        let mut c = Cascade::from_laws(
-            "test",
-            &QuadrotorParams::default(),
-            &gains,
-            Fixed::new(Vec3::zeros()),
-            Fixed::new(Vec3::zeros()),
-        )
-        .unwrap();
+        let mut c = idle(&gains).unwrap();
         let dt = 1e-3;
         let mut last = (0.0, 0.0);
         for k in 0..2000 {
@@ -216,18 +220,7 @@ fn the_reference_lead_takes_the_filter_lag_out_of_a_ramp() {
 
 #[test]
 fn bad_cascade_gains_are_named() {
-    let mk = |g: CascadeGains| {
-        Cascade::from_laws(
-            "test",
-            &QuadrotorParams::default(),
-            &g,
-            Fixed::new(Vec3::zeros()),
-            Fixed::new(Vec3::zeros()),
-        )
-        .map(|_| ())
-        .unwrap_err()
-        .parameter()
-    };
+    let mk = |g: CascadeGains| idle(&g).map(|_| ()).unwrap_err().parameter();
     let d = CascadeGains::default();
     assert_eq!(mk(CascadeGains { max_tilt: 2.0, ..d }), "max_tilt");
     assert_eq!(mk(CascadeGains { min_lift: 0.0, ..d }), "min_lift");
@@ -252,14 +245,7 @@ fn the_plants_saturation_reaches_both_laws_before_their_next_step_limits_on_or_o
             actuator_limits,
             ..CascadeGains::default()
         };
-        let mut c = Cascade::from_laws(
-            "test",
-            &QuadrotorParams::default(),
-            &gains,
-            Fixed::new(Vec3::zeros()),
-            Fixed::new(Vec3::zeros()),
-        )
-        .unwrap();
+        let mut c = idle(&gains).unwrap();
         let (s, r) = (State::default(), Reference::default());
         let seen = |c: &Cascade<Fixed, Fixed>| {
             let (p, a) = (c.position_law(), c.attitude_law());
