@@ -5,6 +5,7 @@
 //! States advance with semi-implicit Euler over each control period, which is stable for `R √(a1 b1) dt < 2`.
 
 use crate::error::{self, Result};
+use crate::gains::{self, Tunable};
 use crate::state::Reference;
 use crate::{math, Real, Vec3};
 use nalgebra::Vector4;
@@ -61,6 +62,36 @@ impl Default for TanhGains {
     }
 }
 
+/// The tanh law's gains by key (`r`, `a1`, `a2`, `b1`, `b2`), for observers and differentiators alike.
+impl Tunable for TanhGains {
+    fn keys(&self) -> &'static [&'static str] {
+        &["r", "a1", "a2", "b1", "b2"]
+    }
+
+    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
+        match key {
+            "r" => gains::set_scalar(&mut self.r, "r", value),
+            "a1" => gains::set_scalar(&mut self.a1, "a1", value),
+            "a2" => gains::set_scalar(&mut self.a2, "a2", value),
+            "b1" => gains::set_scalar(&mut self.b1, "b1", value),
+            "b2" => gains::set_scalar(&mut self.b2, "b2", value),
+            _ => Err(gains::unknown()),
+        }
+    }
+
+    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
+        let v = match key {
+            "r" => self.r,
+            "a1" => self.a1,
+            "a2" => self.a2,
+            "b1" => self.b1,
+            "b2" => self.b2,
+            _ => return None,
+        };
+        gains::get_scalar(v, out)
+    }
+}
+
 /// The tanh tracking differentiator: `ż1 = z2`, `ż2 = −R²[a1 tanh(b1(z1 − v)) + a2 tanh(b2 z2/R)]`.
 ///
 /// Tracks a signal `v` with `z1` and gives its derivative `z2` and second derivative `ż2`, three channels at
@@ -81,13 +112,18 @@ impl TrackingDifferentiator {
     /// See [`TanhGains::validate`].
     pub fn new(gains: TanhGains) -> Result<Self> {
         gains.validate()?;
-        Ok(Self {
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`TrackingDifferentiator::new`] for gains the caller has validated ([`TanhGains::validate`]).
+    pub(crate) fn from_validated(gains: TanhGains) -> Self {
+        Self {
             gains,
             z1: Vec3::zeros(),
             z2: Vec3::zeros(),
             z2_dot: Vec3::zeros(),
             started: false,
-        })
+        }
     }
 
     /// Forgets the state; the next [`step`](Self::step) starts at its input with zero derivatives.
@@ -180,13 +216,18 @@ impl ReferenceSmoother {
     /// [`crate::Error`] naming `reference_smoothing` when `pole` is not positive and finite.
     pub fn new(pole: Real) -> Result<Self> {
         error::positive("reference_smoothing", pole)?;
-        Ok(Self {
+        Ok(Self::from_validated(pole))
+    }
+
+    /// [`ReferenceSmoother::new`] for a pole the caller has checked (positive and finite).
+    pub(crate) fn from_validated(pole: Real) -> Self {
+        Self {
             pole,
             offset: Vector4::zeros(),
             offset_rate: Vector4::zeros(),
             offset_acceleration: Vector4::zeros(),
             last: None,
-        })
+        }
     }
 
     /// Forgets the offset and the last reference.
@@ -256,12 +297,17 @@ impl DisturbanceObserver {
     /// See [`TanhGains::validate`].
     pub fn new(gains: TanhGains) -> Result<Self> {
         gains.validate()?;
-        Ok(Self {
+        Ok(Self::from_validated(gains))
+    }
+
+    /// [`DisturbanceObserver::new`] for gains the caller has validated ([`TanhGains::validate`]).
+    pub(crate) fn from_validated(gains: TanhGains) -> Self {
+        Self {
             gains,
             velocity_hat: Vec3::zeros(),
             d_hat: Vec3::zeros(),
             started: false,
-        })
+        }
     }
 
     /// Forgets the estimate.
