@@ -163,7 +163,8 @@ fn the_thrust_shift_is_bounded_by_the_range_and_by_the_weight() {
     let a = m.allocate(&c);
     assert!(a.saturated);
     assert!(
-        (a.realised.thrust - c.thrust - weight_share).abs() <= 1e-9 * weight_share,
+        (a.realised.thrust - c.thrust - weight_share).abs()
+            <= 1e4 * Real::EPSILON * strong.hover_thrust(),
         "{a:?}"
     );
 }
