@@ -281,6 +281,8 @@ pub struct FlightDesign {
     pub attitude_observer: Real,
     /// The commanded-angle differentiator's `R` [1/s].
     pub differentiator: Real,
+    /// The reference attitude's differentiator's `R` [1/s] ([`CascadeGains::feedforward_filter`]).
+    pub feedforward_differentiator: Real,
 }
 
 impl FlightDesign {
@@ -393,6 +395,9 @@ impl FlightDesign {
             }
         }
         let (differentiator, _) = through(position_observer);
+        // The reference's own attitude carries no estimate noise (only the measured heading's, times the
+        // reference's tilt; module docs): as fast as the rate allows whatever the sensing.
+        let feedforward_differentiator = fastest;
         Ok(Self {
             rate,
             authority,
@@ -406,6 +411,7 @@ impl FlightDesign {
             position_observer,
             attitude_observer,
             differentiator,
+            feedforward_differentiator,
         })
     }
 
@@ -431,6 +437,7 @@ impl FlightDesign {
             attitude_reference_lead: REFERENCE_LEAD,
             reference_tilt: self.reference_tilt,
             measured_heading: true,
+            feedforward_filter: self.feedforward_differentiator,
             ..CascadeGains::default()
         }
     }

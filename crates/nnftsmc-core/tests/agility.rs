@@ -316,3 +316,29 @@ fn a_circle_beyond_the_authority_stays_bounded_and_recovers() {
     show("reachable circle RMS [m]", e_ref);
     assert!(e < 1.5 * e_ref + 0.005, "recovered {e} vs {e_ref}");
 }
+
+/// The trajectory's share of the commanded tilt is differentiated apart from the feedback's
+/// (`CascadeGains::feedforward_filter`): the rule's gains for a noisy estimate keep the commanded-angle
+/// differentiator slow, and on a circle at 1 g its lag (the thrust vector turning late) is most of the error.
+/// The rule's feedforward differentiator is the rate's fastest; switched off, the same gains track the circle
+/// at least twice as badly.
+#[test]
+fn the_trajectory_s_own_tilt_is_differentiated_apart_from_the_noisy_feedback() {
+    let p = vehicle();
+    let gains = NnNftsmcGains::for_vehicle(&p, RATE).unwrap(); // the default sensing: a slow differentiator
+    assert_eq!(gains.cascade.feedforward_filter, (0.3 * RATE).min(30.0));
+    assert!(gains.cascade.attitude_filter.r < 0.75 * gains.cascade.feedforward_filter);
+    let traj = circle(math::sqrt(p.gravity), Signal::constant(0.0)); // a 1 m circle at 1 g
+    let split = fly(&p, &gains, on_circle(&traj), |t| traj.reference(t), 8.0);
+    let mut whole = gains;
+    whole.cascade.feedforward_filter = 0.0;
+    let unsplit = fly(&p, &whole, on_circle(&traj), |t| traj.reference(t), 8.0);
+    let after = (2.0 * RATE) as usize;
+    let (e_split, e_whole) = (rms(&split.error[after..]), rms(&unsplit.error[after..]));
+    show("1 g circle RMS, split [m]", e_split);
+    show("1 g circle RMS, one differentiator [m]", e_whole);
+    assert!(
+        e_split.is_finite() && 2.0 * e_split < e_whole,
+        "split {e_split} vs {e_whole}"
+    );
+}

@@ -53,6 +53,13 @@ pub struct CascadeGains {
     /// faster than the yaw torque allows, or yaw torque given up to roll and pitch by the allocation) the
     /// heading lags while the position holds ("yaw last").
     pub measured_heading: bool,
+    /// `R` [1/s] of a second differentiator, for the tilt the reference's own acceleration asks (eq. 9–10 with
+    /// `v = ẍ_d`; 0 = none, the paper's cascade). With it [`CascadeGains::attitude_filter`] filters only the
+    /// rest of the commanded tilt — the feedback's share, which carries the estimate's noise and may have to be
+    /// slow — and this one the trajectory's share, which carries none and can be differentiated as fast as the
+    /// rate allows; the attitude reference, its rate and its acceleration are the two filters' sums (each with
+    /// its own reference lead).
+    pub feedforward_filter: Real,
 }
 
 impl Default for CascadeGains {
@@ -75,6 +82,7 @@ impl Default for CascadeGains {
             reference_smoothing: 0.0,
             reference_tilt: 0.0,
             measured_heading: false,
+            feedforward_filter: 0.0,
         }
     }
 }
@@ -119,6 +127,7 @@ impl CascadeGains {
                 rule: "0 <= reference_tilt < pi/2",
             });
         }
+        error::non_negative("feedforward_filter", self.feedforward_filter)?;
         error::finite("motor_lead", self.motor_lead)?;
         if self.motor_lead < 1.0 {
             return Err(Error::OutOfRange {
@@ -170,6 +179,9 @@ impl Tunable for CascadeGains {
             "measured_heading" => {
                 gains::set_flag(&mut self.measured_heading, "measured_heading", value)
             }
+            "feedforward_filter" => {
+                gains::set_scalar(&mut self.feedforward_filter, "feedforward_filter", value)
+            }
             _ => match key.strip_prefix("attitude_filter.") {
                 Some(k) => (self.attitude_filter.set(k, value))
                     .map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS)),
@@ -191,6 +203,7 @@ impl Tunable for CascadeGains {
             "reference_smoothing" => gains::get_scalar(self.reference_smoothing, out),
             "reference_tilt" => gains::get_scalar(self.reference_tilt, out),
             "measured_heading" => gains::get_scalar(flag(self.measured_heading), out),
+            "feedforward_filter" => gains::get_scalar(self.feedforward_filter, out),
             _ => self
                 .attitude_filter
                 .get(key.strip_prefix("attitude_filter.")?, out),
@@ -199,7 +212,7 @@ impl Tunable for CascadeGains {
 }
 
 /// The keys of [`CascadeGains`].
-pub const CASCADE_KEYS: [&str; 15] = [
+pub const CASCADE_KEYS: [&str; 16] = [
     "max_tilt",
     "min_lift",
     "attitude_filter.r",
@@ -215,6 +228,7 @@ pub const CASCADE_KEYS: [&str; 15] = [
     "reference_smoothing",
     "reference_tilt",
     "measured_heading",
+    "feedforward_filter",
 ];
 
 /// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
@@ -242,6 +256,7 @@ macro_rules! gain_keys {
             $crate::cascade::CASCADE_KEYS[12],
             $crate::cascade::CASCADE_KEYS[13],
             $crate::cascade::CASCADE_KEYS[14],
+            $crate::cascade::CASCADE_KEYS[15],
         ];
     };
 }

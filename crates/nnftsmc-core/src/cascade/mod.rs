@@ -89,7 +89,7 @@ pub(crate) use nominal::NominalModel;
 
 use crate::controller::{ControlOutput, Controller, Diagnostics};
 use crate::error::Result;
-use crate::observer::{ReferenceSmoother, TrackingDifferentiator};
+use crate::observer::{ReferenceSmoother, TanhGains, TrackingDifferentiator};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
 use crate::{math, Real, Vec3};
@@ -108,6 +108,8 @@ pub struct Cascade<P, A> {
     /// `tan(reference_tilt)` (0 = off).
     tan_reference_tilt: Real,
     filter: TrackingDifferentiator,
+    /// [`CascadeGains::feedforward_filter`]'s differentiator and its reference lead `c T` [s], when on.
+    feedforward: Option<(TrackingDifferentiator, Real)>,
     /// [`CascadeGains::reference_smoothing`]'s smoother, when on.
     smoother: Option<ReferenceSmoother>,
     /// `c T` of [`CascadeGains::attitude_reference_lead`] [s].
@@ -193,6 +195,14 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             tan_max_tilt: math::tan(gains.max_tilt),
             tan_reference_tilt: math::tan(gains.reference_tilt),
             filter: TrackingDifferentiator::from_validated(gains.attitude_filter),
+            feedforward: (gains.feedforward_filter > 0.0).then(|| {
+                let f = TanhGains {
+                    r: gains.feedforward_filter,
+                    ..gains.attitude_filter
+                };
+                let lead = gains.attitude_reference_lead * f.a2 * f.b2 / (f.a1 * f.b1 * f.r);
+                (TrackingDifferentiator::from_validated(f), lead)
+            }),
             smoother: (gains.reference_smoothing > 0.0)
                 .then(|| ReferenceSmoother::from_validated(gains.reference_smoothing)),
             reference_lead_time: {
@@ -304,36 +314,83 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             let (c, s) = (cos_yaw * c0 + sin_yaw * s0, sin_yaw * c0 - cos_yaw * s0);
             if s != 0.0 {
                 self.filter.turn_xy(c, s);
+                if let Some((f, _)) = &mut self.feedforward {
+                    f.turn_xy(c, s);
+                }
             }
         }
         self.last_heading = Some((sin_yaw, cos_yaw));
     }
 
-    /// The attitude loop's reference: the commanded tilt through the differentiator (with the reference
-    /// lead, off while the demand is `cut`), and the reference's yaw.
+    /// The tilt the reference's own acceleration asks (eq. 9–10 with `v = ẍ_d`, the lift floor, the horizontal
+    /// part within the larger of the two tilt limits), for [`CascadeGains::feedforward_filter`].
     #[inline]
+    fn feedforward_tilt(&self, a: &Vec3, sin_yaw: Real, cos_yaw: Real) -> Vec3 {
+        let g = self.model.gravity;
+        let lift = (a.z + g).max(self.gains.min_lift * g);
+        let (mut ax, mut ay) = (a.x, a.y);
+        let horizontal = math::sqrt(ax * ax + ay * ay);
+        let most = lift * self.tan_reference_tilt.max(self.tan_max_tilt);
+        if horizontal > most {
+            let scale = most / horizontal;
+            ax *= scale;
+            ay *= scale;
+        }
+        let t = self
+            .model
+            .thrust_and_tilt(&Vec3::new(ax, ay, lift), sin_yaw, cos_yaw);
+        Vec3::new(t.roll, t.pitch, 0.0)
+    }
+
+    /// The attitude loop's reference: the commanded tilt through the differentiator (with the reference
+    /// lead, off while the demand is `cut`; with [`CascadeGains::feedforward_filter`] the trajectory's share
+    /// through its own), and the reference's yaw.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn attitude_reference(
         &mut self,
         tilt: &ThrustAndTilt,
         cut: bool,
         reference: &Reference,
         state: &State,
+        (sin_yaw, cos_yaw): (Real, Real),
         dt: Real,
     ) -> AttitudeReference {
-        let (angle, rate, acceleration) =
-            self.filter.step(&Vec3::new(tilt.roll, tilt.pitch, 0.0), dt);
-        let desired = if self.reference_lead_time > 0.0 {
+        let commanded = Vec3::new(tilt.roll, tilt.pitch, 0.0);
+        if self.reference_lead_time > 0.0 {
             // Off while the demand is cut (a saturated command is no ramp to lead), back in over LEAD_RECOVERY.
             if cut || self.limited {
                 self.lead_weight = 0.0;
             } else if dt > 0.0 {
                 self.lead_weight = (self.lead_weight + dt / LEAD_RECOVERY).min(1.0);
             }
-            let t = self.reference_lead_time * self.lead_weight;
-            Vec3::new(angle.x + t * rate.x, angle.y + t * rate.y, reference.yaw)
-        } else {
-            Vec3::new(angle.x, angle.y, reference.yaw)
+        }
+        let share = match self.feedforward {
+            Some(_) => self.feedforward_tilt(&reference.acceleration, sin_yaw, cos_yaw),
+            None => Vec3::zeros(),
         };
+        let w = self.lead_weight;
+        let (angle, rate, acceleration, mut desired) = match &mut self.feedforward {
+            // the feedback's share filtered as its noise asks, the trajectory's as fast as the rate allows
+            Some((f, lead)) => {
+                let (a1, r1, c1) = self.filter.step(&(commanded - share), dt);
+                let (a2, r2, c2) = f.step(&share, dt);
+                let angle = a1 + a2;
+                let desired = angle + r1 * (self.reference_lead_time * w) + r2 * (*lead * w);
+                (angle, r1 + r2, c1 + c2, desired)
+            }
+            None => {
+                let (angle, rate, acceleration) = self.filter.step(&commanded, dt);
+                let desired = if self.reference_lead_time > 0.0 {
+                    let t = self.reference_lead_time * w;
+                    Vec3::new(angle.x + t * rate.x, angle.y + t * rate.y, 0.0)
+                } else {
+                    angle
+                };
+                (angle, rate, acceleration, desired)
+            }
+        };
+        desired.z = reference.yaw;
         let mut desired_rate = Vec3::new(rate.x, rate.y, reference.yaw_rate);
         if self.gains.measured_heading {
             // ... and the turn's own share of the tilt's rate, `d(φ, θ)/dt = ψ̇ (θ, −φ)`.
@@ -399,7 +456,8 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         }
 
         // Attitude loop (eq. 8, G = J0⁻¹) on the filtered commanded tilt and the reference yaw.
-        let desired = self.attitude_reference(&tilt, demand.cut, reference, state, dt);
+        let desired =
+            self.attitude_reference(&tilt, demand.cut, reference, state, (sin_yaw, cos_yaw), dt);
         let mut error = state.attitude - desired.angle;
         error.z = math::shortest_angle(error.z);
         let attitude = self.attitude.step(
@@ -442,6 +500,9 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         self.position.reset();
         self.attitude.reset();
         self.filter.reset();
+        if let Some((f, _)) = &mut self.feedforward {
+            f.reset();
+        }
         if let Some(smoother) = &mut self.smoother {
             smoother.reset();
         }
