@@ -6,10 +6,12 @@ Tables: every run's flat metrics as CSV (:func:`write_csv`), the headline ones a
 numbers and verdicts are all computed from those runs (only :data:`DEVIATIONS` is fixed text); :func:`golden`
 is the golden-test record of the same runs (``tests/golden/paper.json``).
 
-Layout. Shared pieces: :mod:`.constants` (names every part uses), :mod:`.settling` (:func:`convergence`,
-:func:`breakpoints`), :mod:`.model` (:class:`Options`, :class:`Reproduction`, :class:`Lyapunov`: the data, a leaf every module
-imports), :mod:`.tables` (metrics rows, CSV and Markdown tables, number formatting: :func:`.tables.number`),
-:mod:`.run` (:func:`reproduce`: the flying), :mod:`.golden_record` and
+Layout, in layers that import only from the layers before them (``tests/test_imports.py`` checks it). Leaves,
+importing nothing from their siblings: :mod:`.constants` (names every part uses), :mod:`.model` (:class:`Options`,
+:class:`Reproduction`, :class:`Lyapunov`: the data) and :mod:`.formatting` (numbers, statuses and links:
+:func:`.formatting.number`). Shared pieces: :mod:`.settling` (:func:`convergence`, :func:`breakpoints`) and
+:mod:`.tables` (metrics rows, CSV and Markdown tables). Then the sections, and on top :mod:`.run`
+(:func:`reproduce`: the flying), :mod:`.golden_record` and
 :mod:`.page` (:func:`render`, :func:`write_reproduction`, the page's header, *Set-up* and *Reproducing this
 page*). One module per section of the page, in the page's order: :mod:`.verdicts`, *Set-up* (in
 :mod:`.page`), :mod:`.simulations`, :mod:`.extras` (with its PID / SE(3) part in :mod:`.flight_stack`),
@@ -29,6 +31,7 @@ from . import continuous, nn_contribution
 from .constants import PAPER_BASELINE, PROPOSED, RIGID_LABEL
 from .deviations import DEVIATIONS
 from .flight_stack import SLIDING
+from .formatting import Column, number
 from .golden_record import GOLDEN_METRICS, golden, write_golden
 from .lyapunov import REACH, RECOVER
 from .model import Lyapunov, Options, Progress, Reproduction
@@ -40,8 +43,6 @@ from .tables import (
     LEGEND,
     MARKDOWN_COLUMNS,
     REPORT_COLUMNS,
-    Column,
-    number,
     markdown_table,
     rows,
     write_csv,

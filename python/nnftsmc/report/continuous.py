@@ -15,10 +15,9 @@ import numpy as np
 from .. import scenarios as _scenarios
 from ..simulation import paper_gains, simulate
 from .constants import PROPOSED
-from .settling import breakpoints
-from .tables import number
-
+from .formatting import number
 from .model import Options, Reproduction
+from .settling import breakpoints
 
 VARIANT = "nn-nftsmc-st"
 COMPARED = (PROPOSED, VARIANT, "sosmc")

@@ -10,8 +10,7 @@ from typing import Any, List, Mapping, Tuple
 from .. import _nnftsmc
 from . import flight_stack
 from .constants import PROPOSED
-from .tables import number
-
+from .formatting import number
 from .model import Reproduction
 
 

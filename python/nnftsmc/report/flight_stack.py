@@ -7,8 +7,7 @@ import math
 from typing import List
 
 from .constants import PROPOSED
-from .tables import number, times
-
+from .formatting import number, times
 from .model import Reproduction
 
 

@@ -13,10 +13,10 @@ from .. import scenarios as _scenarios
 from .._nnftsmc import QuadrotorParams
 from ..simulation import paper_gains, simulate
 from .constants import PROPOSED
-from .settling import breakpoints
-from .tables import figure_links, number
-
+from .formatting import number
 from .model import Lyapunov, Options, Reproduction
+from .settling import breakpoints
+from .tables import figure_links
 
 
 def _ideal_scenario() -> "_scenarios.Scenario":

@@ -9,9 +9,9 @@ from pathlib import Path
 from typing import List, Sequence
 
 from .. import nn_study
-from .tables import figure_links, number
-
+from .formatting import number
 from .model import Reproduction
+from .tables import figure_links
 
 #: An effect counts as material when the whole 95 % interval of the median ratio is beyond ±5 %.
 MATERIAL = nn_study.MATERIAL

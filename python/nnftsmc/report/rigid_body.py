@@ -10,9 +10,9 @@ from typing import Dict, Mapping, Tuple
 from .. import scenarios as _scenarios
 from .._nnftsmc import QuadrotorParams
 from .constants import RIGID_LABEL
-from .tables import Column, figure_links, number, status_cell, report_table
-
+from .formatting import Column, number, status_cell
 from .model import Reproduction
+from .tables import figure_links, report_table
 
 
 #: Columns of the rigid-body table.

@@ -6,9 +6,9 @@ from __future__ import annotations
 from pathlib import Path
 from .. import scenarios as _scenarios
 from .constants import PAPER_BASELINE
-from .tables import figure_links, number, report_table
-
+from .formatting import number
 from .model import Reproduction
+from .tables import figure_links, report_table
 
 
 def section(rep: Reproduction, page: Path) -> str:

@@ -1,15 +1,15 @@
-"""Metrics rows and tables, and the formatting helpers every section uses.
+"""Metrics rows and tables.
 
 :func:`rows` flattens runs into metrics rows (:func:`report_row` adds what the report shows); :func:`write_csv`,
 :func:`markdown_table`, :func:`write_markdown` and :func:`write_report` write them (also for ``nnftsmc run``);
-:func:`report_table` is the report's per-simulation table, :func:`figure_links` a section's figure links, :func:`number`,
-:func:`_fmt`, :func:`seconds`, :func:`times`, :func:`ratio` and :func:`status_cell` format numbers and statuses."""
+:func:`report_table` is the report's per-simulation table, :func:`figure_links` a section's figure links. The
+number formatting is :mod:`.formatting`'s (:func:`number`, :func:`seconds`, :func:`times`, :func:`ratio`,
+:func:`status_cell`, named here too, where they were first made public)."""
 
 from __future__ import annotations
 
 import csv
 import math
-import os
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Mapping, Sequence, Tuple, Union
 
@@ -17,9 +17,9 @@ import numpy as np
 
 from ..simulation import SimulationResult
 from .constants import PROPOSED
-from .settling import convergence
-
+from .formatting import Column, number, relative_link, status_cell
 from .model import Reproduction
+from .settling import convergence
 
 
 #: ``(header, key, format)`` of the Markdown table; ``key`` indexes :meth:`SimulationResult.summary`.
@@ -87,12 +87,6 @@ def _fmt(fmt: str, v: Any) -> str:
     return fmt.format(v)
 
 
-def status_cell(row: Mapping[str, Any]) -> str:
-    if row["status"] == "completed":
-        return "completed"
-    return f"diverged at {row['diverged_at']:.2f} s ({row['divergence']})"
-
-
 def markdown_table(table: Sequence[Dict[str, Any]]) -> str:
     """The headline metrics as a Markdown table, one row per run."""
     header = ["scenario", "controller", "status"] + [h for h, _, _ in MARKDOWN_COLUMNS]
@@ -121,10 +115,6 @@ def write_markdown(table: Sequence[Dict[str, Any]], path: Union[str, Path], titl
     return p
 
 
-def _relative(target: Union[str, Path], start: Path) -> str:
-    return Path(os.path.relpath(Path(target).resolve(), start.resolve())).as_posix()
-
-
 def write_report(
     sections: Sequence[Tuple[Any, Sequence[Dict[str, Any]], Sequence[Path]]],
     path: Union[str, Path],
@@ -140,7 +130,7 @@ def write_report(
             parts.append(f"{scenario.description}.\n")
         parts.append(markdown_table(table))
         for fig in figures:
-            parts.append(f"![{Path(fig).stem}]({_relative(fig, p.parent)})\n")
+            parts.append(f"![{Path(fig).stem}]({relative_link(fig, p.parent)})\n")
     p.write_text("\n".join(parts), encoding="utf-8")
     return p
 
@@ -174,41 +164,6 @@ def report_row(r: SimulationResult) -> Dict[str, Any]:
     return row
 
 
-def number(v: Any, digits: int = 3) -> str:
-    """A number to ``digits`` significant digits, ``–`` for NaN."""
-    if v is None or (isinstance(v, float) and math.isnan(v)):
-        return "–"
-    if isinstance(v, float) and math.isinf(v):
-        return "not settled"
-    if v == 0:
-        return "0"
-    a = abs(v)
-    if 10**digits <= a < 1e6:
-        return f"{v:.0f}"
-    if 1e-2 <= a < 1e6:
-        return f"{v:.{digits}g}"
-    mantissa, exponent = f"{v:.{digits - 1}e}".split("e")
-    return f"{mantissa}e{int(exponent)}"
-
-
-def ratio(a: float, b: float) -> float:
-    return a / b if b != 0.0 and math.isfinite(a) and math.isfinite(b) else math.nan
-
-
-def seconds(v: float) -> str:
-    """A duration [s], or ``never`` for ``inf``."""
-    if isinstance(v, float) and math.isinf(v):
-        return "never (within the segment)"
-    return f"{number(v)} s"
-
-
-def times(a: float, b: float) -> str:
-    """``a/b`` as ``"N×"``."""
-    return number(ratio(a, b), 2) + "×"
-
-
-Column = Tuple[str, str, Callable[[Any], str]]
-
 #: ``(header, key, formatter)`` of the report's per-simulation tables.
 REPORT_COLUMNS: Tuple[Column, ...] = (
     ("RMSE ‖e‖ [m]", "rmse_norm", lambda v: number(v, 3)),
@@ -237,4 +192,4 @@ def report_table(table: Sequence[Mapping[str, Any]], columns: Sequence[Column] =
 
 
 def figure_links(rep: Reproduction, key: str, page: Path) -> List[str]:
-    return [f"![{fig.stem}]({_relative(fig, page.parent)})\n" for fig in rep.figures.get(key, [])]
+    return [f"![{fig.stem}]({relative_link(fig, page.parent)})\n" for fig in rep.figures.get(key, [])]

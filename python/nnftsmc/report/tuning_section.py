@@ -9,8 +9,7 @@ from pathlib import Path
 from typing import Any, List, Sequence, Tuple
 
 from .._nnftsmc import QuadrotorParams
-from .tables import number
-
+from .formatting import number
 from .model import Reproduction
 
 

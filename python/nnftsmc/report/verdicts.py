@@ -9,8 +9,7 @@ from typing import Any, Dict, List, Mapping, Tuple
 
 from .. import scenarios as _scenarios
 from .constants import PROPOSED
-from .tables import number, ratio, seconds, times
-
+from .formatting import number, ratio, seconds, times
 from .model import Reproduction
 
 
