@@ -1,5 +1,5 @@
-"""The import graph of the package and of ``benches/``, read from the source with :mod:`ast`: no cycle, and the
-report's leaves import nothing from their siblings (issue 20).
+"""The import graph of the package and of ``benches/``, read from the source with :mod:`ast`: no cycle, the report's
+leaves import nothing from their siblings, and no module reaches for another's private names (issue 20).
 
 Module-level imports only, those under ``if TYPE_CHECKING:`` included (a circle of type imports is still a
 circle to a reader); imports inside functions are deferred on purpose and left out."""
@@ -123,3 +123,42 @@ def test_no_section_imports_the_flying_or_the_page() -> None:
     for name, targets in graph.items():
         if name.startswith("nnftsmc.report.") and name not in top:
             assert not targets & top, name
+
+
+def private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__") and name != "_nnftsmc"
+
+
+def private_uses(mods: Dict[str, Tuple[Path, bool]]) -> List[str]:
+    """Where a module takes an underscore name out of another module of the tree: ``from m import _x`` or
+    ``m._x`` on a module it imported. The compiled module ``_nnftsmc`` is the package's own and not counted."""
+    found = []
+    for name, (path, is_package) in mods.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        bound: Dict[str, str] = {}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                target = resolve(name, is_package, node)
+                for a in node.names:
+                    if f"{target}.{a.name}" in mods:
+                        bound[a.asname or a.name] = f"{target}.{a.name}"
+                    elif target in mods and private(a.name):
+                        found.append(f"{name}: from {target} import {a.name}")
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name in mods and a.asname:
+                        bound[a.asname] = a.name
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in bound
+                and private(node.attr)
+            ):
+                found.append(f"{name}: {bound[node.value.id]}.{node.attr}")
+    return sorted(set(found))
+
+
+@pytest.mark.parametrize("mods", [PACKAGE_MODULES, BENCH_MODULES], ids=["nnftsmc", "benches"])
+def test_no_module_uses_another_modules_private_names(mods: Dict[str, Tuple[Path, bool]]) -> None:
+    assert private_uses(mods) == []

@@ -171,7 +171,7 @@ STAGES = (10, 20, 40, 70, 100)
 DECIDE = 0.01
 
 
-def _critical(n: int, level: float = 0.95) -> int:
+def critical(n: int, level: float = 0.95) -> int:
     """How many of ``n`` ratios must lie below a threshold for :func:`median_ci`'s upper bound to lie below it:
     ``n + 1 − l`` for the rank ``l`` of :func:`median_ci` (``n + 1`` when no interval exists)."""
     alpha = (1.0 - level) / 2.0
@@ -199,17 +199,17 @@ def _predictive(b: int, n: int, total: int, need: int) -> float:
 
 def boundaries(stages: Sequence[int] = STAGES, decide: float = DECIDE) -> List[Tuple[int, int, int]]:
     """Per stage but the last, ``(n, upper, lower)``: with ``b`` of the ``n`` paired ratios on one side of a
-    threshold, the exhaustive count's verdict ``b_N ≥`` :func:`_critical`\\ ``(N)`` is decided *true* when ``b ≥
+    threshold, the exhaustive count's verdict ``b_N ≥`` :func:`critical`\\ ``(N)`` is decided *true* when ``b ≥
     upper`` and *false* when ``b ≤ lower`` (``N = stages[-1]``). ``upper`` is at least what the interval of
     ``n`` ratios needs and ``lower`` below it, so a stopped cell's own interval says what was decided."""
     total = stages[-1]
-    need = _critical(total)
+    need = critical(total)
     out = []
     for n in stages[:-1]:
         pred = [_predictive(b, n, total, need) for b in range(n + 1)]
         up = min([b for b in range(n + 1) if pred[b] >= 1.0 - decide], default=n + 1)
         low = max([b for b in range(n + 1) if pred[b] <= decide], default=-1)
-        out.append((n, max(up, _critical(n)), min(low, _critical(n) - 1)))
+        out.append((n, max(up, critical(n)), min(low, critical(n) - 1)))
     return out
 
 
@@ -237,7 +237,7 @@ def design_errors(q: float, stages: Sequence[int] = STAGES, decide: float = DECI
     ``seeds`` are for the verdict alone, stopped at its first decided stage: the probability of the verdict
     *true* (at ``q = ½`` the error of the first kind of "helps", one side) and the expected seeds flown."""
     total, bounds = stages[-1], boundaries(stages, decide)
-    need = _critical(total)
+    need = critical(total)
 
     def pmf(m: int) -> np.ndarray:
         return np.array([math.comb(m, k) * q**k * (1.0 - q) ** (m - k) for k in range(m + 1)])

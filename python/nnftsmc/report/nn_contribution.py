@@ -141,7 +141,7 @@ def _design(study: "nn_study.Study") -> str:
     if not _sequential(study):
         return ""
     n = study.runs
-    need = nn_study._critical(n)
+    need = nn_study.critical(n)
     bounds = nn_study.boundaries(study.stages)
     qs = [i / 200 for i in range(201)]
     rates = {q: nn_study.design_errors(q, study.stages) for q in qs}
