@@ -36,6 +36,7 @@ import os
 import sys
 import time
 import warnings
+from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
@@ -53,6 +54,9 @@ except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("benches/agility.py needs RotorPy: pip install 'nnftsmc[rotorpy]'") from e
 
 from nnftsmc.integrations.rotorpy import RotorPyController, initial_state_on
+from nnftsmc.report.stamp import load_average, machine, machine_lines, utc_now
+
+REPO = Path(__file__).resolve().parent.parent  # the checkout whose commit the page names
 
 G = 9.81  # RotorPy's gravity [m/s²]
 TRANSIENT = 2.0  # s: errors are measured after it
@@ -331,8 +335,6 @@ and recovers to within 1.5 × the reachable circle's RMS once the demand returns
 def render(meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], controllers: Sequence[str], png: Optional[str]
            ) -> str:
     """The Markdown page of a sweep: what was flown, the table, the figure, where NN-NFTSMC loses, fixed text."""
-    from flight_study.stamp import machine_lines
-
     lost = losses(rows, controllers)
     out = [
         "# Agile flight to the authority (issue 18, item 3)",
@@ -402,8 +404,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return 2
     gains = json.loads(args.gains)
     rows = cases(selected)
-    from flight_study.stamp import load_average, machine, utc_now
-
     meta: Dict[str, Any] = {"command": "python benches/agility.py " + " ".join(argv if argv is not None else sys.argv[1:]),
                             "date": utc_now(), "load_before": load_average(), "jobs": args.jobs,
                             "controllers": controllers, "rate": args.rate, "duration": args.duration, "gains": gains}
@@ -423,7 +423,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         r["flights"] = {}
     for i, c, f in results:
         rows[i]["flights"][c] = f
-    meta.update(wall_time=time.perf_counter() - start, load_after=load_average(), machine=machine())
+    meta.update(wall_time=time.perf_counter() - start, load_after=load_average(), machine=machine(REPO))
     print(table(rows, controllers))
     saved = [{k: v for k, v in r.items() if k != "make"} for r in rows]
     png = None

@@ -38,6 +38,7 @@ import numpy as np
 
 import nnftsmc
 from nnftsmc import _nnftsmc
+from nnftsmc.report.stamp import machine_line
 
 DT = 1e-3
 SIM3_STEPS = 80_000
@@ -310,12 +311,6 @@ def rotorpy_per_step(seconds: float) -> float:
     return (clock() - t0) / len(out["time"])
 
 
-def machine() -> str:
-    from flight_study.stamp import machine_line  # benches/ is this script's directory
-
-    return machine_line()
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -328,7 +323,7 @@ def main() -> None:
     global clock
     if args.wall:
         clock = time.perf_counter
-    print(f"machine: {machine()}; load average {os.getloadavg()[0]:.2f}")
+    print(f"machine: {machine_line()}; load average {os.getloadavg()[0]:.2f}")
 
     sim3 = median_time(lambda: nnftsmc.simulate(3), args.repeat)
     rust_step = sim3 / SIM3_STEPS

@@ -1,7 +1,8 @@
 """The RotorPy flight study: our NN-NFTSMC, built by default, against RotorPy's own ``SE3Control`` (issue 11)
 and against the strongest peers — INDI, PX4's cascade, SE3Control default and tuned — under real sensing, winds
 and agile trajectories (issue 18). A thin command line over the package ``benches/flight_study/`` (matrix, fly,
-verdicts, page, stamp); the names below are re-exported for the tests and for scripts that import this file.
+verdicts, page; the stamping is :mod:`nnftsmc.report.stamp`'s); the names below are re-exported for the tests
+and for scripts that import this file.
 
     python benches/flight.py                       # issue 11's matrix: 108 flights, report in docs/FLIGHT.md
     python benches/flight.py --vehicles hummingbird --trajectories forward --winds gusty --rates 100 --jobs 1
@@ -59,7 +60,7 @@ from flight_study.matrix import (  # noqa: E402,F401
     make_wind,
 )
 from flight_study.page import read_json, render_study, write_json  # noqa: E402,F401
-from flight_study.stamp import machine  # noqa: E402,F401
+from nnftsmc.report.stamp import machine  # noqa: E402,F401
 from flight_study.verdicts import (  # noqa: E402,F401
     CONTROLLERS,
     RATIO_LIMIT,

@@ -14,9 +14,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime
 import math
-import platform
 import sys
 import time
 from pathlib import Path
@@ -24,6 +22,7 @@ from typing import Any, Dict, List, Sequence, Tuple
 
 import nnftsmc
 from nnftsmc import scenarios
+from nnftsmc.report.stamp import platform_line, today
 from nnftsmc.scenarios import Segment
 
 REPO = Path(__file__).resolve().parent.parent
@@ -238,9 +237,9 @@ def main(argv: Sequence[str] = ()) -> int:
     print(file=sys.stderr)
     checks = criteria(rows, (2, 3), args.rates)
     meta = {
-        "date": datetime.date.today().isoformat(),
+        "date": today(),
         "version": nnftsmc.__version__,
-        "machine": f"{platform.machine()}, {platform.python_implementation()} {platform.python_version()}",
+        "machine": platform_line(),
         "yaw_authority": yaw_authority(params),
         "yaw_paper": paper,
         "yaw_scaled": scaled,

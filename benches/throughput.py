@@ -35,6 +35,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 
 from nnftsmc.integrations.gym import TrackingEnv, TrackingVectorEnv
+from nnftsmc.report.stamp import machine_line
 
 DT = 1e-3
 REPEAT = 10
@@ -48,12 +49,6 @@ def load() -> str:
         return " ".join(f"{x:.2f}" for x in os.getloadavg())
     except OSError:
         return "n/a"
-
-
-def machine() -> str:
-    from flight_study.stamp import machine_line  # benches/ is this script's directory
-
-    return machine_line()
 
 
 #: vehicle-seconds per CPU second (all threads of this process) of each measurement, by its wall figure
@@ -164,7 +159,7 @@ def main() -> None:
     ap.add_argument("--rotorpy-batched", type=int, default=1024, help="drones of the batched RotorPy run (0: skip)")
     args = ap.parse_args()
     s = args.seconds
-    print(f"machine: {machine()}")
+    print(f"machine: {machine_line()}")
     print(f"load average before: {load()}")
     big = max(args.sizes)
     rows: List[Tuple[str, Optional[float]]] = []

@@ -6,6 +6,7 @@
 - :mod:`.verdicts` — issue 11's verdicts and the study's (issue 18), the losses;
 - :mod:`.legacy_page` — issue 11's page (docs/FLIGHT.md, docs/FLIGHT_PEERS.md), byte for byte;
 - :mod:`.page` — the study's page, its figures, the JSON records;
-- :mod:`.stamp` — the one stamping helper (machine, versions, commit, date, load);
 - :mod:`.cli` — the command line.
+
+The stamping (machine, versions, commit, date, load) is the package's one helper, :mod:`nnftsmc.report.stamp`.
 """

@@ -12,14 +12,18 @@ import time
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence
 
+from nnftsmc.report.stamp import load_average, machine, utc_now
+
 from . import matrix
 from .fly import Progress, fly_all, fly_task
 from .legacy_page import render_report
 from .matrix import DURATION, FULL_GRID, LEGACY, REDUCED_GRID, TRANSIENT, VEHICLES, WINDS, SENSING
 from .matrix import canonical_controller, controller_names, known_controller_names
 from .page import figures, full_grid_size, read_json, render_study, write_json
-from .stamp import REPO, load_average, machine, utc_now
 from .verdicts import describe_failure, losses, study_verdicts, verdicts
+
+#: The repository's root: the pages' default places, and the checkout whose commit the records name.
+REPO = Path(__file__).resolve().parent.parent.parent
 
 
 def _names(valid: Callable[[], Sequence[str]], what: str) -> Callable[[str], List[str]]:
@@ -175,7 +179,7 @@ def legacy_main(argv: Optional[Sequence[str]] = None) -> int:
             "wall_time": time.perf_counter() - start,
             "jobs": min(args.jobs, len(tasks)),
             "flown": flown,
-            "machine": machine(),
+            "machine": machine(REPO),
         }
         if args.json is not None:
             write_json(args.json, meta, flights)
@@ -328,7 +332,7 @@ def study_main(argv: Sequence[str]) -> int:
             "duration": duration,
             "load_before": load_before,
             "load_after": load_average(),
-            "machine": machine(),
+            "machine": machine(REPO),
         }
         if args.json is not None:
             write_json(args.json, meta, flights)
@@ -391,7 +395,7 @@ def figures_main(argv: Sequence[str]) -> int:
         flights = fly_all(tasks, jobs, Progress(len(tasks), eta=True))
         meta = {"kind": "figures", "command": _command(["figures", *argv]), "date": date,
                 "wall_time": time.perf_counter() - start, "jobs": jobs, "skipped": skipped,
-                "load_before": load_before, "load_after": load_average(), "machine": machine()}
+                "load_before": load_before, "load_after": load_average(), "machine": machine(REPO)}
         if args.json is not None:
             write_json(args.json, meta, flights)
     for path in figures(list(flights) + [f for f in study if matrix.figure_point(f)], args.outdir):

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Optional, Sequence
 
+from nnftsmc.report.stamp import machine_lines
+
 from .matrix import (
     BASELINE,
     COMPLETION_BOUND,
@@ -17,7 +19,6 @@ from .matrix import (
     VEHICLES,
     WINDS,
 )
-from .stamp import machine_lines
 from .verdicts import summary_lines
 from .verdicts import CONTROLLERS, RATIO_LIMIT, cell_of, describe_failure, flight_status, summary, verdicts
 from .verdicts import length as _length

@@ -7,6 +7,8 @@ import json
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
+from nnftsmc.report.stamp import machine_lines
+
 from .matrix import (
     COMPLETION_BOUND,
     FULL_GRID,
@@ -26,7 +28,6 @@ from .matrix import (
     grid_tasks,
 
 )
-from .stamp import machine_lines
 from .verdicts import summary_lines
 from .fly import LOST_BOUND
 from .verdicts import AIM, flight_status, flew_to_the_end, length, losses, study_summary, study_verdicts

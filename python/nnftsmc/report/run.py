@@ -4,7 +4,6 @@ case, the tuning searches, the figures' paths)."""
 
 from __future__ import annotations
 
-import datetime
 import math
 import threading
 import time
@@ -16,7 +15,7 @@ from .. import scenarios as _scenarios
 from .._nnftsmc import QuadrotorParams
 from ..simulation import SimulationResult, paper_gains, simulate
 from .. import nn_study
-from . import continuous
+from . import continuous, stamp
 from .constants import PROPOSED, RIGID_LABEL
 from .lyapunov import fly_lyapunov, plot_lyapunov
 from .model import Options, Progress, Reproduction
@@ -46,7 +45,7 @@ def reproduce(
         raise ValueError(f"controllers: unknown {unknown} (known: {', '.join(known)})")
     params = QuadrotorParams.preset(opt.preset)
     rep = Reproduction(options=opt)
-    rep.started = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    rep.started = stamp.utc_now()
     start = time.perf_counter()
     out = Path(out_dir) if out_dir is not None else None
     draw = out is not None and opt.figures
