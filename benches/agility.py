@@ -13,7 +13,9 @@ perfect state, started on the trajectory (:func:`initial_state_on`), 10 s (``--d
 largest position error are over t ≥ 2 s. A flight *completes* when RotorPy's run times out (no crash, every
 state finite) and the error stays below 0.5 m after 2 s.
 
-The cases (their builders are importable: :func:`circle`, :func:`minsnap_path`, :func:`figure_eight`):
+The cases (their builders are importable: :func:`circle`, :func:`minsnap_path`, :func:`figure_eight`; the circle,
+the min-snap path, the controllers and the flight's assessment are the flight study's, :mod:`flight_study.matrix`
+and :func:`flight_study.fly.assess_flight`, with this sweep's sizes):
 
 - ``circle-hummingbird``: ``ThreeDCircularTraj``, radius 1 m at 1 m altitude, fixed yaw, centripetal
   acceleration 0.2–1.55 g (:data:`HUMMINGBIRD_G`; the frequency is ``√(a/r)/2π``);
@@ -42,36 +44,29 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence
 import numpy as np
 
 try:
-    from rotorpy.controllers.quadrotor_control import SE3Control
     from rotorpy.environments import Environment
-    from rotorpy.trajectories.circular_traj import ThreeDCircularTraj
     from rotorpy.trajectories.lissajous_traj import TwoDLissajous
-    from rotorpy.trajectories.minsnap import MinSnap
-    from rotorpy.vehicles import crazyflie_params, hummingbird_params, px4_sihsim_quadx_params
     from rotorpy.vehicles.multirotor import Multirotor
     from rotorpy.wind.default_winds import NoWind
 except ImportError as e:  # pragma: no cover - depends on the environment
     raise ImportError("benches/agility.py needs RotorPy: pip install 'nnftsmc[rotorpy]'") from e
 
-from nnftsmc.integrations.rotorpy import RotorPyController, initial_state_on
-from nnftsmc.report.stamp import load_average, machine, machine_lines, utc_now
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from flight_study import matrix  # noqa: E402
+from flight_study.fly import assess_flight  # noqa: E402
+from flight_study.matrix import CIRCLE_CENTER, COMPLETION_BOUND, DURATION, TRANSIENT  # noqa: E402,F401
+from nnftsmc.integrations.rotorpy import initial_state_on  # noqa: E402
+from nnftsmc.report.stamp import load_average, machine, machine_lines, utc_now  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent  # the checkout whose commit the page names
-
-G = 9.81  # RotorPy's gravity [m/s²]
-TRANSIENT = 2.0  # s: errors are measured after it
-COMPLETION_BOUND = 0.5  # m
-DURATION = 10.0  # s
+G = matrix.GRAVITY  # RotorPy's gravity [m/s²]
 RATE = 100  # Hz
 
 VEHICLES: Dict[str, Mapping[str, Any]] = {
-    "hummingbird": hummingbird_params.quad_params,
-    "crazyflie": crazyflie_params.quad_params,
-    "px4-sih": px4_sihsim_quadx_params.quad_params,
+    name: matrix.VEHICLES[name].quad_params for name in ("hummingbird", "crazyflie", "px4-sih")
 }
 CONTROLLERS = ("nn-nftsmc", "se3", "indi", "px4")
 
-CIRCLE_CENTER = (0.0, 0.0, 1.0)  # m
 HUMMINGBIRD_G = (0.2, 0.64, 1.0, 1.3, 1.55)
 CRAZYFLIE_G = (0.1, 0.32, 0.5, 0.6)
 #: A 3-D loop through six waypoints [m] (start and end at rest).
@@ -90,10 +85,7 @@ FIGURE_EIGHT_PERIODS = (8.0, 5.0)  # s
 
 def circle(radius: float, g_load: float) -> Any:
     """A fixed-yaw circle of ``radius`` [m] at 1 m altitude whose centripetal acceleration is ``g_load`` g."""
-    f = math.sqrt(g_load * G / radius) / (2.0 * math.pi)
-    return ThreeDCircularTraj(
-        center=np.array(CIRCLE_CENTER), radius=np.array([radius, radius, 0.0]), freq=np.array([f, f, 0.0])
-    )
+    return matrix.circle(radius, math.sqrt(g_load * G / radius) / (2.0 * math.pi))
 
 
 def minsnap_path(vehicle: str, v_avg: float) -> Any:
@@ -104,13 +96,7 @@ def minsnap_path(vehicle: str, v_avg: float) -> Any:
         raise ValueError(f"vehicle: {vehicle!r} is not one of {', '.join(VEHICLES)}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return MinSnap(
-            points=np.array(WAYPOINTS, dtype=float),
-            yaw_angles=np.zeros(len(WAYPOINTS)),
-            v_max=max(3.0, 2.0 * v_avg),
-            v_avg=v_avg,
-            verbose=False,
-        )
+        return matrix.minsnap(WAYPOINTS, v_avg, max(3.0, 2.0 * v_avg))
 
 
 def figure_eight(period: float, size: Sequence[float] = FIGURE_EIGHT_SIZE, height: float = 1.0) -> Any:
@@ -136,13 +122,6 @@ def largest_yaw_acceleration(make: Any, duration: float, dt: float = 0.01) -> fl
     return float(np.max(np.abs(np.diff(rates)) / dt)) if len(rates) > 1 else 0.0
 
 
-def make_controller(name: str, quad_params: Mapping[str, Any], rate: float, gains: Mapping[str, Any]) -> Any:
-    """RotorPy's ``SE3Control`` for ``se3``, else our law with its flight rule (``gains`` over ours only)."""
-    if name == "se3":
-        return SE3Control(quad_params)
-    return RotorPyController(quad_params, name, rate=rate, gains=dict(gains) if name == "nn-nftsmc" else None)
-
-
 def fly(
     vehicle: str,
     make: Any,
@@ -159,7 +138,9 @@ def fly(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            ctl = make_controller(controller, qp, rate, gains or {})
+            # the study's controllers on a perfect state; our law designed for the rate flown, gains over NN-NFTSMC's
+            ctl = matrix.make_controller(controller, qp, rate=rate, law_rate=rate,
+                                         gains=(gains or {}) if controller == "nn-nftsmc" else None)
             env = Environment(
                 vehicle=Multirotor(qp, initial_state=initial_state_on(make(), qp), control_abstraction="cmd_ctbm"),
                 controller=ctl,
@@ -173,12 +154,10 @@ def fly(
             return record
     t = np.asarray(result["time"])
     state = result["state"]
-    err = np.linalg.norm(np.asarray(state["x"]) - np.asarray(result["flat"]["x"]), axis=1)
-    after = err[t >= TRANSIENT - 1e-9]
-    finite = all(bool(np.all(np.isfinite(state[k]))) for k in ("x", "v", "q", "w"))
-    ok = finite and after.size > 0 and bool(np.all(np.isfinite(after)))
-    rms = float(math.sqrt(np.mean(after**2))) if ok else None
-    mx = float(np.max(after)) if ok else None
+    assessed = assess_flight(t, state, result["flat"]["x"], result["exit"].name)
+    ok = assessed["finite"] and assessed["rms_after"] is not None
+    rms = assessed["rms_after"] if ok else None
+    mx = assessed["max_after"] if ok else None
     yaw_err = None
     if "yaw" in result["flat"] and ok:
         from nnftsmc.integrations.rotorpy import euler_from_quaternion
@@ -188,7 +167,7 @@ def fly(
         yaw_err = float(np.degrees(np.max(np.abs(d[t >= TRANSIENT - 1e-9]))))
     record.update(
         {
-            "completes": bool(result["exit"].name == "TIMEOUT" and ok and mx is not None and mx < COMPLETION_BOUND),
+            "completes": assessed["completes"],
             "rms": rms,
             "max": mx,
             "max_yaw_error_deg": yaw_err,

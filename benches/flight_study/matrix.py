@@ -267,14 +267,16 @@ def is_peer(name: str) -> bool:
 
 def make_controller(
     name: str, quad_params: Mapping[str, Any], sensing: str = "perfect", design: Optional[str] = None,
-    rate: float = 100.0,
+    rate: float = 100.0, *, gains: Optional[Mapping[str, Any]] = None, law_rate: Optional[float] = None,
 ) -> Any:
     """The controller of a flight: a peer (:func:`peer_factory`) given the estimate of ``sensing`` through
     :class:`EstimatedState`; otherwise our law, built as a user does: ``RotorPyController(quad_params, name)``
     for a perfect state, ``RotorPyController(quad_params, name, noise=...)`` under an estimate (its flight rule
     then designs for that estimate), ``sensing=design`` when ``design`` names another one. ``rate`` [Hz] is the
     loop rate the peer's gains are for (``se3-tuned``'s table has one entry per vehicle and rate); our laws take
-    theirs from the first two updates, as a user's do."""
+    theirs from the first two updates, as a user's do, their flight gains designed for the adapter's rate
+    unless ``law_rate`` [Hz] names one (``benches/agility.py`` designs for the rate it flies). ``gains``: over our
+    law's flight gains (``RotorPyController``'s ``gains``)."""
     name = canonical_controller(name)
     noise = noise_of(sensing)
     if is_peer(name):
@@ -290,6 +292,10 @@ def make_controller(
     if design is not None:
         design_noise = noise_of(design)
         kwargs["sensing"] = "perfect" if design_noise is None else design_noise
+    if gains is not None:
+        kwargs["gains"] = dict(gains)
+    if law_rate is not None:
+        kwargs["rate"] = law_rate
     return RotorPyController(quad_params, law, control_abstraction="cmd_ctbm", **kwargs)
 
 
@@ -358,13 +364,19 @@ def minsnap_speed(vehicle: str) -> float:
     return MINSNAP_SPEED_FRACTION * math.sqrt(v.fast_acceleration * v.circle_radius)
 
 
+def minsnap(points: Any, v_avg: float, v_max: float) -> Any:
+    """RotorPy's ``MinSnap`` through ``points`` [m] at the average speed ``v_avg`` [m/s] (at most ``v_max``),
+    zero yaw, starting and ending at rest (it hovers at the last point after). The one min-snap builder of the
+    benches (``benches/agility.py`` flies its own waypoints through it)."""
+    return MinSnap(np.asarray(points, dtype=float), v_avg=v_avg, v_max=v_max, verbose=False)
+
+
 def minsnap_path(vehicle: str) -> Any:
-    """RotorPy's ``MinSnap`` through :data:`MINSNAP_WAYPOINTS` (× the vehicle's circle radius), zero yaw, at
-    :func:`minsnap_speed`; starting and ending at rest (it hovers at the last waypoint after)."""
+    """:func:`minsnap` through :data:`MINSNAP_WAYPOINTS` (× the vehicle's circle radius) at :func:`minsnap_speed`."""
     v = VEHICLES[vehicle]
     points = np.array(CIRCLE_CENTER) + v.circle_radius * np.array(MINSNAP_WAYPOINTS)
     speed = minsnap_speed(vehicle)
-    return MinSnap(points, v_avg=speed, v_max=3.0 * speed, verbose=False)
+    return minsnap(points, speed, 3.0 * speed)
 
 
 def is_trajectory(name: str) -> bool:
@@ -378,18 +390,24 @@ def is_trajectory(name: str) -> bool:
     return False
 
 
+def circle(radius: float, frequency: float, yaw_traj: Optional[str] = None) -> Any:
+    """RotorPy's ``ThreeDCircularTraj``: a horizontal circle of ``radius`` [m] about :data:`CIRCLE_CENTER` at
+    ``frequency`` [Hz], fixed yaw unless ``yaw_traj`` (``"forward"``: stateful, one object per flight). The one
+    circle builder of the benches (``benches/agility.py`` flies its circles through it)."""
+    return ThreeDCircularTraj(
+        center=np.array(CIRCLE_CENTER),
+        radius=np.array([radius, radius, 0.0]),
+        freq=np.array([frequency, frequency, 0.0]),
+        yaw_traj=yaw_traj,
+    )
+
+
 def make_trajectory(vehicle: str, trajectory: str) -> Any:
     """A fresh RotorPy trajectory (``forward``'s yaw is stateful: one object per flight)."""
     v = VEHICLES[vehicle]
     if trajectory in ("circle", "forward", "circle-fast") or (is_trajectory(trajectory) and "@" in trajectory):
-        r = v.circle_radius
         f = circle_frequency(vehicle, trajectory)
-        return ThreeDCircularTraj(
-            center=np.array(CIRCLE_CENTER),
-            radius=np.array([r, r, 0.0]),
-            freq=np.array([f, f, 0.0]),
-            yaw_traj="forward" if trajectory == "forward" else None,
-        )
+        return circle(v.circle_radius, f, "forward" if trajectory == "forward" else None)
     if trajectory == "step":
         target = np.array(STEP_START) + v.step_distance * np.array(STEP_DIRECTION)
         return HoverTraj(x0=target)
