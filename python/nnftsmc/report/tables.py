@@ -2,9 +2,8 @@
 
 :func:`rows` flattens runs into metrics rows (:func:`report_row` adds what the report shows); :func:`write_csv`,
 :func:`markdown_table`, :func:`write_markdown` and :func:`write_report` write them (also for ``nnftsmc run``);
-:func:`report_table` is the report's per-simulation table, :func:`figure_links` a section's figure links. The
-number formatting is :mod:`.formatting`'s (:func:`number`, :func:`seconds`, :func:`times`, :func:`ratio`,
-:func:`status_cell`, named here too, where they were first made public)."""
+:func:`report_table` is the report's per-simulation table, :func:`figure_links` a section's figure links. Numbers
+and statuses are written by :mod:`.formatting` (:func:`~.formatting.number`, :func:`~.formatting.status_cell`)."""
 
 from __future__ import annotations
 
