@@ -9,9 +9,9 @@ from pathlib import Path
 from typing import List, Sequence
 
 from .. import nn_study
-from .tables import figure_links, number
-
+from .formatting import number
 from .model import Reproduction
+from .tables import figure_links
 
 #: An effect counts as material when the whole 95 % interval of the median ratio is beyond ±5 %.
 MATERIAL = nn_study.MATERIAL
@@ -141,7 +141,7 @@ def _design(study: "nn_study.Study") -> str:
     if not _sequential(study):
         return ""
     n = study.runs
-    need = nn_study._critical(n)
+    need = nn_study.critical(n)
     bounds = nn_study.boundaries(study.stages)
     qs = [i / 200 for i in range(201)]
     rates = {q: nn_study.design_errors(q, study.stages) for q in qs}
