@@ -25,6 +25,19 @@
 //!   adds straight to the attitude loop's, and its `R²` turns the noise of the commanded angles into the
 //!   angular-acceleration reference; the attitude loop tracks its filtered angles with half their ramp lag
 //!   taken out while the demand is within the limits ([`CascadeGains::attitude_reference_lead`] `= 1/2`);
+//! - **the trajectory's tilt apart** ([`CascadeGains::feedforward_filter`] `= min(0.3 rate, 30)`): the tilt
+//!   the reference's own acceleration asks (eq. 9–10 with `v = ẍ_d`) goes through a differentiator of its
+//!   own at the rate's fastest, and the commanded-angle differentiator above filters only the rest, the
+//!   feedback's share, which carries the estimate's noise. Only the measured heading's noise reaches the
+//!   trajectory's share (times the reference's tilt: none at hover). With one differentiator for both, the
+//!   noise budget's `R` (15 on RotorPy's Hummingbird for `ekf-mocap` at 100 Hz, against 30 for a perfect
+//!   state) lagged the thrust vector behind every agile turn: measured on RotorPy 3.0 (100 Hz, gains and
+//!   estimate `ekf-mocap`, calm, RMS after 2 s), the Hummingbird's 1.5 g circle 95 → 39 mm (INDI 30), the
+//!   PX4 SIH fast circle 151 → 24 mm, the brushless Crazyflie's fast circle 425 → 69 mm, figure-eight 70 →
+//!   35 mm and min-snap path 75 → 16.5 mm, the Crazyflie's fast circle 54 → 17 mm; on the slow circle at
+//!   four times the noise 20.8 → 20.6 mm (the noise does not pass). With one fast differentiator (the
+//!   perfect-state design flown under noise) the noise does pass, the reason the budget exists;
+//!   `tests/agility.rs` flies a 1 g circle on the rigid body both ways (44 against 145 mm);
 //! - **surface and reaching law** per loop of bandwidth `ω`: `β = 1/ω` and `K1 = ω²/γ2`, so that around unit
 //!   rates the surface's pole and the reaching rate `βγ2 K1 |ė|^(γ2−1)` are both `ω` (a critically damped
 //!   loop); `α = 0.25` (the fast term adds a quarter of the stiffness at an error of 1 m or 1 rad);
