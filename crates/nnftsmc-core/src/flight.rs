@@ -115,8 +115,9 @@
 //!   was 11.1 / 17.2 / 35): a perfect state pays 1–2 mm, the announced noise about nothing, four times it
 //!   is flown. Beyond four times the stated errors the rule promises nothing. The rigid-body Monte Carlo
 //!   under `ekf-mocap` (1000 draws, `examples/sensing_study.rs nn-nftsmc 1000 0.01 --default-study --noise
-//!   ekf-mocap`): 100 Hz 1000/1000 on seeds 2022 and 7 (median 5.6 mm, worst 10.4 / 12.4 mm with the trajectory's tilt apart, 9.9 / 18.2 before it; without the
-//!   margin 1000/1000, median 4.9 mm, worst 8.0 mm, seed 2022), 1 kHz 1000/1000 (median 3.8 mm, worst 5.0 mm).
+//!   ekf-mocap`): 100 Hz 1000/1000 on seeds 2022 and 7 (median 5.6 mm, worst 10.4 / 12.4 mm with the
+//!   trajectory's tilt apart, 9.9 / 18.2 before it; without the margin 1000/1000, median 4.9 mm, worst
+//!   8.0 mm, seed 2022), 1 kHz 1000/1000 (median 3.8 mm, worst 5.0 mm).
 //!
 //! The mechanism this fixes (measured, issue 18): velocity noise alone, `σ_v = 2 cm/s`, made the
 //! perfect-state design converge in 5 of 40 rigid-body draws at 100 Hz (median steady RMS 66 mm; PID and
