@@ -269,10 +269,15 @@ def figures(figure_flights: Sequence[Mapping[str, Any]], outdir: Path) -> List[P
             ax.set_xlabel(f"{NOISE_FIGURE_PRESET} errors × k" if kind == "noise" else "circle speed [m/s]")
             ax.grid(True, which="both", alpha=0.3)
         axes[0][0].set_ylabel(f"RMS ‖x − x_d‖ after {TRANSIENT:g} s [mm]")
-        axes[0][-1].legend(fontsize=8)
+        # one legend beside the panels, so that it hides no point
+        legend = {}
+        for ax in axes[0]:
+            for handle, label in zip(*ax.get_legend_handles_labels()):
+                legend.setdefault(label, handle)
+        fig.legend(list(legend.values()), list(legend), loc="center right", fontsize=8)
         fig.suptitle("RMS against noise level (slow circle, 100 Hz)" if kind == "noise"
                      else "RMS against speed (circles, perfect state, 100 Hz)")
-        fig.tight_layout()
+        fig.tight_layout(rect=(0.0, 0.0, 0.94, 1.0))
         path = outdir / FIGURES[kind]
         fig.savefig(path, dpi=110)
         plt.close(fig)
