@@ -72,16 +72,17 @@
 //!   that cannot follow (a turn beyond the yaw torque, or torque given to roll and pitch) lags while the
 //!   position holds (and the commanded-angle differentiator turns with the measured heading, so a yawing
 //!   vehicle's tilt is no lagged rotation: the PX4 SIH forward-yaw figure-eight at 1.6 × its yaw authority
-//!   flies at 186 mm, largest 0.27 m (gains for `ekf-mocap` with the sensing margin), where it was lost at
-//!   0.69 m): 1.0 g 1589 → **21.8 mm**, the slow circles and the gusty forward-yaw circle unchanged
+//!   flies at 186 mm, largest 0.27 m (gains for `ekf-mocap` with the sensing margin; 43 mm, largest 71 mm,
+//!   with the trajectory's tilt apart), where it was lost at 0.69 m): 1.0 g 1589 → **21.8 mm**, the slow circles and the gusty forward-yaw circle unchanged
 //!   to the digits measured (1.22, 1.19, 5.29 mm). Before the allocation's envelope was RotorPy's (next
 //!   item) 1.55 g still failed (413 mm);
 //! - **the X frame's spins** ([`crate::mixer`]): RotorPy's and PX4's X quadrotors spin front-left clockwise;
 //!   ours had the plus frame's spins, the yaw mirror image, so the cascade bounded its commands into an
 //!   envelope that was not the vehicle's and, at the edge of the authority, sent commands that asked a RotorPy
 //!   rotor for negative thrust (239 of 1000 steps at 1.55 g still touch a rotor limit, now as real
-//!   saturation). With both: 1.55 g **128 mm** (SE3Control 197 mm; today, with the heading's turn and the
-//!   sensing margin, 27.5 mm at 1.0 g and 100.5 mm at 1.55 g — INDI 20.5 and 31.0 mm: `docs/FLIGHT_AGILITY.md`). What is still not the best a flight
+//!   saturation). With both: 1.55 g **128 mm** (SE3Control 197 mm; with the heading's turn and the sensing
+//!   margin 27.5 mm at 1.0 g and 100.5 mm at 1.55 g; today, with the trajectory's tilt apart, 10.4 and
+//!   41.5 mm — INDI 20.5 and 31.0 mm: `docs/FLIGHT_AGILITY.md`). What is still not the best a flight
 //!   stack does: the attitude loop tracks Euler angles (a body-frame reduced-attitude variant, tried, flew
 //!   1.55 g at 1.1 m and was dropped), so past ≈ 50° of tilt the roll/pitch coupling is left to the observer;
 //!   `docs/FLIGHT.md` (*Agile flight*) has the whole sweep and where the law loses.
