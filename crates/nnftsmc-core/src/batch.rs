@@ -28,6 +28,7 @@ use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::params::QuadrotorParams;
 use crate::plant::PlantModel;
+use crate::record;
 use crate::registry::{AnyController, AnyGains};
 use crate::scenario::Scenario;
 use crate::sim::{self, Sample, SimConfig, Status, Summary};
@@ -99,74 +100,25 @@ impl Job<'_> {
     }
 }
 
-/// The columns of a kept sample, in order (`WIDTH` of them): time [s], state (position [m], velocity
-/// [m/s], Euler angles [rad], their rates [rad/s]), the scenario's reference (position [m], yaw [rad]), the
-/// command (thrust [N], torques [N m]), the commanded attitude (eq. 10, [rad]) and 1 where the actuators
-/// saturated (else 0).
-pub const COLUMNS: [&str; WIDTH] = [
-    "t",
-    "x",
-    "y",
-    "z",
-    "vx",
-    "vy",
-    "vz",
-    "roll",
-    "pitch",
-    "yaw",
-    "roll_rate",
-    "pitch_rate",
-    "yaw_rate",
-    "x_ref",
-    "y_ref",
-    "z_ref",
-    "yaw_ref",
-    "thrust",
-    "torque_roll",
-    "torque_pitch",
-    "torque_yaw",
-    "roll_cmd",
-    "pitch_cmd",
-    "yaw_cmd",
-    "saturated",
-];
+/// The columns of a kept sample, in order (`WIDTH` of them): each series of [`record::BATCH`] in turn —
+/// time [s], state (position [m], velocity [m/s], Euler angles [rad], their rates [rad/s]), the scenario's
+/// reference (position [m], yaw [rad]), the command (thrust [N], torques [N m]), the commanded attitude
+/// (eq. 10, [rad]) and 1 where the actuators saturated (else 0).
+pub const COLUMNS: [&str; WIDTH] = record::columns(&record::BATCH);
 
 /// Values per kept sample.
-pub const WIDTH: usize = 25;
+pub const WIDTH: usize = record::width(&record::BATCH);
 
 /// `sample` as one row of [`COLUMNS`].
 pub fn row(sample: &Sample) -> [Real; WIDTH] {
-    let s = &sample.state;
-    let r = &sample.reference;
-    let c = &sample.output.command;
-    let a = &sample.output.diagnostics.attitude_command;
-    [
-        sample.t,
-        s.position.x,
-        s.position.y,
-        s.position.z,
-        s.velocity.x,
-        s.velocity.y,
-        s.velocity.z,
-        s.attitude.x,
-        s.attitude.y,
-        s.attitude.z,
-        s.attitude_rate.x,
-        s.attitude_rate.y,
-        s.attitude_rate.z,
-        r.position.x,
-        r.position.y,
-        r.position.z,
-        r.yaw,
-        c.thrust,
-        c.torque.x,
-        c.torque.y,
-        c.torque.z,
-        a.x,
-        a.y,
-        a.z,
-        Real::from(u8::from(sample.saturated)),
-    ]
+    let mut out = [0.0; WIDTH];
+    let mut at = 0;
+    for series in record::BATCH {
+        let w = series.width();
+        out[at..at + w].copy_from_slice(&series.values(sample)[..w]);
+        at += w;
+    }
+    out
 }
 
 /// Where kept samples go: run `i` owns `data[i · rows_per_run · WIDTH ..][.. rows_per_run · WIDTH]` and writes

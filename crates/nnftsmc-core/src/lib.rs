@@ -16,7 +16,8 @@
 //! - [`trajectory`], [`scenario`] (the seed's three simulations), [`sim`] (the closed loop), [`metrics`].
 //! - [`uncertainty`] (drag, ground effect, rotor loss and payload inside the plants' dynamics).
 //! - [`noise`] (seeded sensor noise), [`montecarlo`] (reproducible robustness studies), [`batch`] (many
-//!   runs at once), [`cancel`] (stopping long runs from another thread).
+//!   runs at once), [`record`] (what a recorded run and a batch keep of each sample), [`cancel`] (stopping
+//!   long runs from another thread).
 //!
 //! # Example: the seed's simulation 3
 //!
@@ -84,6 +85,7 @@ pub mod observer;
 pub mod params;
 pub mod plant;
 pub mod rbf;
+pub mod record;
 pub mod registry;
 pub mod rk4;
 pub mod scenario;
