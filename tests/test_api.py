@@ -297,3 +297,11 @@ def test_simulate_releases_the_gil() -> None:
         sys.setswitchinterval(interval)
     assert raw["status"]["status"] == "completed"
     assert during > 1000, during
+
+
+def test_simulation_results_annotations_are_the_records_arrays() -> None:
+    # the class annotations (for type checkers) name the arrays the core's record gives, in its order
+    assert tuple(nnftsmc.SimulationResult.__annotations__) == nnftsmc.SimulationResult._ARRAYS
+    assert nnftsmc.SimulationResult._ARRAYS + nnftsmc.SimulationResult._DIAGNOSTICS == tuple(
+        name for name, *_ in nnftsmc._nnftsmc.RECORD
+    )

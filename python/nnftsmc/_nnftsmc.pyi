@@ -8,6 +8,7 @@ import numpy.typing as npt
 __version__: str
 MAX_SEGMENTS: int
 TRAJECTORY_COLUMNS: Tuple[str, ...]
+RECORD: Tuple[Tuple[str, int, str, str, Tuple[str, ...]], ...]
 CONVERGENCE_THRESHOLD: float
 
 _Vec = Union[Sequence[float], npt.NDArray[np.float64]]

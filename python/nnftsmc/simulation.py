@@ -226,22 +226,10 @@ class SimulationResult:
     disturbance_linear: np.ndarray
     disturbance_angular: np.ndarray
 
-    _ARRAYS = (
-        "t",
-        "position",
-        "velocity",
-        "attitude",
-        "attitude_rate",
-        "position_ref",
-        "attitude_ref",
-        "controller_position_ref",
-        "thrust",
-        "torque",
-        "saturated",
-        "virtual_control",
-        "disturbance_linear",
-        "disturbance_angular",
-    )
+    #: The recorded arrays (each series of the core's record, ``_nnftsmc.RECORD``, but the diagnostics), in its
+    #: order: the annotations above name them for type checkers (a test keeps the two equal).
+    _ARRAYS = tuple(name for name, *_ in _nnftsmc.RECORD if "." not in name)
+    _DIAGNOSTICS = tuple(name for name, *_ in _nnftsmc.RECORD if "." in name)
 
     def __init__(
         self,
@@ -257,7 +245,7 @@ class SimulationResult:
             arr = raw[name]
             arr.flags.writeable = False
             setattr(self, name, arr)
-        self.diagnostics: Dict[str, np.ndarray] = {k: v for k, v in raw.items() if "." in k}
+        self.diagnostics: Dict[str, np.ndarray] = {k: raw[k] for k in self._DIAGNOSTICS}
         for v in self.diagnostics.values():
             v.flags.writeable = False
         st = raw["status"]

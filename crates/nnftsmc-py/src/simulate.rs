@@ -15,51 +15,73 @@ use nnftsmc_core::metrics::Metrics;
 use nnftsmc_core::noise::{Correlated, SensorNoise, DEFAULT_PRESET, PRESETS};
 use nnftsmc_core::observer::TanhGains;
 use nnftsmc_core::plant::AnyPlant;
+use nnftsmc_core::record::{self, Series, RECORD};
 use nnftsmc_core::registry::AnyController;
 use nnftsmc_core::scenario::Scenario;
 use nnftsmc_core::sim::{self, Envelope, Sample, SimConfig, Status, Summary};
 use nnftsmc_core::{error, Real, Vec3};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use std::collections::TryReserveError;
 use std::sync::mpsc;
 
-/// The `(n, 3)` arrays a run records, in the order [`Recorder::push`] fills them.
-const ROWS: [&str; 19] = [
-    "position",
-    "velocity",
-    "attitude",
-    "attitude_rate",
-    "position_ref",
-    "attitude_ref",
-    "controller_position_ref",
-    "torque",
-    "virtual_control",
-    "disturbance_linear",
-    "disturbance_angular",
-    "position.s",
-    "position.nn_estimate",
-    "position.observer_estimate",
-    "position.eta_hat",
-    "attitude.s",
-    "attitude.nn_estimate",
-    "attitude.observer_estimate",
-    "attitude.eta_hat",
-];
-
-/// Bytes one recorded sample takes: `t`, `thrust`, `saturated` and three values of each of [`ROWS`].
-const SAMPLE_BYTES: usize = (2 + 3 * ROWS.len()) * size_of::<Real>() + size_of::<bool>();
+/// Bytes one recorded sample takes: [`SAMPLE_VALUES`] reals and the flag `saturated`.
+const SAMPLE_BYTES: usize = SAMPLE_VALUES * size_of::<Real>() + size_of::<bool>();
 
 /// Chunks a streamed run holds at once: the one filling, one waiting for Python, the one Python handles.
 const CHUNKS_HELD: usize = 3;
 
-/// Values one recorded sample takes in [`Samples`]' buffer: `t`, `thrust` and three of each of [`ROWS`].
-const SAMPLE_VALUES: usize = 2 + 3 * ROWS.len();
+/// Values one recorded sample takes in [`Samples`]' buffer: those of every series of [`RECORD`] but its one
+/// flag (`saturated`, kept as a bool).
+const SAMPLE_VALUES: usize = record::width(&RECORD) - 1;
+// the buffer's layout keeps one flag, `saturated`, apart
+const _: () = {
+    let mut flags = 0;
+    let mut i = 0;
+    while i < RECORD.len() {
+        flags += RECORD[i].is_flag() as usize;
+        i += 1;
+    }
+    assert!(flags == 1 && Series::Saturated.width() == 1);
+};
 
-/// Recorded samples, each array's values contiguous in one buffer (`t`, then `thrust`, then each of [`ROWS`]
-/// three values a row) with room for `capacity` reserved up front: pushes never reallocate, so a run never
-/// aborts on an allocation half-way. The buffer comes from [`POOL`] when a recording of an earlier run has
+/// The record's layout as the module's `RECORD`: `(name, width, dtype, unit, columns)` for each series of
+/// [`RECORD`] in its order — `dtype` the numpy name of its array's (`"bool"` for the flag), `columns` the
+/// batch's columns holding its components (empty when a batch does not keep it).
+pub(crate) fn record_layout(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+    let real = if size_of::<Real>() == 4 {
+        "float32"
+    } else {
+        "float64"
+    };
+    let rows = RECORD
+        .iter()
+        .map(|s| {
+            let dtype = if s.is_flag() { "bool" } else { real };
+            let columns = PyTuple::new(py, s.columns())?;
+            Ok((s.name(), s.width(), dtype, s.unit(), columns))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    PyTuple::new(py, rows)
+}
+
+/// The real series of [`RECORD`] with where each starts in [`Samples`]' buffer, in values per sample (its
+/// array starts at that times the capacity).
+fn arrays() -> impl Iterator<Item = (Series, usize)> {
+    RECORD
+        .into_iter()
+        .filter(|s| !s.is_flag())
+        .scan(0, |at, s| {
+            let start = *at;
+            *at += s.width();
+            Some((s, start))
+        })
+}
+
+/// Recorded samples, each array's values contiguous in one buffer (each real series of [`RECORD`] in turn,
+/// [`Series::width`] values a row; see [`arrays`]) with room for `capacity` reserved up front: pushes never
+/// reallocate, so a run never aborts on an allocation half-way. The buffer comes from [`POOL`] when a recording of an earlier run has
 /// been dropped: its pages are already mapped, where a fresh one page-faults on every 4 KiB it writes (most
 /// of what recording cost: 9 000 faults, a third of the run's CPU time, for sim 3 at 1 kHz).
 struct Samples {
@@ -68,6 +90,7 @@ struct Samples {
     /// `SAMPLE_VALUES × capacity` reserved; written through its spare capacity, its length set by
     /// [`Samples::finish`].
     values: Vec<Real>,
+    /// The flag series' values.
     saturated: Vec<bool>,
 }
 
@@ -152,39 +175,13 @@ impl Samples {
         if self.is_full() {
             return;
         }
-        let d = &s.output.diagnostics;
-        let (p, a) = (&d.position, &d.attitude);
-        // φ_d, θ_d as the controller commanded them, ψ_d from the scenario's reference.
-        let attitude_ref = Vec3::new(d.attitude_command.x, d.attitude_command.y, s.reference.yaw);
-        let rows: [&Vec3; ROWS.len()] = [
-            &s.state.position,
-            &s.state.velocity,
-            &s.state.attitude,
-            &s.state.attitude_rate,
-            &s.reference.position,
-            &attitude_ref,
-            &s.controller_reference.position,
-            &s.output.command.torque,
-            &d.virtual_control,
-            &s.disturbance.linear,
-            &s.disturbance.angular,
-            &p.s,
-            &p.nn_estimate,
-            &p.observer_estimate,
-            &p.eta_hat,
-            &a.s,
-            &a.nn_estimate,
-            &a.observer_estimate,
-            &a.eta_hat,
-        ];
         let (cap, k) = (self.capacity, self.len);
         let spare = self.values.spare_capacity_mut();
-        spare[k].write(s.t);
-        spare[cap + k].write(s.output.command.thrust);
-        for (i, v) in rows.into_iter().enumerate() {
-            let at = (2 + 3 * i) * cap + 3 * k;
-            for (slot, x) in spare[at..at + 3].iter_mut().zip(v.iter()) {
-                slot.write(*x);
+        for (series, start) in arrays() {
+            let w = series.width();
+            let at = start * cap + w * k;
+            for (slot, x) in spare[at..at + w].iter_mut().zip(series.values(s)) {
+                slot.write(x);
             }
         }
         self.saturated.push(s.saturated);
@@ -196,21 +193,20 @@ impl Samples {
     fn finish(&mut self) {
         let (cap, len) = (self.capacity, self.len);
         let spare = self.values.spare_capacity_mut();
-        let mut gap =
-            |from: usize, to: usize| spare[from..to].iter_mut().for_each(|v| _ = v.write(0.0));
-        gap(len, cap);
-        gap(cap + len, 2 * cap);
-        for i in 0..ROWS.len() {
-            let at = (2 + 3 * i) * cap;
-            gap(at + 3 * len, at + 3 * cap);
+        for (series, start) in arrays() {
+            let w = series.width();
+            spare[start * cap + w * len..(start + w) * cap]
+                .iter_mut()
+                .for_each(|v| _ = v.write(0.0));
         }
-        // SAFETY: the pushes wrote [0, len) of each array, `gap` the rest: all SAMPLE_VALUES × cap values,
+        // SAFETY: the pushes wrote [0, len) of each array, the loop the rest: all SAMPLE_VALUES × cap values,
         // which `with_capacity` reserved.
         unsafe { self.values.set_len(SAMPLE_VALUES * cap) };
     }
 
-    /// The samples as `simulate`'s arrays: `t`, `thrust`, `saturated` and the `(n, 3)` [`ROWS`], the float
-    /// ones views into one buffer (no copy) that a [`Recording`] owns.
+    /// The samples as `simulate`'s arrays, one for each series of [`RECORD`] in its order: `(n,)` for a
+    /// scalar (bool for the flag), `(n, 3)` for a vector, the float ones views into one buffer (no copy) that
+    /// a [`Recording`] owns.
     fn into_dict(mut self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         self.finish();
         let (cap, len) = (self.capacity, self.len);
@@ -225,22 +221,29 @@ impl Samples {
         // it is dropped, after the last array (Python may write through them; nothing in Rust reads it again).
         let column = |at: usize| {
             let view = numpy::ndarray::ArrayView1::from(&values[at..at + len]);
-            unsafe { PyArray1::borrow_from_array(&view, owner.clone().into_any()) }
+            unsafe { PyArray1::borrow_from_array(&view, owner.clone().into_any()) }.into_any()
         };
-        let rows = |at: usize| -> PyResult<Bound<'_, numpy::PyArray2<Real>>> {
+        let rows = |at: usize| -> PyResult<Bound<'_, PyAny>> {
             let view = numpy::ndarray::ArrayView2::from_shape((len, 3), &values[at..at + 3 * len])
                 .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-            Ok(unsafe { numpy::PyArray2::borrow_from_array(&view, owner.clone().into_any()) })
+            Ok(
+                unsafe { numpy::PyArray2::borrow_from_array(&view, owner.clone().into_any()) }
+                    .into_any(),
+            )
         };
+        let mut arrays = arrays();
         let out = PyDict::new(py);
-        out.set_item("t", column(0))?;
-        out.set_item("thrust", column(cap))?;
-        out.set_item(
-            "saturated",
-            PyArray1::from_vec(py, std::mem::take(&mut self.saturated)),
-        )?;
-        for (i, name) in ROWS.iter().enumerate() {
-            out.set_item(*name, rows((2 + 3 * i) * cap)?)?;
+        for series in RECORD {
+            let array = if series.is_flag() {
+                PyArray1::from_vec(py, std::mem::take(&mut self.saturated)).into_any()
+            } else {
+                let (series, start) = arrays.next().expect("every real series has its array");
+                match series.width() {
+                    1 => column(start * cap),
+                    _ => rows(start * cap)?,
+                }
+            };
+            out.set_item(series.name(), array)?;
         }
         Ok(out)
     }
@@ -695,9 +698,8 @@ fn check_memory(
 /// arrays are empty: memory holds at most three chunks (`chunk_size` is then what the guard checks). 65 536
 /// samples a chunk by default: 31 MB in `f64`, 55 chunks for an hour at 1 kHz.
 ///
-/// Returns a dict: `t` `(n,)`, `thrust` `(n,)`, `saturated` `(n,)` bool, and `(n, 3)` arrays `position`,
-/// `velocity`, `attitude`, `attitude_rate`, `position_ref`, `attitude_ref`, `controller_position_ref`,
-/// `torque`, `virtual_control`, `disturbance_linear`, `disturbance_angular`, `position.s`, …,
+/// Returns a dict: an array for each series of the core's `record::RECORD` (the module's `RECORD`), in its
+/// order — `t` `(n,)`, `position`, … `(n, 3)`, `thrust` `(n,)`, …, `saturated` `(n,)` bool, …,
 /// `attitude.eta_hat`; `status` (`status`, `t`, `reason`, `steps`), `metrics`, `gains` (every gain that
 /// flew) and `gain_set` (`"flight"` or `"default"`: where they started).
 #[pyfunction]

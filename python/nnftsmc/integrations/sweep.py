@@ -37,6 +37,7 @@ from typing import Any, Callable, Dict, Iterable, List, Mapping, NamedTuple, Opt
 
 import numpy as np
 
+from .. import _nnftsmc
 from .. import scenarios as _scenarios
 from .._nnftsmc import QuadrotorParams
 from ..batch import TRAJECTORY_COLUMNS, BatchResult, simulate_batch
@@ -74,19 +75,9 @@ JOB_KEYS = (
     "initial_position",
 )
 
-#: The arrays a record's trajectory keeps, as :class:`~nnftsmc.SimulationResult` names them.
-TRAJECTORY_ARRAYS = (
-    "t",
-    "position",
-    "velocity",
-    "attitude",
-    "attitude_rate",
-    "position_ref",
-    "attitude_ref",
-    "thrust",
-    "torque",
-    "saturated",
-)
+#: The arrays a record's trajectory keeps, as :class:`~nnftsmc.SimulationResult` names them: those of the core's
+#: record that the batch runner keeps too (``_nnftsmc.RECORD``).
+TRAJECTORY_ARRAYS = tuple(name for name, *_, columns in _nnftsmc.RECORD if columns)
 
 
 def scenario_data(scenario: "_scenarios.Scenario") -> Dict[str, Any]:
@@ -284,17 +275,10 @@ _CORE_METRICS = (
     "saturation_fraction",
 )
 
-#: Trajectory arrays as columns of :data:`nnftsmc.batch.TRAJECTORY_COLUMNS`. ``attitude_ref`` is what
-#: :class:`~nnftsmc.SimulationResult` records: the commanded ``φ_d, θ_d`` and the reference's ``ψ_d``.
-_BATCH_COLUMNS = {
-    "position": ("x", "y", "z"),
-    "velocity": ("vx", "vy", "vz"),
-    "attitude": ("roll", "pitch", "yaw"),
-    "attitude_rate": ("roll_rate", "pitch_rate", "yaw_rate"),
-    "position_ref": ("x_ref", "y_ref", "z_ref"),
-    "attitude_ref": ("roll_cmd", "pitch_cmd", "yaw_ref"),
-    "torque": ("torque_roll", "torque_pitch", "torque_yaw"),
-}
+#: ``(name, width, dtype, columns)`` of the :data:`TRAJECTORY_ARRAYS`: the columns of
+#: :data:`nnftsmc.batch.TRAJECTORY_COLUMNS` holding each array's components, as the core's record says
+#: (``attitude_ref``, as :class:`~nnftsmc.SimulationResult` records it, is ``roll_cmd, pitch_cmd, yaw_ref``).
+_BATCH_ARRAYS = tuple((name, width, dtype, columns) for name, width, dtype, _, columns in _nnftsmc.RECORD if columns)
 
 #: Most trajectory values (8 bytes each) one ``simulate_batch`` call of :func:`run_jobs` holds: 128 MiB.
 _TRAJECTORY_BUDGET = 1 << 24
@@ -309,19 +293,17 @@ class _BatchRun(SimulationResult):
 
     # not SimulationResult.__init__, which reads simulate's dict of arrays
     def __init__(self, batch: BatchResult, i: int, p: _Prepared, sample_every: int) -> None:
-        if batch.trajectories is not None:
-            cols = batch.trajectory(i)
-            self.t = np.array(cols["t"])
-            for name, columns in _BATCH_COLUMNS.items():
-                setattr(self, name, np.column_stack([cols[c] for c in columns]))
-            self.thrust = np.array(cols["thrust"])
-            self.saturated = cols["saturated"] != 0
-        else:
-            self.t = np.empty(0)
-            for name in _BATCH_COLUMNS:
-                setattr(self, name, np.empty((0, 3)))
-            self.thrust = np.empty(0)
-            self.saturated = np.empty(0, dtype=bool)
+        cols = batch.trajectory(i) if batch.trajectories is not None else None
+        for name, width, dtype, columns in _BATCH_ARRAYS:
+            if cols is None:
+                value = np.empty((0, width) if width > 1 else 0, dtype=dtype)
+            elif width > 1:
+                value = np.column_stack([cols[c] for c in columns])
+            elif dtype == "bool":
+                value = cols[columns[0]] != 0
+            else:
+                value = np.array(cols[columns[0]])
+            setattr(self, name, value)
         self.status = batch.status[i]
         self.diverged_at = None if batch.completed[i] else float(batch.diverged_at[i])
         self.divergence = batch.divergence[i]
