@@ -1,5 +1,6 @@
-"""The stub `_nnftsmc.pyi` describes the compiled module: the same public names, and for every function and
-method the same parameters (names, kinds, defaults) as the module's `__text_signature__`."""
+"""The stub `_nnftsmc.pyi` describes the compiled module: the same public names, for every function and method
+the same parameters (names, kinds, defaults) as the module's `__text_signature__`, and the run record
+(`RECORD`, what `simulate` returns) as the module exports it."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import ast
 import inspect
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from nnftsmc import _nnftsmc
@@ -115,3 +117,61 @@ def test_every_public_member_is_in_the_stub(cls: ast.ClassDef) -> None:
     stubbed = {m.name for m in cls.body if isinstance(m, ast.FunctionDef)}
     public = {n for n, _ in inspect.getmembers(runtime) if not n.startswith("_")}
     assert public == stubbed - {"__init__", "__eq__", "__iter__", "__getnewargs_ex__"}
+
+
+# The run record: the stub's `RECORD`, `TRAJECTORY_COLUMNS` and `_Record` (what `simulate` returns) against
+# what the module exports and returns.
+
+ARRAY_TYPES = {"float64": "npt.NDArray[np.float64]", "bool": "npt.NDArray[np.bool_]"}
+RUN_KEYS = ["status", "metrics", "gains", "gain_set"]
+
+
+def _stub_record():
+    """`(key, annotation)` of each field of the stub's `_Record`, in its order."""
+    node = next(n for n in TREE.body if isinstance(n, ast.Assign) and ast.unparse(n.targets[0]) == "_Record")
+    fields = node.value.args[1]
+    return [(ast.literal_eval(k), ast.unparse(v)) for k, v in zip(fields.keys, fields.values)]
+
+
+def _conforms(value, annotation: ast.expr) -> bool:
+    """Whether `value` is what a stub annotation of `str`, `int` and `Tuple[...]` says."""
+    if isinstance(annotation, ast.Name):
+        return type(value) is {"str": str, "int": int}[annotation.id]
+    assert isinstance(annotation, ast.Subscript) and ast.unparse(annotation.value) == "Tuple"
+    args = annotation.slice.elts if isinstance(annotation.slice, ast.Tuple) else [annotation.slice]
+    if not isinstance(value, tuple):
+        return False
+    if len(args) == 2 and isinstance(args[1], ast.Constant) and args[1].value is Ellipsis:
+        return all(_conforms(v, args[0]) for v in value)
+    return len(value) == len(args) and all(_conforms(v, a) for v, a in zip(value, args))
+
+
+def _stub_constant(name: str) -> ast.expr:
+    return next(n.annotation for n in TREE.body if isinstance(n, ast.AnnAssign) and ast.unparse(n.target) == name)
+
+
+@pytest.mark.parametrize("name", ["RECORD", "TRAJECTORY_COLUMNS"])
+def test_the_record_constants_have_the_stubs_fields(name: str) -> None:
+    assert _conforms(getattr(_nnftsmc, name), _stub_constant(name))
+
+
+def test_the_stubs_record_is_the_modules() -> None:
+    arrays = [(n, ARRAY_TYPES[dtype]) for n, _, dtype, _, _ in _nnftsmc.RECORD]
+    stub = _stub_record()
+    assert stub[: len(arrays)] == arrays
+    assert [k for k, _ in stub[len(arrays) :]] == RUN_KEYS
+
+
+def test_simulate_returns_the_record_the_stub_declares() -> None:
+    raw = _nnftsmc.simulate(_nnftsmc.paper_scenario(1), duration=0.01)
+    assert list(raw) == [k for k, _ in _stub_record()]
+    for name, width, dtype, _, _ in _nnftsmc.RECORD:
+        a = raw[name]
+        assert a.dtype == np.dtype(dtype) and a.shape == ((10,) if width == 1 else (10, width)), name
+
+
+def test_the_batch_holds_the_records_columns() -> None:
+    columns = _nnftsmc.TRAJECTORY_COLUMNS
+    assert len(set(columns)) == len(columns)
+    for name, width, _, _, held in _nnftsmc.RECORD:
+        assert held == () or (len(held) == width and set(held) <= set(columns)), name

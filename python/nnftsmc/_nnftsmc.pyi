@@ -1,6 +1,6 @@
 """Type stub of the compiled module ``nnftsmc._nnftsmc`` (checked against it by ``tests/test_stub.py``)."""
 
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -13,6 +13,40 @@ CONVERGENCE_THRESHOLD: float
 
 _Vec = Union[Sequence[float], npt.NDArray[np.float64]]
 _Gains = Mapping[str, Union[float, Sequence[float]]]
+
+# What `simulate` returns: an array for each series of `RECORD`, in its order (tests/test_stub.py keeps the
+# two equal), then the run's status, metrics and gains.
+_Record = TypedDict(
+    "_Record",
+    {
+        "t": npt.NDArray[np.float64],
+        "position": npt.NDArray[np.float64],
+        "velocity": npt.NDArray[np.float64],
+        "attitude": npt.NDArray[np.float64],
+        "attitude_rate": npt.NDArray[np.float64],
+        "position_ref": npt.NDArray[np.float64],
+        "attitude_ref": npt.NDArray[np.float64],
+        "controller_position_ref": npt.NDArray[np.float64],
+        "thrust": npt.NDArray[np.float64],
+        "torque": npt.NDArray[np.float64],
+        "saturated": npt.NDArray[np.bool_],
+        "virtual_control": npt.NDArray[np.float64],
+        "disturbance_linear": npt.NDArray[np.float64],
+        "disturbance_angular": npt.NDArray[np.float64],
+        "position.s": npt.NDArray[np.float64],
+        "position.nn_estimate": npt.NDArray[np.float64],
+        "position.observer_estimate": npt.NDArray[np.float64],
+        "position.eta_hat": npt.NDArray[np.float64],
+        "attitude.s": npt.NDArray[np.float64],
+        "attitude.nn_estimate": npt.NDArray[np.float64],
+        "attitude.observer_estimate": npt.NDArray[np.float64],
+        "attitude.eta_hat": npt.NDArray[np.float64],
+        "status": Dict[str, Any],
+        "metrics": Dict[str, Any],
+        "gains": Dict[str, Any],
+        "gain_set": str,
+    },
+)
 
 class ParameterError(ValueError):
     """A parameter failed validation; ``parameter`` names it."""
@@ -225,7 +259,7 @@ def simulate(
     chunk_size: int = 65536,
     gain_set: str = "auto",
     rate: Optional[float] = None,
-) -> Dict[str, Any]: ...
+) -> _Record: ...
 def simulate_batch(
     scenarios: Sequence[Mapping[str, Any]],
     controllers: Sequence[Tuple[str, Optional[_Gains]]],
