@@ -29,7 +29,7 @@ use crate::errors::{invalid, IntoPyResult};
 use nnftsmc_core::scenario::{self, DisturbanceProfile, Scenario};
 use nnftsmc_core::state::State;
 use nnftsmc_core::trajectory::{Segment, Signal, Trajectory, MAX_SEGMENTS};
-use nnftsmc_core::uncertainty::{GroundEffect, Payload, RotorLoss, Uncertainty};
+use nnftsmc_core::uncertainty::Uncertainty;
 use nnftsmc_core::{Real, Vec3};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::prelude::*;
@@ -131,108 +131,113 @@ fn rotor_index(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
         })
 }
 
-/// The table `uncertainty.<key>` of `obj`, when present: its keys checked against `numbers` and `others`,
-/// each number read into its slot when given.
-fn uncertainty_table<'py>(
-    obj: &Bound<'py, PyAny>,
-    key: &str,
-    numbers: &mut [(&str, &mut Real)],
-    others: &[&str],
-) -> PyResult<Option<Bound<'py, PyAny>>> {
-    let Some(t) = convert::field(obj, key)? else {
-        return Ok(None);
-    };
-    let what = format!("uncertainty.{key}");
-    let allowed: Vec<&str> = numbers
-        .iter()
-        .map(|(k, _)| *k)
-        .chain(others.iter().copied())
-        .collect();
-    dict(&t, &what, &allowed)?;
-    for (k, slot) in numbers.iter_mut() {
-        if let Some(v) = convert::field(&t, k)? {
-            **slot = convert::real(&v, &format!("{what}.{k}"))?;
+/// Where a key of the `uncertainty` layout lives in [`Uncertainty`].
+enum Slot<'a> {
+    /// Three numbers, or one for the three axes.
+    Vector(&'a mut Vec3),
+    /// A number.
+    Number(&'a mut Real),
+    /// A rotor index.
+    Rotor(&'a mut usize),
+}
+
+/// The `uncertainty` layout (above) as `(table, key, slot in u)`, `table` empty for the top level's own keys,
+/// in the layout's order: the one list [`uncertainty`] reads and [`uncertainty_to_py`] writes.
+fn uncertainty_layout(u: &mut Uncertainty) -> [(&'static str, &'static str, Slot<'_>); 9] {
+    let (ground, loss, payload) = (&mut u.ground_effect, &mut u.rotor_loss, &mut u.payload);
+    [
+        ("", "quadratic_drag", Slot::Vector(&mut u.quadratic_drag)),
+        ("", "parasitic_drag", Slot::Vector(&mut u.parasitic_drag)),
+        ("ground_effect", "gain", Slot::Number(&mut ground.gain)),
+        ("ground_effect", "height", Slot::Number(&mut ground.height)),
+        ("rotor_loss", "time", Slot::Number(&mut loss.time)),
+        ("rotor_loss", "rotor", Slot::Rotor(&mut loss.rotor)),
+        ("rotor_loss", "fraction", Slot::Number(&mut loss.fraction)),
+        ("payload", "time", Slot::Number(&mut payload.time)),
+        (
+            "payload",
+            "mass_fraction",
+            Slot::Number(&mut payload.mass_fraction),
+        ),
+    ]
+}
+
+/// The keys of `uncertainty` (`table` empty) or of its table `table`, in order.
+fn uncertainty_keys(table: &str) -> Vec<&'static str> {
+    let mut keys = Vec::new();
+    for (t, key, _) in uncertainty_layout(&mut Uncertainty::default()) {
+        let k = if table.is_empty() && !t.is_empty() {
+            t
+        } else if t == table {
+            key
+        } else {
+            continue;
+        };
+        if !keys.contains(&k) {
+            keys.push(k);
         }
     }
-    Ok(Some(t))
+    keys
 }
 
 /// The optional `uncertainty` dict (layout above); absent keys keep the core's defaults. Values are
 /// validated with the scenario.
 fn uncertainty(obj: &Bound<'_, PyAny>) -> PyResult<Uncertainty> {
-    dict(
-        obj,
-        "uncertainty",
-        &[
-            "quadratic_drag",
-            "parasitic_drag",
-            "ground_effect",
-            "rotor_loss",
-            "payload",
-        ],
-    )?;
+    dict(obj, "uncertainty", &uncertainty_keys(""))?;
     let mut u = Uncertainty::default();
-    if let Some(v) = convert::field(obj, "quadratic_drag")? {
-        u.quadratic_drag = broadcast3(&v, "uncertainty.quadratic_drag")?;
+    let mut checked = "";
+    for (table, key, slot) in uncertainty_layout(&mut u) {
+        let holder = if table.is_empty() {
+            Some(obj.clone())
+        } else {
+            convert::field(obj, table)?
+        };
+        let Some(holder) = holder else {
+            continue;
+        };
+        let what = match table {
+            "" => "uncertainty".to_string(),
+            t => format!("uncertainty.{t}"),
+        };
+        if table != checked {
+            dict(&holder, &what, &uncertainty_keys(table))?;
+            checked = table;
+        }
+        let Some(v) = convert::field(&holder, key)? else {
+            continue;
+        };
+        let name = format!("{what}.{key}");
+        match slot {
+            Slot::Vector(x) => *x = broadcast3(&v, &name)?,
+            Slot::Number(x) => *x = convert::real(&v, &name)?,
+            Slot::Rotor(x) => *x = rotor_index(&v, &name)?,
+        }
     }
-    if let Some(v) = convert::field(obj, "parasitic_drag")? {
-        u.parasitic_drag = broadcast3(&v, "uncertainty.parasitic_drag")?;
-    }
-    let GroundEffect { gain, height } = &mut u.ground_effect;
-    uncertainty_table(
-        obj,
-        "ground_effect",
-        &mut [("gain", gain), ("height", height)],
-        &[],
-    )?;
-    let RotorLoss {
-        time,
-        rotor,
-        fraction,
-    } = &mut u.rotor_loss;
-    let loss = uncertainty_table(
-        obj,
-        "rotor_loss",
-        &mut [("time", time), ("fraction", fraction)],
-        &["rotor"],
-    )?;
-    if let Some(v) = loss
-        .map(|t| convert::field(&t, "rotor"))
-        .transpose()?
-        .flatten()
-    {
-        *rotor = rotor_index(&v, "uncertainty.rotor_loss.rotor")?;
-    }
-    let Payload {
-        time,
-        mass_fraction,
-    } = &mut u.payload;
-    uncertainty_table(
-        obj,
-        "payload",
-        &mut [("time", time), ("mass_fraction", mass_fraction)],
-        &[],
-    )?;
     Ok(u)
 }
 
+/// `u` in the layout above, every key present.
 fn uncertainty_to_py<'py>(py: Python<'py>, u: &Uncertainty) -> PyResult<Bound<'py, PyDict>> {
+    let mut u = *u;
     let d = PyDict::new(py);
-    d.set_item("quadratic_drag", u.quadratic_drag.as_slice().to_vec())?;
-    d.set_item("parasitic_drag", u.parasitic_drag.as_slice().to_vec())?;
-    let ground = PyDict::new(py);
-    ground.set_item("gain", u.ground_effect.gain)?;
-    ground.set_item("height", u.ground_effect.height)?;
-    d.set_item("ground_effect", ground)?;
-    let loss = PyDict::new(py);
-    loss.set_item("time", u.rotor_loss.time)?;
-    loss.set_item("rotor", u.rotor_loss.rotor)?;
-    loss.set_item("fraction", u.rotor_loss.fraction)?;
-    d.set_item("rotor_loss", loss)?;
-    let payload = PyDict::new(py);
-    payload.set_item("time", u.payload.time)?;
-    payload.set_item("mass_fraction", u.payload.mass_fraction)?;
-    d.set_item("payload", payload)?;
+    for (table, key, slot) in uncertainty_layout(&mut u) {
+        let target = match table {
+            "" => d.clone(),
+            t => match d.get_item(t)? {
+                Some(sub) => sub.cast_into::<PyDict>()?,
+                None => {
+                    let sub = PyDict::new(py);
+                    d.set_item(t, &sub)?;
+                    sub
+                }
+            },
+        };
+        match slot {
+            Slot::Vector(v) => target.set_item(key, v.as_slice().to_vec())?,
+            Slot::Number(x) => target.set_item(key, *x)?,
+            Slot::Rotor(r) => target.set_item(key, *r)?,
+        }
+    }
     Ok(d)
 }
 
