@@ -153,3 +153,27 @@ def test_the_schemas_example_table_parses() -> None:
     assert u.rotor_loss == RotorLoss(time=5.0, rotor=0, fraction=0.3)
     assert u.payload == Payload(time=8.0, mass_fraction=0.2)
     assert u.ground_effect == GroundEffect(gain=0.2, height=0.1)
+
+
+def test_every_field_of_the_dataclasses_is_a_key_of_the_toml_table_and_of_the_bindings_layout() -> None:
+    # The dataclasses' fields are the Python side's schema (to_dict, from_dict and the TOML reader take their
+    # keys from them); the binding's codec must read and write the same keys, in the same order.
+    u = Uncertainty(
+        quadratic_drag=(0.1, 0.2, 0.3),
+        parasitic_drag=(0.01, 0.02, 0.03),
+        ground_effect=GroundEffect(gain=0.2, height=0.3),
+        rotor_loss=RotorLoss(time=1.0, rotor=2, fraction=0.25),
+        payload=Payload(time=1.5, mass_fraction=0.1),
+    )
+    d = u.to_dict()
+    lines = ["duration = 5.0", "[uncertainty]"]
+    lines += [f"{k} = {v}" for k, v in d.items() if not isinstance(v, dict)]
+    for table, values in d.items():
+        if isinstance(values, dict):
+            lines += [f"[uncertainty.{table}]"] + [f"{k} = {v}" for k, v in values.items()]
+    sc = loads("\n".join(lines))
+    assert sc.uncertainty == u
+    back = _nnftsmc.check_scenario(sc.to_dict())["uncertainty"]
+    assert back == d
+    assert list(back) == list(d) and all(list(back[k]) == list(d[k]) for k in d if isinstance(d[k], dict))
+    assert Uncertainty.from_dict(back) == u

@@ -76,7 +76,7 @@ import math
 import operator
 import os
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
@@ -126,7 +126,7 @@ class Segment:
     """``(B, k [1/s], c)``."""
 
     def to_dict(self) -> Dict[str, Any]:
-        return {"start": self.start, "poly": list(self.poly), "sin": list(self.sin), "exp": list(self.exp)}
+        return _plain(self)  # type: ignore[no-any-return]
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Segment":
@@ -149,6 +149,21 @@ Signal = Tuple[Segment, ...]
 def _triple(v: Iterable[float]) -> Vec3:
     x, y, z = (float(c) for c in v)
     return (x, y, z)
+
+
+def _names(cls: type) -> Tuple[str, ...]:
+    """The field names of a dataclass, in order: the keys of its table in the dict layout and in TOML."""
+    return tuple(f.name for f in fields(cls))
+
+
+def _plain(value: Any) -> Any:
+    """A field's value as the dict layout holds it: a dataclass as a dict of its fields in order, a sequence (a
+    tuple, or a list or array given in its place) as a new list."""
+    if is_dataclass(value):
+        return {name: _plain(getattr(value, name)) for name in _names(type(value))}
+    if isinstance(value, (tuple, list, np.ndarray)):
+        return [_plain(v) for v in value]
+    return value
 
 
 def _signal_from_list(items: Sequence[Mapping[str, Any]]) -> Signal:
@@ -232,26 +247,21 @@ class Uncertainty:
     rotor_loss: RotorLoss = field(default_factory=RotorLoss)
     payload: Payload = field(default_factory=Payload)
 
+    # The fields above are the schema: to_dict, from_dict and the TOML reader take their keys from them (a
+    # vector field is 3 numbers, a dataclass field a table of its own fields).
+
     def to_dict(self) -> Dict[str, Any]:
-        ge, rl, pl = self.ground_effect, self.rotor_loss, self.payload
-        return {
-            "quadratic_drag": list(self.quadratic_drag),
-            "parasitic_drag": list(self.parasitic_drag),
-            "ground_effect": {"gain": ge.gain, "height": ge.height},
-            "rotor_loss": {"time": rl.time, "rotor": rl.rotor, "fraction": rl.fraction},
-            "payload": {"time": pl.time, "mass_fraction": pl.mass_fraction},
-        }
+        return _plain(self)  # type: ignore[no-any-return]
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Uncertainty":
         """From the binding's normalised layout (every key present, see :meth:`to_dict`)."""
-        return cls(
-            quadratic_drag=_triple(d["quadratic_drag"]),
-            parasitic_drag=_triple(d["parasitic_drag"]),
-            ground_effect=GroundEffect(**d["ground_effect"]),
-            rotor_loss=RotorLoss(**d["rotor_loss"]),
-            payload=Payload(**d["payload"]),
-        )
+        none = cls()
+        parts: Dict[str, Any] = {}
+        for name in _names(cls):
+            default = getattr(none, name)
+            parts[name] = type(default)(**d[name]) if is_dataclass(default) else _triple(d[name])
+        return cls(**parts)
 
 
 @dataclass(frozen=True)
@@ -278,27 +288,17 @@ class Scenario:
 
     def to_dict(self) -> Dict[str, Any]:
         """The plain-data layout the binding takes (see ``nnftsmc._nnftsmc.check_scenario``)."""
-        sig = lambda s: [seg.to_dict() for seg in s]  # noqa: E731
-        tr, ini, dist = self.trajectory, self.initial, self.disturbance
         return {
             "duration": self.duration,
             "mass_error": self.mass_error,
             "inertia_error": list(self.inertia_error),
             "setpoint": self.setpoint,
             "steady_state_window": self.steady_state_window,
-            "initial": {
-                "position": list(ini.position),
-                "velocity": list(ini.velocity),
-                "attitude": list(ini.attitude),
-                "attitude_rate": list(ini.attitude_rate),
-            },
-            "reference": {"x": sig(tr.x), "y": sig(tr.y), "z": sig(tr.z), "yaw": sig(tr.yaw)},
-            "disturbance": {
-                "kind": dist.kind,
-                "linear": [sig(s) for s in dist.linear],
-                "angular": [sig(s) for s in dist.angular],
-            },
-            "uncertainty": self.uncertainty.to_dict(),
+            # the tables are their dataclasses' fields (a segment is Segment.to_dict())
+            "initial": _plain(self.initial),
+            "reference": _plain(self.trajectory),
+            "disturbance": _plain(self.disturbance),
+            "uncertainty": _plain(self.uncertainty),
         }
 
     @classmethod
@@ -314,8 +314,8 @@ class Scenario:
             inertia_error=_triple(d["inertia_error"]),
             setpoint=d["setpoint"],
             steady_state_window=d["steady_state_window"],
-            initial=InitialState(**{k: _triple(ini[k]) for k in ("position", "velocity", "attitude", "attitude_rate")}),
-            trajectory=Trajectory(**{k: _signal_from_list(ref[k]) for k in ("x", "y", "z", "yaw")}),
+            initial=InitialState(**{k: _triple(ini[k]) for k in _names(InitialState)}),
+            trajectory=Trajectory(**{k: _signal_from_list(ref[k]) for k in _names(Trajectory)}),
             disturbance=DisturbanceProfile(
                 kind=dist["kind"],
                 linear=tuple(_signal_from_list(s) for s in dist["linear"]),  # type: ignore[arg-type]
@@ -376,6 +376,11 @@ def builtin(n: int) -> Scenario:
 
 
 # --- TOML loading ------------------------------------------------------------------------------------------
+
+
+#: The top-level keys of a scenario's dict layout (:meth:`Scenario.to_dict`), in its order; a TOML file has
+#: these and ``name``, ``description``.
+_LAYOUT_KEYS = tuple(Scenario(name="", duration=1.0).to_dict())
 
 
 class _FileError(ValueError):
@@ -490,45 +495,36 @@ class _Reader:
         return (a, b, c)
 
     def uncertainty(self, value: Any) -> Uncertainty:
+        """The ``[uncertainty]`` table by :class:`Uncertainty`'s fields: a vector field is 3 numbers or one for
+        the three axes, a dataclass field a table of its fields (numbers; ``rotor_loss.rotor`` an index);
+        absent keys keep the defaults."""
         key = "uncertainty"
-        t = self.table(value, key, ("quadratic_drag", "parasitic_drag", "ground_effect", "rotor_loss", "payload"))
+        t = self.table(value, key, _names(Uncertainty))
         none = Uncertainty()
-
-        def numbers(name: str, default: Any, keys: Tuple[str, ...], extra: Tuple[str, ...] = ()) -> Dict[str, Any]:
+        parts: Dict[str, Any] = {}
+        for name in _names(Uncertainty):
             k = f"{key}.{name}"
-            sub = self.table(t.get(name, {}), k, keys + extra)
-            return {n: self.number(sub[n], f"{k}.{n}") if n in sub else getattr(default, n) for n in keys}
+            default = getattr(none, name)
+            if not is_dataclass(default):
+                parts[name] = self.vector(t.get(name, 0.0), k, broadcast=True)
+                continue
+            names = _names(type(default))
+            sub = self.table(t.get(name, {}), k, names)
+            given = {n: self.like(getattr(default, n), sub[n], f"{k}.{n}") for n in names if n in sub}
+            parts[name] = replace(default, **given)
+        return Uncertainty(**parts)
 
-        loss = numbers("rotor_loss", none.rotor_loss, ("time", "fraction"), ("rotor",))
-        rotor = t.get("rotor_loss", {}).get("rotor", 0)
-        if isinstance(rotor, bool) or not isinstance(rotor, int):
-            raise self.fail(f"{key}.rotor_loss.rotor", f"expected a rotor index 0, 1, 2 or 3, got {rotor!r}")
-        return Uncertainty(
-            quadratic_drag=self.vector(t.get("quadratic_drag", 0.0), f"{key}.quadratic_drag", broadcast=True),
-            parasitic_drag=self.vector(t.get("parasitic_drag", 0.0), f"{key}.parasitic_drag", broadcast=True),
-            ground_effect=GroundEffect(**numbers("ground_effect", none.ground_effect, ("gain", "height"))),
-            rotor_loss=RotorLoss(rotor=rotor, **loss),
-            payload=Payload(**numbers("payload", none.payload, ("time", "mass_fraction"))),
-        )
+    def like(self, default: Any, value: Any, key: str) -> Union[int, float]:
+        """``value`` read as what ``default`` is: a number, or an integer — the schema's one, a rotor index (the
+        core checks the range)."""
+        if not isinstance(default, int):
+            return self.number(value, key)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, f"expected a rotor index 0, 1, 2 or 3, got {value!r}")
+        return value
 
     def scenario(self, doc: Mapping[str, Any], default_name: str) -> Scenario:
-        top = self.table(
-            doc,
-            "",
-            (
-                "name",
-                "description",
-                "duration",
-                "mass_error",
-                "inertia_error",
-                "setpoint",
-                "steady_state_window",
-                "initial",
-                "reference",
-                "disturbance",
-                "uncertainty",
-            ),
-        )
+        top = self.table(doc, "", ("name", "description", *_LAYOUT_KEYS))
         if "duration" not in top:
             raise self.fail("duration", "missing (the simulated time in s)")
         duration = self.number(top["duration"], "duration")
@@ -540,12 +536,10 @@ class _Reader:
         setpoint = top.get("setpoint", False)
         if not isinstance(setpoint, bool):
             raise self.fail("setpoint", "expected true or false")
-        ini = self.table(top.get("initial", {}), "initial", ("position", "velocity", "attitude", "attitude_rate"))
-        initial = InitialState(
-            **{k: self.vector(ini[k], f"initial.{k}") for k in ("position", "velocity", "attitude", "attitude_rate") if k in ini}
-        )
-        ref = self.table(top.get("reference", {}), "reference", ("x", "y", "z", "yaw"))
-        trajectory = Trajectory(**{k: self.signal(ref[k], f"reference.{k}") for k in ("x", "y", "z", "yaw") if k in ref})
+        ini = self.table(top.get("initial", {}), "initial", _names(InitialState))
+        initial = InitialState(**{k: self.vector(ini[k], f"initial.{k}") for k in _names(InitialState) if k in ini})
+        ref = self.table(top.get("reference", {}), "reference", _names(Trajectory))
+        trajectory = Trajectory(**{k: self.signal(ref[k], f"reference.{k}") for k in _names(Trajectory) if k in ref})
         dist = self.table(top.get("disturbance", {}), "disturbance", ("kind", "linear", "angular"))
         kind = dist.get("kind", "force")
         if kind not in ("force", "acceleration"):
