@@ -34,7 +34,7 @@ from typing import IO, TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequen
 
 import numpy as np
 
-from .simulation import SimulationResult
+from .simulation import _TABLE_LAYOUT, SimulationResult
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
@@ -52,19 +52,9 @@ __all__ = [
     "StreamWriter",
 ]
 
-#: A record trajectory's arrays and the columns they become — the columns of
+#: A record trajectory's arrays and the columns they become: those of
 #: :meth:`~nnftsmc.SimulationResult.to_pandas`, in its order.
-_LAYOUT: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
-    ("position", ("x", "y", "z")),
-    ("velocity", ("vx", "vy", "vz")),
-    ("attitude", ("phi", "theta", "psi")),
-    ("attitude_rate", ("phi_rate", "theta_rate", "psi_rate")),
-    ("position_ref", ("x_ref", "y_ref", "z_ref")),
-    ("attitude_ref", ("phi_ref", "theta_ref", "psi_ref")),
-    ("thrust", ("thrust",)),
-    ("torque", ("tau_phi", "tau_theta", "tau_psi")),
-    ("saturated", ("saturated",)),
-)
+_LAYOUT = _TABLE_LAYOUT
 
 #: The variables of a trajectory, in column order (``saturated`` is 0 or 1 in sweeps).
 VARIABLES: Tuple[str, ...] = tuple(name for _, names in _LAYOUT for name in names)

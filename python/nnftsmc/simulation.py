@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import TYPE_CHECKING, Any, Callable, Dict, List, Mapping, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -32,6 +32,20 @@ CHUNK_SIZE = 65536
 
 
 _PAPER: Dict[int, "_scenarios.Scenario"] = {}
+
+#: The recorded arrays :meth:`SimulationResult.to_pandas` tabulates, in its column order, and the columns each
+#: becomes (:mod:`nnftsmc.export` writes the same).
+_TABLE_LAYOUT: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
+    ("position", ("x", "y", "z")),
+    ("velocity", ("vx", "vy", "vz")),
+    ("attitude", ("phi", "theta", "psi")),
+    ("attitude_rate", ("phi_rate", "theta_rate", "psi_rate")),
+    ("position_ref", ("x_ref", "y_ref", "z_ref")),
+    ("attitude_ref", ("phi_ref", "theta_ref", "psi_ref")),
+    ("thrust", ("thrust",)),
+    ("torque", ("tau_phi", "tau_theta", "tau_psi")),
+    ("saturated", ("saturated",)),
+)
 
 
 def as_scenario(scenario: ScenarioLike) -> "_scenarios.Scenario":
@@ -361,20 +375,12 @@ class SimulationResult:
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("to_pandas() needs pandas: pip install 'nnftsmc[pandas]'") from e
         columns: Dict[str, np.ndarray] = {}
-
-        def add(names: Sequence[str], arr: np.ndarray) -> None:
-            for i, n in enumerate(names):
-                columns[n] = arr[:, i]
-
-        add(("x", "y", "z"), self.position)
-        add(("vx", "vy", "vz"), self.velocity)
-        add(("phi", "theta", "psi"), self.attitude)
-        add(("phi_rate", "theta_rate", "psi_rate"), self.attitude_rate)
-        add(("x_ref", "y_ref", "z_ref"), self.position_ref)
-        add(("phi_ref", "theta_ref", "psi_ref"), self.attitude_ref)
-        columns["thrust"] = self.thrust
-        add(("tau_phi", "tau_theta", "tau_psi"), self.torque)
-        columns["saturated"] = self.saturated
+        for name, names in _TABLE_LAYOUT:
+            arr = getattr(self, name)
+            if arr.ndim == 1:
+                columns[names[0]] = arr
+            else:
+                columns.update((n, arr[:, i]) for i, n in enumerate(names))
         return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
 
     def __len__(self) -> int:
