@@ -28,7 +28,7 @@ use crate::cancel::Cancel;
 use crate::error::{Error, Result};
 use crate::params::QuadrotorParams;
 use crate::plant::PlantModel;
-use crate::record;
+use crate::record::{self, EachSeries, BATCH};
 use crate::registry::{AnyController, AnyGains};
 use crate::scenario::Scenario;
 use crate::sim::{self, Sample, SimConfig, Status, Summary};
@@ -104,21 +104,34 @@ impl Job<'_> {
 /// time [s], state (position [m], velocity [m/s], Euler angles [rad], their rates [rad/s]), the scenario's
 /// reference (position [m], yaw [rad]), the command (thrust [N], torques [N m]), the commanded attitude
 /// (eq. 10, [rad]) and 1 where the actuators saturated (else 0).
-pub const COLUMNS: [&str; WIDTH] = record::columns(&record::BATCH);
+pub const COLUMNS: [&str; WIDTH] = record::columns(&BATCH);
 
 /// Values per kept sample.
-pub const WIDTH: usize = record::width(&record::BATCH);
+pub const WIDTH: usize = record::width(&BATCH);
 
 /// `sample` as one row of [`COLUMNS`].
 pub fn row(sample: &Sample) -> [Real; WIDTH] {
-    let mut out = [0.0; WIDTH];
-    let mut at = 0;
-    for series in record::BATCH {
+    let mut row = Row {
+        sample,
+        out: [0.0; WIDTH],
+    };
+    record::each::<{ BATCH.len() }>(&mut row);
+    row.out
+}
+
+/// [`row`] being written.
+struct Row<'a> {
+    sample: &'a Sample,
+    out: [Real; WIDTH],
+}
+
+impl EachSeries for Row<'_> {
+    #[inline(always)]
+    fn visit<const I: usize>(&mut self) {
+        let (series, at) = const { (record::nth(&BATCH, I), record::start(&BATCH, I)) };
         let w = series.width();
-        out[at..at + w].copy_from_slice(&series.values(sample)[..w]);
-        at += w;
+        self.out[at..at + w].copy_from_slice(&series.values(self.sample)[..w]);
     }
-    out
 }
 
 /// Where kept samples go: run `i` owns `data[i · rows_per_run · WIDTH ..][.. rows_per_run · WIDTH]` and writes

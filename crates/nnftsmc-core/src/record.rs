@@ -213,7 +213,7 @@ impl Series {
     }
 
     /// Its values in `sample`: the first [`Series::width`] of the three (the rest zero).
-    #[inline]
+    #[inline(always)]
     pub fn values(self, sample: &Sample) -> [Real; 3] {
         let d = &sample.output.diagnostics;
         let scalar = |x: Real| [x, 0.0, 0.0];
@@ -267,6 +267,47 @@ pub const fn width(series: &[Series]) -> usize {
         i += 1;
     }
     n
+}
+
+/// Where series `i` of `series` starts in a row of them all, in values (`0` past the end).
+pub const fn start<const N: usize>(series: &[Series; N], i: usize) -> usize {
+    let mut at = 0;
+    let mut j = 0;
+    while j < i && i < N {
+        at += series[j].width();
+        j += 1;
+    }
+    at
+}
+
+/// `series[i]`, or `series[0]` past the end — for a `const` block in [`EachSeries::visit`], which must
+/// evaluate for every index [`each`] instantiates, called or not.
+pub const fn nth<const N: usize>(series: &[Series; N], i: usize) -> Series {
+    if i < N {
+        series[i]
+    } else {
+        series[0]
+    }
+}
+
+/// Work done for each series of a constant list ([`RECORD`], [`BATCH`]) by [`each`], one index at a time:
+/// in `visit::<I>` the series (`const { nth(&RECORD, I) }`) is a constant, so [`Series::values`] compiles to
+/// a few loads. A plain loop over the list dispatches on each series at run time instead: recording a sample
+/// took 72 ns that way against 26 ns this way (the hand-written code before: 25–33 ns), a batch row 76 ns
+/// (measured on this VM, release build, medians under load).
+pub trait EachSeries {
+    /// The work for series `I`.
+    fn visit<const I: usize>(&mut self);
+}
+
+/// `v.visit::<0>()`, …, `v.visit::<N − 1>()`, in order (`N ≤ 32`).
+#[inline(always)]
+pub fn each<const N: usize>(v: &mut impl EachSeries) {
+    const { assert!(N <= 32) };
+    macro_rules! visits {
+        ($($i:literal)*) => { $( if $i < N { v.visit::<$i>(); } )* };
+    }
+    visits!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31);
 }
 
 /// The columns of `series` in turn: `N` must be [`width`]`(series)` and every series must have its

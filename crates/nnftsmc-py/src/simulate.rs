@@ -15,7 +15,7 @@ use nnftsmc_core::metrics::Metrics;
 use nnftsmc_core::noise::{Correlated, SensorNoise, DEFAULT_PRESET, PRESETS};
 use nnftsmc_core::observer::TanhGains;
 use nnftsmc_core::plant::AnyPlant;
-use nnftsmc_core::record::{self, Series, RECORD};
+use nnftsmc_core::record::{self, EachSeries, Series, RECORD};
 use nnftsmc_core::registry::AnyController;
 use nnftsmc_core::scenario::Scenario;
 use nnftsmc_core::sim::{self, Envelope, Sample, SimConfig, Status, Summary};
@@ -66,17 +66,24 @@ pub(crate) fn record_layout(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
     PyTuple::new(py, rows)
 }
 
-/// The real series of [`RECORD`] with where each starts in [`Samples`]' buffer, in values per sample (its
-/// array starts at that times the capacity).
+/// Where each series of [`RECORD`] starts in [`Samples`]' buffer, in values per sample (its array starts at
+/// that times the capacity); the flag's entry is unused.
+const STARTS: [usize; RECORD.len()] = {
+    let mut starts = [0; RECORD.len()];
+    let (mut i, mut at) = (0, 0);
+    while i < RECORD.len() {
+        starts[i] = at;
+        if !RECORD[i].is_flag() {
+            at += RECORD[i].width();
+        }
+        i += 1;
+    }
+    starts
+};
+
+/// The real series of [`RECORD`] with where each starts ([`STARTS`]).
 fn arrays() -> impl Iterator<Item = (Series, usize)> {
-    RECORD
-        .into_iter()
-        .filter(|s| !s.is_flag())
-        .scan(0, |at, s| {
-            let start = *at;
-            *at += s.width();
-            Some((s, start))
-        })
+    RECORD.into_iter().zip(STARTS).filter(|(s, _)| !s.is_flag())
 }
 
 /// Recorded samples, each array's values contiguous in one buffer (each real series of [`RECORD`] in turn,
@@ -175,15 +182,13 @@ impl Samples {
         if self.is_full() {
             return;
         }
-        let (cap, k) = (self.capacity, self.len);
-        let spare = self.values.spare_capacity_mut();
-        for (series, start) in arrays() {
-            let w = series.width();
-            let at = start * cap + w * k;
-            for (slot, x) in spare[at..at + w].iter_mut().zip(series.values(s)) {
-                slot.write(x);
-            }
-        }
+        let mut push = Push {
+            spare: self.values.spare_capacity_mut(),
+            capacity: self.capacity,
+            k: self.len,
+            sample: s,
+        };
+        record::each::<{ RECORD.len() }>(&mut push);
         self.saturated.push(s.saturated);
         self.len += 1;
     }
@@ -246,6 +251,32 @@ impl Samples {
             out.set_item(series.name(), array)?;
         }
         Ok(out)
+    }
+}
+
+/// [`Samples::push`] of `sample` as the `k`-th sample: each real series' values into its array.
+struct Push<'a> {
+    spare: &'a mut [std::mem::MaybeUninit<Real>],
+    capacity: usize,
+    k: usize,
+    sample: &'a Sample,
+}
+
+impl EachSeries for Push<'_> {
+    #[inline(always)]
+    fn visit<const I: usize>(&mut self) {
+        let (series, start) = const { (record::nth(&RECORD, I), STARTS[I % RECORD.len()]) };
+        if series.is_flag() {
+            return;
+        }
+        let w = series.width();
+        let at = start * self.capacity + w * self.k;
+        for (slot, x) in self.spare[at..at + w]
+            .iter_mut()
+            .zip(series.values(self.sample))
+        {
+            slot.write(x);
+        }
     }
 }
 
