@@ -5,7 +5,7 @@
 //! States advance with semi-implicit Euler over each control period, which is stable for `R √(a1 b1) dt < 2`.
 
 use crate::error::{self, Result};
-use crate::gains::{self, Tunable};
+use crate::gains;
 use crate::state::Reference;
 use crate::{math, Real, Vec3};
 use nalgebra::Vector4;
@@ -62,33 +62,14 @@ impl Default for TanhGains {
     }
 }
 
-/// The tanh law's gains by key (`r`, `a1`, `a2`, `b1`, `b2`), for observers and differentiators alike.
-impl Tunable for TanhGains {
-    fn keys(&self) -> &'static [&'static str] {
-        &["r", "a1", "a2", "b1", "b2"]
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "r" => gains::set_scalar(&mut self.r, "r", value),
-            "a1" => gains::set_scalar(&mut self.a1, "a1", value),
-            "a2" => gains::set_scalar(&mut self.a2, "a2", value),
-            "b1" => gains::set_scalar(&mut self.b1, "b1", value),
-            "b2" => gains::set_scalar(&mut self.b2, "b2", value),
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        let v = match key {
-            "r" => self.r,
-            "a1" => self.a1,
-            "a2" => self.a2,
-            "b1" => self.b1,
-            "b2" => self.b2,
-            _ => return None,
-        };
-        gains::get_scalar(v, out)
+// The tanh law's gains by key, for observers and differentiators alike.
+gains::tunable! {
+    TanhGains {
+        "r" => r,
+        "a1" => a1,
+        "a2" => a2,
+        "b1" => b1,
+        "b2" => b2,
     }
 }
 

@@ -25,7 +25,7 @@
 //! Integration: explicit Euler over the control period, with the values at the end of the period.
 
 use crate::error::{self, Result};
-use crate::gains::{self, Tunable};
+use crate::gains;
 use crate::{math, Real, Vec3};
 use nalgebra::SMatrix;
 
@@ -82,41 +82,14 @@ impl RbfGains {
     }
 }
 
-impl Tunable for RbfGains {
-    fn keys(&self) -> &'static [&'static str] {
-        &[
-            "learning_rate",
-            "width",
-            "error_span",
-            "rate_span",
-            "leakage",
-            "weight_bound",
-        ]
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "learning_rate" => gains::set_scalar(&mut self.learning_rate, "learning_rate", value),
-            "width" => gains::set_scalar(&mut self.width, "width", value),
-            "error_span" => gains::set_scalar(&mut self.error_span, "error_span", value),
-            "rate_span" => gains::set_scalar(&mut self.rate_span, "rate_span", value),
-            "leakage" => gains::set_scalar(&mut self.leakage, "leakage", value),
-            "weight_bound" => gains::set_scalar(&mut self.weight_bound, "weight_bound", value),
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        let v = match key {
-            "learning_rate" => self.learning_rate,
-            "width" => self.width,
-            "error_span" => self.error_span,
-            "rate_span" => self.rate_span,
-            "leakage" => self.leakage,
-            "weight_bound" => self.weight_bound,
-            _ => return None,
-        };
-        gains::get_scalar(v, out)
+gains::tunable! {
+    RbfGains {
+        "learning_rate" => learning_rate,
+        "width" => width,
+        "error_span" => error_span,
+        "rate_span" => rate_span,
+        "leakage" => leakage,
+        "weight_bound" => weight_bound,
     }
 }
 
@@ -353,32 +326,13 @@ impl EtaGains {
     }
 }
 
-impl Tunable for EtaGains {
-    fn keys(&self) -> &'static [&'static str] {
-        &["rate", "initial", "leakage", "bound", "per_channel"]
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "rate" => gains::set_scalar(&mut self.rate, "rate", value),
-            "initial" => gains::set_scalar(&mut self.initial, "initial", value),
-            "leakage" => gains::set_scalar(&mut self.leakage, "leakage", value),
-            "bound" => gains::set_scalar(&mut self.bound, "bound", value),
-            "per_channel" => gains::set_flag(&mut self.per_channel, "per_channel", value),
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        let v = match key {
-            "rate" => self.rate,
-            "initial" => self.initial,
-            "leakage" => self.leakage,
-            "bound" => self.bound,
-            "per_channel" => Real::from(u8::from(self.per_channel)),
-            _ => return None,
-        };
-        gains::get_scalar(v, out)
+gains::tunable! {
+    EtaGains {
+        "rate" => rate,
+        "initial" => initial,
+        "leakage" => leakage,
+        "bound" => bound,
+        "per_channel" => per_channel,
     }
 }
 

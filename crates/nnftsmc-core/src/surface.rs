@@ -20,7 +20,7 @@
 //! appears: the surface is nonsingular.
 
 use crate::error::{self, Error, Result};
-use crate::gains::{self, Tunable};
+use crate::gains;
 use crate::{math, Real, Vec3};
 
 /// Gains of the NFTSM surface (eq. 15), per loop: `α, β` per channel, the exponents shared by the three.
@@ -77,29 +77,12 @@ impl SurfaceGains {
     }
 }
 
-impl Tunable for SurfaceGains {
-    fn keys(&self) -> &'static [&'static str] {
-        &["alpha", "beta", "gamma1", "gamma2"]
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "alpha" => gains::set_vec3(&mut self.alpha, "alpha", value),
-            "beta" => gains::set_vec3(&mut self.beta, "beta", value),
-            "gamma1" => gains::set_scalar(&mut self.gamma1, "gamma1", value),
-            "gamma2" => gains::set_scalar(&mut self.gamma2, "gamma2", value),
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        match key {
-            "alpha" => gains::get_vec3(&self.alpha, out),
-            "beta" => gains::get_vec3(&self.beta, out),
-            "gamma1" => gains::get_scalar(self.gamma1, out),
-            "gamma2" => gains::get_scalar(self.gamma2, out),
-            _ => None,
-        }
+gains::tunable! {
+    SurfaceGains {
+        "alpha" => alpha,
+        "beta" => beta,
+        "gamma1" => gamma1,
+        "gamma2" => gamma2,
     }
 }
 
