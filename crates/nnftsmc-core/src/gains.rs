@@ -3,7 +3,7 @@
 //! three values, one per channel).
 //!
 //! Every gains struct implements [`Tunable`]; the controller's constructor validates the result once. The
-//! impls are declared with [`tunable!`]: one list of `key => field` entries gives the key table, `set` and
+//! impls are declared with `tunable!`: one list of `key => field` entries gives the key table, `set` and
 //! `get`, so each key is written once.
 
 use crate::error::{Error, Result};
@@ -84,7 +84,7 @@ pub fn unknown() -> Error {
 }
 
 /// A value one gain key holds, by its type: a scalar ([`Real`], one value), a per-channel gain ([`Vec3`], one
-/// broadcast value or three) or a switch (`bool`, one value, `0` off). [`tunable!`] picks the rule from the
+/// broadcast value or three) or a switch (`bool`, one value, `0` off). `tunable!` picks the rule from the
 /// field's type, so a key cannot be declared with the wrong kind.
 pub trait Gain {
     /// Writes the value from `value`, naming errors `name` (the key).
@@ -123,7 +123,7 @@ impl Gain for bool {
     }
 }
 
-/// Gains whose key table is a constant: every type declared with [`tunable!`]. A table that holds such gains
+/// Gains whose key table is a constant: every type declared with `tunable!`. A table that holds such gains
 /// under a prefix is built from this one at compile time.
 pub trait GainTable: Tunable {
     /// Every key, in the order [`Tunable::keys`] gives them.
@@ -131,7 +131,7 @@ pub trait GainTable: Tunable {
 }
 
 /// One entry of a key table being built: the keys `prefix` + each of `keys` (a plain key is itself with the
-/// single suffix `""`). Used by [`tunable!`].
+/// single suffix `""`). Used by `tunable!`.
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy)]
 pub struct KeyPart {

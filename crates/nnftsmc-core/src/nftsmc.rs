@@ -11,13 +11,10 @@
 //! The sign of `ẍ_d` is eq. 21's (eq. 18's is a typo). [`NftsmcLaw`] is the [`LoopLaw`]; [`Nftsmc`] is the
 //! cascade with it in both loops (controller name `"nftsmc"`).
 
-use crate::cascade::{
-    gain_keys, get_cascade_key, set_cascade_key, validate_cascade, Cascade, CascadeGains,
-    LoopInput, LoopLaw,
-};
+use crate::cascade::{validate_cascade, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
-use crate::gains::{self, Tunable};
+use crate::gains::{self, GainTable};
 use crate::nn_nftsmc::{NnLoopGains, NnNftsmcGains};
 use crate::params::QuadrotorParams;
 use crate::surface::{self, Surface, SurfaceGains};
@@ -50,43 +47,17 @@ impl NftsmcLoopGains {
     }
 }
 
-gain_keys!(
-    NFTSMC_LOOP_KEYS,
-    NFTSMC_KEYS,
-    [
-        "alpha",
-        "beta",
-        "gamma1",
-        "gamma2",
-        "k1",
-        "k2",
-        "boundary_layer"
-    ]
-);
-
-impl Tunable for NftsmcLoopGains {
-    fn keys(&self) -> &'static [&'static str] {
-        NFTSMC_LOOP_KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "k1" => gains::set_vec3(&mut self.k1, "k1", value),
-            "k2" => gains::set_vec3(&mut self.k2, "k2", value),
-            "boundary_layer" => gains::set_vec3(&mut self.boundary_layer, "boundary_layer", value),
-            _ => self.surface.set(key, value),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        match key {
-            "k1" => gains::get_vec3(&self.k1, out),
-            "k2" => gains::get_vec3(&self.k2, out),
-            "boundary_layer" => gains::get_vec3(&self.boundary_layer, out),
-            _ => self.surface.get(key, out),
-        }
+gains::tunable! {
+    NftsmcLoopGains {
+        "" => surface: SurfaceGains,
+        "k1" => k1,
+        "k2" => k2,
+        "boundary_layer" => boundary_layer,
     }
 }
+
+/// The per-loop gain keys.
+pub const NFTSMC_LOOP_KEYS: &[&str] = <NftsmcLoopGains as GainTable>::KEYS;
 
 /// The known-bound NFTSMC law of one loop (eq. 21). Stateless apart from its gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,26 +169,16 @@ impl NftsmcGains {
     }
 }
 
-impl Tunable for NftsmcGains {
-    fn keys(&self) -> &'static [&'static str] {
-        NFTSMC_KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        set_cascade_key(
-            NFTSMC_KEYS,
-            key,
-            value,
-            &mut self.position,
-            &mut self.attitude,
-            &mut self.cascade,
-        )
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade)
+gains::tunable! {
+    NftsmcGains {
+        "position." => position: NftsmcLoopGains,
+        "attitude." => attitude: NftsmcLoopGains,
+        "" => cascade: CascadeGains,
     }
 }
+
+/// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
+pub const NFTSMC_KEYS: &[&str] = <NftsmcGains as GainTable>::KEYS;
 
 /// The known-bound NFTSMC cascade (controller name `"nftsmc"`).
 pub type Nftsmc = Cascade<NftsmcLaw, NftsmcLaw>;

@@ -18,13 +18,10 @@
 //! [`NnNftsmcLaw`] is the [`LoopLaw`]; [`NnNftsmc`] is the cascade with it in both loops (controller name
 //! `"nn-nftsmc"`).
 
-use crate::cascade::{
-    gain_keys, get_cascade_key, set_cascade_key, validate_cascade, Cascade, CascadeGains,
-    LoopInput, LoopLaw,
-};
+use crate::cascade::{validate_cascade, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
-use crate::gains::{self, Tunable};
+use crate::gains::{self, Gain, GainTable};
 use crate::observer::{DisturbanceObserver, TanhGains};
 use crate::params::QuadrotorParams;
 use crate::rbf::{AdaptiveGain, EtaGains, RbfGains, RbfNetwork, DEFAULT_NEURONS};
@@ -80,10 +77,12 @@ impl NetworkInput {
             NetworkInput::ReferenceRate => 2.0,
         }
     }
+}
 
-    fn set(&mut self, value: &[Real]) -> Result<()> {
+impl Gain for NetworkInput {
+    fn set_from(&mut self, name: &'static str, value: &[Real]) -> Result<()> {
         let mut v = 0.0;
-        gains::set_scalar(&mut v, "network_input", value)?;
+        gains::set_scalar(&mut v, name, value)?;
         *self = if v == 0.0 {
             NetworkInput::Error
         } else if v == 1.0 {
@@ -92,12 +91,16 @@ impl NetworkInput {
             NetworkInput::ReferenceRate
         } else {
             return Err(crate::Error::OutOfRange {
-                name: "network_input",
+                name,
                 value: v,
                 rule: "network_input is 0 (error), 1 (rate) or 2 (reference rate)",
             });
         };
         Ok(())
+    }
+
+    fn get_into(&self, out: &mut [Real; 3]) -> Option<usize> {
+        gains::get_scalar(self.code(), out)
     }
 }
 
@@ -129,92 +132,22 @@ impl NnLoopGains {
     }
 }
 
-gain_keys!(
-    NN_LOOP_KEYS,
-    NN_NFTSMC_KEYS,
-    [
-        "alpha",
-        "beta",
-        "gamma1",
-        "gamma2",
-        "k1",
-        "boundary_layer",
-        "observer.r",
-        "observer.a1",
-        "observer.a2",
-        "observer.b1",
-        "observer.b2",
-        "rbf.learning_rate",
-        "rbf.width",
-        "rbf.error_span",
-        "rbf.rate_span",
-        "rbf.leakage",
-        "rbf.weight_bound",
-        "eta.rate",
-        "eta.initial",
-        "eta.leakage",
-        "eta.bound",
-        "eta.per_channel",
-        "freeze_when_saturated",
-        "twisting_rate",
-        "network_input",
-    ]
-);
-
-impl Tunable for NnLoopGains {
-    fn keys(&self) -> &'static [&'static str] {
-        NN_LOOP_KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "k1" => gains::set_vec3(&mut self.k1, "k1", value),
-            "boundary_layer" => gains::set_vec3(&mut self.boundary_layer, "boundary_layer", value),
-            "twisting_rate" => gains::set_vec3(&mut self.twisting_rate, "twisting_rate", value),
-            "network_input" => self.network_input.set(value),
-            "freeze_when_saturated" => gains::set_flag(
-                &mut self.freeze_when_saturated,
-                "freeze_when_saturated",
-                value,
-            ),
-            _ => {
-                let keys = NN_LOOP_KEYS;
-                if let Some(k) = key.strip_prefix("observer.") {
-                    (self.observer.set(k, value)).map_err(|e| e.within("observer.", keys))
-                } else if let Some(k) = key.strip_prefix("rbf.") {
-                    (self.rbf.set(k, value)).map_err(|e| e.within("rbf.", keys))
-                } else if let Some(k) = key.strip_prefix("eta.") {
-                    (self.eta.set(k, value)).map_err(|e| e.within("eta.", keys))
-                } else {
-                    self.surface.set(key, value)
-                }
-            }
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        match key {
-            "k1" => gains::get_vec3(&self.k1, out),
-            "boundary_layer" => gains::get_vec3(&self.boundary_layer, out),
-            "twisting_rate" => gains::get_vec3(&self.twisting_rate, out),
-            "network_input" => gains::get_scalar(self.network_input.code(), out),
-            "freeze_when_saturated" => {
-                gains::get_scalar(Real::from(u8::from(self.freeze_when_saturated)), out)
-            }
-            _ => {
-                if let Some(k) = key.strip_prefix("observer.") {
-                    self.observer.get(k, out)
-                } else if let Some(k) = key.strip_prefix("rbf.") {
-                    self.rbf.get(k, out)
-                } else if let Some(k) = key.strip_prefix("eta.") {
-                    self.eta.get(k, out)
-                } else {
-                    self.surface.get(key, out)
-                }
-            }
-        }
+gains::tunable! {
+    NnLoopGains {
+        "" => surface: SurfaceGains,
+        "k1" => k1,
+        "boundary_layer" => boundary_layer,
+        "observer." => observer: TanhGains,
+        "rbf." => rbf: RbfGains,
+        "eta." => eta: EtaGains,
+        "freeze_when_saturated" => freeze_when_saturated,
+        "twisting_rate" => twisting_rate,
+        "network_input" => network_input,
     }
 }
+
+/// The per-loop gain keys.
+pub const NN_LOOP_KEYS: &[&str] = <NnLoopGains as GainTable>::KEYS;
 
 /// The NN-NFTSMC law of one loop (eq. 35) with `N` neurons per channel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -478,26 +411,16 @@ impl NnNftsmcGains {
     }
 }
 
-impl Tunable for NnNftsmcGains {
-    fn keys(&self) -> &'static [&'static str] {
-        NN_NFTSMC_KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        set_cascade_key(
-            NN_NFTSMC_KEYS,
-            key,
-            value,
-            &mut self.position,
-            &mut self.attitude,
-            &mut self.cascade,
-        )
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        get_cascade_key(key, out, &self.position, &self.attitude, &self.cascade)
+gains::tunable! {
+    NnNftsmcGains {
+        "position." => position: NnLoopGains,
+        "attitude." => attitude: NnLoopGains,
+        "" => cascade: CascadeGains,
     }
 }
+
+/// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
+pub const NN_NFTSMC_KEYS: &[&str] = <NnNftsmcGains as GainTable>::KEYS;
 
 /// The NN-NFTSMC cascade with `N` neurons per channel.
 pub type NnNftsmcWith<const N: usize> = Cascade<NnNftsmcLaw<N>, NnNftsmcLaw<N>>;

@@ -43,9 +43,9 @@
 use crate::cascade::Cascade;
 use crate::controller::{ControlOutput, Controller};
 use crate::error::Result;
-use crate::gains::Tunable;
+use crate::gains;
 use crate::math;
-use crate::nn_nftsmc::{NnNftsmc, NnNftsmcGains, NnNftsmcLaw, NN_NFTSMC_KEYS};
+use crate::nn_nftsmc::{NnNftsmc, NnNftsmcGains, NnNftsmcLaw};
 use crate::params::QuadrotorParams;
 use crate::state::{Reference, State};
 use crate::{Real, Vec3};
@@ -123,17 +123,9 @@ impl NnNftsmcStGains {
     }
 }
 
-impl Tunable for NnNftsmcStGains {
-    fn keys(&self) -> &'static [&'static str] {
-        NN_NFTSMC_KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        self.0.set(key, value)
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        self.0.get(key, out)
+gains::tunable! {
+    NnNftsmcStGains {
+        "" => 0: NnNftsmcGains,
     }
 }
 

@@ -27,10 +27,10 @@
 //! `sig^(q0/p0)` is continuous (no `sign`), so there is no boundary layer to choose; the geometry, tilt limit,
 //! lift floor and the commanded-angle differentiator are the cascade's, shared with NN-NFTSMC.
 
-use crate::cascade::{gain_keys, Cascade, CascadeGains, LoopInput, LoopLaw};
+use crate::cascade::{validate_cascade, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Error, Result};
-use crate::gains::{self, Tunable};
+use crate::gains::{self, GainTable};
 use crate::params::QuadrotorParams;
 use crate::{math, Real, Vec3};
 
@@ -57,43 +57,6 @@ pub struct GftsmcLoopGains {
     pub singularity_threshold: Vec3,
 }
 
-/// Parameter names of one loop, for errors.
-struct LoopNames {
-    a: &'static str,
-    b: &'static str,
-    q: &'static str,
-    p: &'static str,
-    phi: &'static str,
-    gamma: &'static str,
-    q0: &'static str,
-    p0: &'static str,
-    singularity_threshold: &'static str,
-}
-
-const POSITION: LoopNames = LoopNames {
-    a: "position.a",
-    b: "position.b",
-    q: "position.q",
-    p: "position.p",
-    phi: "position.phi",
-    gamma: "position.gamma",
-    q0: "position.q0",
-    p0: "position.p0",
-    singularity_threshold: "position.singularity_threshold",
-};
-
-const ATTITUDE: LoopNames = LoopNames {
-    a: "attitude.a",
-    b: "attitude.b",
-    q: "attitude.q",
-    p: "attitude.p",
-    phi: "attitude.phi",
-    gamma: "attitude.gamma",
-    q0: "attitude.q0",
-    p0: "attitude.p0",
-    singularity_threshold: "attitude.singularity_threshold",
-};
-
 /// Checks that `v` is a positive odd integer (below 10⁶, so that the integer test is exact).
 fn odd(name: &'static str, v: Real) -> Result<()> {
     error::positive(name, v)?;
@@ -109,83 +72,51 @@ fn odd(name: &'static str, v: Real) -> Result<()> {
 }
 
 impl GftsmcLoopGains {
-    fn validate(&self, n: &LoopNames) -> Result<()> {
-        error::positive3(n.a, &self.a)?;
-        error::positive3(n.b, &self.b)?;
-        odd(n.q, self.q)?;
-        odd(n.p, self.p)?;
+    /// Checks the loop's gains, naming errors by their per-loop keys (`a`, `q`, …).
+    fn validate(&self) -> Result<()> {
+        error::positive3("a", &self.a)?;
+        error::positive3("b", &self.b)?;
+        odd("q", self.q)?;
+        odd("p", self.p)?;
         if self.q >= self.p {
             return Err(Error::Inconsistent {
-                name: n.q,
+                name: "q",
                 rule: "q < p (surface exponent q/p below 1)",
             });
         }
-        error::positive3(n.phi, &self.phi)?;
-        error::non_negative3(n.gamma, &self.gamma)?;
-        odd(n.q0, self.q0)?;
-        odd(n.p0, self.p0)?;
+        error::positive3("phi", &self.phi)?;
+        error::non_negative3("gamma", &self.gamma)?;
+        odd("q0", self.q0)?;
+        odd("p0", self.p0)?;
         if self.q0 >= self.p0 {
             return Err(Error::Inconsistent {
-                name: n.q0,
+                name: "q0",
                 rule: "q0 < p0 (reaching exponent q0/p0 below 1)",
             });
         }
-        error::positive3(n.singularity_threshold, &self.singularity_threshold)?;
+        error::positive3("singularity_threshold", &self.singularity_threshold)?;
         Ok(())
-    }
-
-    fn set(&mut self, n: &LoopNames, field: &str, value: &[Real]) -> Result<()> {
-        match field {
-            "a" => gains::set_vec3(&mut self.a, n.a, value),
-            "b" => gains::set_vec3(&mut self.b, n.b, value),
-            "q" => gains::set_scalar(&mut self.q, n.q, value),
-            "p" => gains::set_scalar(&mut self.p, n.p, value),
-            "phi" => gains::set_vec3(&mut self.phi, n.phi, value),
-            "gamma" => gains::set_vec3(&mut self.gamma, n.gamma, value),
-            "q0" => gains::set_scalar(&mut self.q0, n.q0, value),
-            "p0" => gains::set_scalar(&mut self.p0, n.p0, value),
-            "singularity_threshold" => gains::set_vec3(
-                &mut self.singularity_threshold,
-                n.singularity_threshold,
-                value,
-            ),
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, field: &str, out: &mut [Real; 3]) -> Option<usize> {
-        match field {
-            "a" => gains::get_vec3(&self.a, out),
-            "b" => gains::get_vec3(&self.b, out),
-            "q" => gains::get_scalar(self.q, out),
-            "p" => gains::get_scalar(self.p, out),
-            "phi" => gains::get_vec3(&self.phi, out),
-            "gamma" => gains::get_vec3(&self.gamma, out),
-            "q0" => gains::get_scalar(self.q0, out),
-            "p0" => gains::get_scalar(self.p0, out),
-            "singularity_threshold" => gains::get_vec3(&self.singularity_threshold, out),
-            _ => None,
-        }
     }
 }
 
-gain_keys!(
-    GFTSMC_LOOP_KEYS,
-    GFTSMC_KEYS,
-    [
-        "a",
-        "b",
-        "q",
-        "p",
-        "phi",
-        "gamma",
-        "q0",
-        "p0",
-        "singularity_threshold"
-    ]
-);
+gains::tunable! {
+    GftsmcLoopGains {
+        "a" => a,
+        "b" => b,
+        "q" => q,
+        "p" => p,
+        "phi" => phi,
+        "gamma" => gamma,
+        "q0" => q0,
+        "p0" => p0,
+        "singularity_threshold" => singularity_threshold,
+    }
+}
 
-/// Gains of the GFTSMC cascade. Keys for [`Tunable`]: `position.…` and `attitude.…` followed by one of
+/// The per-loop gain keys.
+pub const GFTSMC_LOOP_KEYS: &[&str] = <GftsmcLoopGains as GainTable>::KEYS;
+
+/// Gains of the GFTSMC cascade. Keys for [`Tunable`](crate::Tunable): `position.…` and `attitude.…` followed by one of
 /// [`GFTSMC_LOOP_KEYS`], then the cascade's `max_tilt`, `min_lift`, `attitude_filter.{r, a1, a2, b1, b2}`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GftsmcGains {
@@ -250,37 +181,25 @@ impl GftsmcGains {
     /// `gamma` non-negative, `q, p, q0, p0` positive odd integers with `q < p`, `q0 < p0`; then the cascade's
     /// (see [`CascadeGains::validate`]).
     pub fn validate(&self) -> Result<()> {
-        self.position.validate(&POSITION)?;
-        self.attitude.validate(&ATTITUDE)?;
-        self.cascade.validate()
+        validate_cascade(
+            GFTSMC_KEYS,
+            self.position.validate(),
+            self.attitude.validate(),
+            &self.cascade,
+        )
     }
 }
 
-impl Tunable for GftsmcGains {
-    fn keys(&self) -> &'static [&'static str] {
-        GFTSMC_KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        if let Some(field) = key.strip_prefix("position.") {
-            return self.position.set(&POSITION, field, value);
-        }
-        if let Some(field) = key.strip_prefix("attitude.") {
-            return self.attitude.set(&ATTITUDE, field, value);
-        }
-        self.cascade.set(key, value)
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        if let Some(field) = key.strip_prefix("position.") {
-            return self.position.get(field, out);
-        }
-        if let Some(field) = key.strip_prefix("attitude.") {
-            return self.attitude.get(field, out);
-        }
-        self.cascade.get(key, out)
+gains::tunable! {
+    GftsmcGains {
+        "position." => position: GftsmcLoopGains,
+        "attitude." => attitude: GftsmcLoopGains,
+        "" => cascade: CascadeGains,
     }
 }
+
+/// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
+pub const GFTSMC_KEYS: &[&str] = <GftsmcGains as GainTable>::KEYS;
 
 /// The GFTSMC law of one loop: stateless apart from the singularity-guard counters.
 #[derive(Debug, Clone, Copy, PartialEq)]

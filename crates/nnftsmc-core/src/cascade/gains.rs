@@ -1,9 +1,11 @@
 //! The cascade's own gains ([`CascadeGains`]: the geometry's limits, the attitude-command differentiator, the
-//! actuator awareness of SPEC §2.7), their keys, and the helpers every cascade controller's gains are built
-//! from (its key table, and setting, reading and checking a key through the loops).
+//! actuator awareness of SPEC §2.7), their keys, and the check every cascade controller's gains share (its
+//! loops' errors named by their full keys). A cascade controller's gains declare their keys with
+//! `gains::tunable!`: `"position." => position`, `"attitude." => attitude` (the loop's gains) and
+//! `"" => cascade` ([`CascadeGains`]).
 
 use crate::error::{self, Error, Result};
-use crate::gains::{self, Tunable};
+use crate::gains::{self, GainTable};
 use crate::observer::TanhGains;
 use crate::{math, Real};
 
@@ -144,145 +146,30 @@ impl CascadeGains {
                 rule: "0 <= thrust_headroom < 1",
             });
         }
-        (self.attitude_filter.validate()).map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS))
+        (self.attitude_filter.validate()).map_err(|e| e.within("attitude_filter.", CASCADE_KEYS))
     }
 }
 
-impl Tunable for CascadeGains {
-    fn keys(&self) -> &'static [&'static str] {
-        &CASCADE_KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
-            "min_lift" => gains::set_scalar(&mut self.min_lift, "min_lift", value),
-            "actuator_limits" => {
-                gains::set_flag(&mut self.actuator_limits, "actuator_limits", value)
-            }
-            "thrust_headroom" => {
-                gains::set_scalar(&mut self.thrust_headroom, "thrust_headroom", value)
-            }
-            "motor_lag" => gains::set_flag(&mut self.motor_lag, "motor_lag", value),
-            "motor_lead" => gains::set_scalar(&mut self.motor_lead, "motor_lead", value),
-            "attitude_reference_lead" => gains::set_scalar(
-                &mut self.attitude_reference_lead,
-                "attitude_reference_lead",
-                value,
-            ),
-            "reference_smoothing" => {
-                gains::set_scalar(&mut self.reference_smoothing, "reference_smoothing", value)
-            }
-            "reference_tilt" => {
-                gains::set_scalar(&mut self.reference_tilt, "reference_tilt", value)
-            }
-            "measured_heading" => {
-                gains::set_flag(&mut self.measured_heading, "measured_heading", value)
-            }
-            "feedforward_filter" => {
-                gains::set_scalar(&mut self.feedforward_filter, "feedforward_filter", value)
-            }
-            _ => match key.strip_prefix("attitude_filter.") {
-                Some(k) => (self.attitude_filter.set(k, value))
-                    .map_err(|e| e.within("attitude_filter.", &CASCADE_KEYS)),
-                None => Err(gains::unknown()),
-            },
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        let flag = |on: bool| Real::from(u8::from(on));
-        match key {
-            "max_tilt" => gains::get_scalar(self.max_tilt, out),
-            "min_lift" => gains::get_scalar(self.min_lift, out),
-            "actuator_limits" => gains::get_scalar(flag(self.actuator_limits), out),
-            "thrust_headroom" => gains::get_scalar(self.thrust_headroom, out),
-            "motor_lag" => gains::get_scalar(flag(self.motor_lag), out),
-            "motor_lead" => gains::get_scalar(self.motor_lead, out),
-            "attitude_reference_lead" => gains::get_scalar(self.attitude_reference_lead, out),
-            "reference_smoothing" => gains::get_scalar(self.reference_smoothing, out),
-            "reference_tilt" => gains::get_scalar(self.reference_tilt, out),
-            "measured_heading" => gains::get_scalar(flag(self.measured_heading), out),
-            "feedforward_filter" => gains::get_scalar(self.feedforward_filter, out),
-            _ => self
-                .attitude_filter
-                .get(key.strip_prefix("attitude_filter.")?, out),
-        }
+gains::tunable! {
+    CascadeGains {
+        "max_tilt" => max_tilt,
+        "min_lift" => min_lift,
+        "attitude_filter." => attitude_filter: TanhGains,
+        "actuator_limits" => actuator_limits,
+        "thrust_headroom" => thrust_headroom,
+        "motor_lag" => motor_lag,
+        "motor_lead" => motor_lead,
+        "attitude_reference_lead" => attitude_reference_lead,
+        "reference_smoothing" => reference_smoothing,
+        "reference_tilt" => reference_tilt,
+        "measured_heading" => measured_heading,
+        "feedforward_filter" => feedforward_filter,
     }
 }
 
-/// The keys of [`CascadeGains`].
-pub const CASCADE_KEYS: [&str; 16] = [
-    "max_tilt",
-    "min_lift",
-    "attitude_filter.r",
-    "attitude_filter.a1",
-    "attitude_filter.a2",
-    "attitude_filter.b1",
-    "attitude_filter.b2",
-    "actuator_limits",
-    "thrust_headroom",
-    "motor_lag",
-    "motor_lead",
-    "attitude_reference_lead",
-    "reference_smoothing",
-    "reference_tilt",
-    "measured_heading",
-    "feedforward_filter",
-];
-
-/// Builds the key tables of a cascade's gains from one list of per-loop keys: `$loop` (the per-loop keys)
-/// and `$all` (`position.` and `attitude.` before each per-loop key, then [`CASCADE_KEYS`]).
-macro_rules! gain_keys {
-    ($loop:ident, $all:ident, [$($k:literal),* $(,)?]) => {
-        /// The per-loop gain keys.
-        pub const $loop: &[&str] = &[$($k),*];
-        /// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
-        pub const $all: &[&str] = &[
-            $(concat!("position.", $k),)*
-            $(concat!("attitude.", $k),)*
-            $crate::cascade::CASCADE_KEYS[0],
-            $crate::cascade::CASCADE_KEYS[1],
-            $crate::cascade::CASCADE_KEYS[2],
-            $crate::cascade::CASCADE_KEYS[3],
-            $crate::cascade::CASCADE_KEYS[4],
-            $crate::cascade::CASCADE_KEYS[5],
-            $crate::cascade::CASCADE_KEYS[6],
-            $crate::cascade::CASCADE_KEYS[7],
-            $crate::cascade::CASCADE_KEYS[8],
-            $crate::cascade::CASCADE_KEYS[9],
-            $crate::cascade::CASCADE_KEYS[10],
-            $crate::cascade::CASCADE_KEYS[11],
-            $crate::cascade::CASCADE_KEYS[12],
-            $crate::cascade::CASCADE_KEYS[13],
-            $crate::cascade::CASCADE_KEYS[14],
-            $crate::cascade::CASCADE_KEYS[15],
-        ];
-    };
-}
-pub(crate) use gain_keys;
-
-/// Sets `key` in a cascade's gains: `position.…` and `attitude.…` go to the loops, the rest to `cascade`;
-/// `keys` is the cascade's key table, which names the errors of the loops (`position.k1`, not `k1`).
-///
-/// # Errors
-/// As [`Tunable::set`].
-pub(crate) fn set_cascade_key(
-    keys: &'static [&'static str],
-    key: &str,
-    value: &[Real],
-    position: &mut impl Tunable,
-    attitude: &mut impl Tunable,
-    cascade: &mut CascadeGains,
-) -> Result<()> {
-    if let Some(k) = key.strip_prefix("position.") {
-        (position.set(k, value)).map_err(|e| e.within("position.", keys))
-    } else if let Some(k) = key.strip_prefix("attitude.") {
-        (attitude.set(k, value)).map_err(|e| e.within("attitude.", keys))
-    } else {
-        cascade.set(key, value)
-    }
-}
+/// The keys of [`CascadeGains`]; a cascade controller's gains hold them after its loops' keys (their tables
+/// are built from this one by `gains::tunable!`, so they cannot drift).
+pub const CASCADE_KEYS: &[&str] = <CascadeGains as GainTable>::KEYS;
 
 /// Checks a cascade's gains from its loops' checks, naming their errors as `keys` spells them.
 ///
@@ -297,21 +184,4 @@ pub(crate) fn validate_cascade(
     position.map_err(|e| e.within("position.", keys))?;
     attitude.map_err(|e| e.within("attitude.", keys))?;
     cascade.validate()
-}
-
-/// Reads `key` of a cascade's gains (see [`set_cascade_key`]).
-pub(crate) fn get_cascade_key(
-    key: &str,
-    out: &mut [Real; 3],
-    position: &impl Tunable,
-    attitude: &impl Tunable,
-    cascade: &CascadeGains,
-) -> Option<usize> {
-    if let Some(k) = key.strip_prefix("position.") {
-        position.get(k, out)
-    } else if let Some(k) = key.strip_prefix("attitude.") {
-        attitude.get(k, out)
-    } else {
-        cascade.get(key, out)
-    }
 }
