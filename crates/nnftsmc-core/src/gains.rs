@@ -229,11 +229,11 @@ pub const fn split_keys<const M: usize>(
 /// tunable! { NnLoopGains { "" => surface: SurfaceGains, "k1" => k1, "observer." => observer: TanhGains, … } }
 /// ```
 ///
-/// An entry `"key" => field` is one key, whose kind (scalar, per-channel, switch, …) is the field's [`Gain`]
-/// impl; `"prefix." => field: Type` holds the keys of `Type` (a [`GainTable`]) behind `prefix.` (`""` for
-/// gains whose keys are this struct's own). The key table lists the entries in order, nested tables
-/// expanded in place; `set` names a nested error by its full key ([`Error::within`]), and a key no entry
-/// takes is [`unknown`] (`get`: `None`).
+/// An entry `"key" => field` is one key, whose kind (scalar, per-channel, switch, …) is the field's [`Gain`] impl
+/// (`"key" => (inner.field)` or `(array[i])` for a value deeper inside); `"prefix." => field: Type` holds the keys of
+/// `Type` (a [`GainTable`]) behind `prefix.` (`""` for gains whose keys are this struct's own). The key table lists the
+/// entries in order, nested tables expanded in place; `set` names a nested error by its full key ([`Error::within`]),
+/// and a key no entry takes is [`unknown`] (`get`: `None`).
 macro_rules! tunable {
     ($ty:ty { $($key:literal => $field:tt $(: $inner:ty)?),+ $(,)? }) => {
         impl $crate::gains::GainTable for $ty {
@@ -269,6 +269,11 @@ macro_rules! tunable {
     (@part $prefix:literal, $inner:ty) => {
         $crate::gains::KeyPart { prefix: $prefix, keys: <$inner as $crate::gains::GainTable>::KEYS }
     };
+    (@set $self:ident, $k:ident, $value:ident, $key:literal, ($($path:tt)+)) => {
+        if $k == $key {
+            return $crate::gains::Gain::set_from(&mut $self.$($path)+, $key, $value);
+        }
+    };
     (@set $self:ident, $k:ident, $value:ident, $key:literal, $field:tt) => {
         if $k == $key {
             return $crate::gains::Gain::set_from(&mut $self.$field, $key, $value);
@@ -284,6 +289,11 @@ macro_rules! tunable {
                     return done.map_err(|e| e.within($prefix, keys));
                 }
             }
+        }
+    };
+    (@get $self:ident, $k:ident, $out:ident, $key:literal, ($($path:tt)+)) => {
+        if $k == $key {
+            return $crate::gains::Gain::get_into(&$self.$($path)+, $out);
         }
     };
     (@get $self:ident, $k:ident, $out:ident, $key:literal, $field:tt) => {

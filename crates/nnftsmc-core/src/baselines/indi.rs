@@ -37,7 +37,7 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
-use crate::gains::{self, Tunable};
+use crate::gains;
 use crate::mixer::{Authority, Mixer};
 use crate::motor_lag::MotorLag;
 use crate::params::QuadrotorParams;
@@ -49,9 +49,9 @@ use nalgebra::{Rotation3, UnitQuaternion};
 use super::geometry::{self, ThrustLimits};
 use super::lowpass::LowPass2;
 
-/// Gains of [`Indi`]. Keys for [`Tunable`]: `position.{kp, kv}`, `attitude.{kp, kd, yaw_weight}`,
-/// `filter.{angular_cutoff, linear_cutoff}`, `linear_increment`, `feedforward`, `max_tilt`,
-/// `thrust.{min, max}`, `actuator_limits`, `motor_lag`.
+/// Gains of [`Indi`]. Keys for [`Tunable`](crate::Tunable): `position.{kp, kv}`, `attitude.{kp, kd, yaw_weight}`,
+/// `filter.{angular_cutoff, linear_cutoff}`, `linear_increment`, `feedforward`, `max_tilt`, `thrust.{min, max}`,
+/// `actuator_limits`, `motor_lag`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IndiGains {
     /// Position gain [1/s²].
@@ -197,77 +197,22 @@ impl IndiGains {
     }
 }
 
-const KEYS: &[&str] = &[
-    "position.kp",
-    "position.kv",
-    "attitude.kp",
-    "attitude.kd",
-    "attitude.yaw_weight",
-    "filter.angular_cutoff",
-    "filter.linear_cutoff",
-    "linear_increment",
-    "feedforward",
-    "max_tilt",
-    "thrust.min",
-    "thrust.max",
-    "actuator_limits",
-    "motor_lag",
-];
-
-impl Tunable for IndiGains {
-    fn keys(&self) -> &'static [&'static str] {
-        KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match key {
-            "position.kp" => gains::set_vec3(&mut self.position_kp, "position.kp", value),
-            "position.kv" => gains::set_vec3(&mut self.position_kv, "position.kv", value),
-            "attitude.kp" => gains::set_vec3(&mut self.attitude_kp, "attitude.kp", value),
-            "attitude.kd" => gains::set_vec3(&mut self.attitude_kd, "attitude.kd", value),
-            "attitude.yaw_weight" => {
-                gains::set_scalar(&mut self.yaw_weight, "attitude.yaw_weight", value)
-            }
-            "filter.angular_cutoff" => {
-                gains::set_scalar(&mut self.angular_cutoff, "filter.angular_cutoff", value)
-            }
-            "filter.linear_cutoff" => {
-                gains::set_scalar(&mut self.linear_cutoff, "filter.linear_cutoff", value)
-            }
-            "linear_increment" => {
-                gains::set_flag(&mut self.linear_increment, "linear_increment", value)
-            }
-            "feedforward" => gains::set_flag(&mut self.feedforward, "feedforward", value),
-            "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
-            "thrust.min" => gains::set_scalar(&mut self.thrust_min, "thrust.min", value),
-            "thrust.max" => gains::set_scalar(&mut self.thrust_max, "thrust.max", value),
-            "actuator_limits" => {
-                gains::set_flag(&mut self.actuator_limits, "actuator_limits", value)
-            }
-            "motor_lag" => gains::set_flag(&mut self.motor_lag, "motor_lag", value),
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        let flag = |on: bool| Real::from(u8::from(on));
-        match key {
-            "position.kp" => gains::get_vec3(&self.position_kp, out),
-            "position.kv" => gains::get_vec3(&self.position_kv, out),
-            "attitude.kp" => gains::get_vec3(&self.attitude_kp, out),
-            "attitude.kd" => gains::get_vec3(&self.attitude_kd, out),
-            "attitude.yaw_weight" => gains::get_scalar(self.yaw_weight, out),
-            "filter.angular_cutoff" => gains::get_scalar(self.angular_cutoff, out),
-            "filter.linear_cutoff" => gains::get_scalar(self.linear_cutoff, out),
-            "linear_increment" => gains::get_scalar(flag(self.linear_increment), out),
-            "feedforward" => gains::get_scalar(flag(self.feedforward), out),
-            "max_tilt" => gains::get_scalar(self.max_tilt, out),
-            "thrust.min" => gains::get_scalar(self.thrust_min, out),
-            "thrust.max" => gains::get_scalar(self.thrust_max, out),
-            "actuator_limits" => gains::get_scalar(flag(self.actuator_limits), out),
-            "motor_lag" => gains::get_scalar(flag(self.motor_lag), out),
-            _ => None,
-        }
+gains::tunable! {
+    IndiGains {
+        "position.kp" => position_kp,
+        "position.kv" => position_kv,
+        "attitude.kp" => attitude_kp,
+        "attitude.kd" => attitude_kd,
+        "attitude.yaw_weight" => yaw_weight,
+        "filter.angular_cutoff" => angular_cutoff,
+        "filter.linear_cutoff" => linear_cutoff,
+        "linear_increment" => linear_increment,
+        "feedforward" => feedforward,
+        "max_tilt" => max_tilt,
+        "thrust.min" => thrust_min,
+        "thrust.max" => thrust_max,
+        "actuator_limits" => actuator_limits,
+        "motor_lag" => motor_lag,
     }
 }
 
@@ -460,6 +405,7 @@ impl Controller for Indi {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gains::Tunable;
 
     #[test]
     fn the_default_is_the_rule_for_set_a_at_1_khz() {

@@ -33,7 +33,7 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Result};
-use crate::gains::{self, Tunable};
+use crate::gains::{self, GainTable};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
 use crate::{math, Real, Vec3};
@@ -59,10 +59,9 @@ pub struct PidLoopGains {
     pub derivative_cutoff: Real,
 }
 
-/// Gains of [`Pid`]. Keys for [`Tunable`]: `position.kp`, `position.velocity_limit`, `velocity.{kp, ki, kd,
-/// integral_limit, output_limit, derivative_cutoff}`, `attitude.kp`, `attitude.rate_limit`, `rate.{kp, ki,
-/// kd, integral_limit, output_limit, derivative_cutoff}`, `max_tilt`, `thrust.min`, `thrust.max`,
-/// `feedforward`.
+/// Gains of [`Pid`]. Keys for [`Tunable`](crate::Tunable): `position.kp`, `position.velocity_limit`, `velocity.{kp, ki,
+/// kd, integral_limit, output_limit, derivative_cutoff}`, `attitude.kp`, `attitude.rate_limit`, `rate.{kp, ki, kd,
+/// integral_limit, output_limit, derivative_cutoff}`, `max_tilt`, `thrust.min`, `thrust.max`, `feedforward`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PidGains {
     /// Position P gain, `(x, y, z)` [1/s].
@@ -133,69 +132,27 @@ impl Default for PidGains {
     }
 }
 
-/// Parameter names of one loop, for errors.
-struct LoopNames {
-    kp: &'static str,
-    ki: &'static str,
-    kd: &'static str,
-    integral_limit: &'static str,
-    output_limit: &'static str,
-    derivative_cutoff: &'static str,
-}
-
-const VELOCITY: LoopNames = LoopNames {
-    kp: "velocity.kp",
-    ki: "velocity.ki",
-    kd: "velocity.kd",
-    integral_limit: "velocity.integral_limit",
-    output_limit: "velocity.output_limit",
-    derivative_cutoff: "velocity.derivative_cutoff",
-};
-
-const RATE: LoopNames = LoopNames {
-    kp: "rate.kp",
-    ki: "rate.ki",
-    kd: "rate.kd",
-    integral_limit: "rate.integral_limit",
-    output_limit: "rate.output_limit",
-    derivative_cutoff: "rate.derivative_cutoff",
-};
-
 impl PidLoopGains {
-    fn validate(&self, n: &LoopNames) -> Result<()> {
-        error::positive3(n.kp, &self.kp)?;
-        error::non_negative3(n.ki, &self.ki)?;
-        error::non_negative3(n.kd, &self.kd)?;
-        error::non_negative3(n.integral_limit, &self.integral_limit)?;
-        error::positive3(n.output_limit, &self.output_limit)?;
-        error::positive(n.derivative_cutoff, self.derivative_cutoff)?;
+    /// Checks the loop's gains, naming errors by their per-loop keys (`kp`, …).
+    fn validate(&self) -> Result<()> {
+        error::positive3("kp", &self.kp)?;
+        error::non_negative3("ki", &self.ki)?;
+        error::non_negative3("kd", &self.kd)?;
+        error::non_negative3("integral_limit", &self.integral_limit)?;
+        error::positive3("output_limit", &self.output_limit)?;
+        error::positive("derivative_cutoff", self.derivative_cutoff)?;
         Ok(())
     }
+}
 
-    fn set(&mut self, n: &LoopNames, field: &str, value: &[Real]) -> Result<()> {
-        match field {
-            "kp" => gains::set_vec3(&mut self.kp, n.kp, value),
-            "ki" => gains::set_vec3(&mut self.ki, n.ki, value),
-            "kd" => gains::set_vec3(&mut self.kd, n.kd, value),
-            "integral_limit" => gains::set_vec3(&mut self.integral_limit, n.integral_limit, value),
-            "output_limit" => gains::set_vec3(&mut self.output_limit, n.output_limit, value),
-            "derivative_cutoff" => {
-                gains::set_scalar(&mut self.derivative_cutoff, n.derivative_cutoff, value)
-            }
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, field: &str, out: &mut [Real; 3]) -> Option<usize> {
-        match field {
-            "kp" => gains::get_vec3(&self.kp, out),
-            "ki" => gains::get_vec3(&self.ki, out),
-            "kd" => gains::get_vec3(&self.kd, out),
-            "integral_limit" => gains::get_vec3(&self.integral_limit, out),
-            "output_limit" => gains::get_vec3(&self.output_limit, out),
-            "derivative_cutoff" => gains::get_scalar(self.derivative_cutoff, out),
-            _ => None,
-        }
+gains::tunable! {
+    PidLoopGains {
+        "kp" => kp,
+        "ki" => ki,
+        "kd" => kd,
+        "integral_limit" => integral_limit,
+        "output_limit" => output_limit,
+        "derivative_cutoff" => derivative_cutoff,
     }
 }
 
@@ -209,87 +166,31 @@ impl PidGains {
     pub fn validate(&self) -> Result<()> {
         error::positive3("position.kp", &self.position_kp)?;
         error::positive3("position.velocity_limit", &self.velocity_limit)?;
-        self.velocity.validate(&VELOCITY)?;
+        (self.velocity.validate()).map_err(|e| e.within("velocity.", KEYS))?;
         error::positive3("attitude.kp", &self.attitude_kp)?;
         error::positive3("attitude.rate_limit", &self.rate_limit)?;
-        self.rate.validate(&RATE)?;
+        (self.rate.validate()).map_err(|e| e.within("rate.", KEYS))?;
         geometry::validate_flight_limits(self.max_tilt, self.thrust_min, self.thrust_max)?;
         Ok(())
     }
 }
 
-const KEYS: &[&str] = &[
-    "position.kp",
-    "position.velocity_limit",
-    "velocity.kp",
-    "velocity.ki",
-    "velocity.kd",
-    "velocity.integral_limit",
-    "velocity.output_limit",
-    "velocity.derivative_cutoff",
-    "attitude.kp",
-    "attitude.rate_limit",
-    "rate.kp",
-    "rate.ki",
-    "rate.kd",
-    "rate.integral_limit",
-    "rate.output_limit",
-    "rate.derivative_cutoff",
-    "max_tilt",
-    "thrust.min",
-    "thrust.max",
-    "feedforward",
-];
-
-impl Tunable for PidGains {
-    fn keys(&self) -> &'static [&'static str] {
-        KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        if let Some(field) = key.strip_prefix("velocity.") {
-            return self.velocity.set(&VELOCITY, field, value);
-        }
-        if let Some(field) = key.strip_prefix("rate.") {
-            return self.rate.set(&RATE, field, value);
-        }
-        match key {
-            "position.kp" => gains::set_vec3(&mut self.position_kp, "position.kp", value),
-            "position.velocity_limit" => {
-                gains::set_vec3(&mut self.velocity_limit, "position.velocity_limit", value)
-            }
-            "attitude.kp" => gains::set_vec3(&mut self.attitude_kp, "attitude.kp", value),
-            "attitude.rate_limit" => {
-                gains::set_vec3(&mut self.rate_limit, "attitude.rate_limit", value)
-            }
-            "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
-            "thrust.min" => gains::set_scalar(&mut self.thrust_min, "thrust.min", value),
-            "thrust.max" => gains::set_scalar(&mut self.thrust_max, "thrust.max", value),
-            "feedforward" => gains::set_flag(&mut self.feedforward, "feedforward", value),
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        if let Some(field) = key.strip_prefix("velocity.") {
-            return self.velocity.get(field, out);
-        }
-        if let Some(field) = key.strip_prefix("rate.") {
-            return self.rate.get(field, out);
-        }
-        match key {
-            "position.kp" => gains::get_vec3(&self.position_kp, out),
-            "position.velocity_limit" => gains::get_vec3(&self.velocity_limit, out),
-            "attitude.kp" => gains::get_vec3(&self.attitude_kp, out),
-            "attitude.rate_limit" => gains::get_vec3(&self.rate_limit, out),
-            "max_tilt" => gains::get_scalar(self.max_tilt, out),
-            "thrust.min" => gains::get_scalar(self.thrust_min, out),
-            "thrust.max" => gains::get_scalar(self.thrust_max, out),
-            "feedforward" => gains::get_scalar(if self.feedforward { 1.0 } else { 0.0 }, out),
-            _ => None,
-        }
+gains::tunable! {
+    PidGains {
+        "position.kp" => position_kp,
+        "position.velocity_limit" => velocity_limit,
+        "velocity." => velocity: PidLoopGains,
+        "attitude.kp" => attitude_kp,
+        "attitude.rate_limit" => rate_limit,
+        "rate." => rate: PidLoopGains,
+        "max_tilt" => max_tilt,
+        "thrust.min" => thrust_min,
+        "thrust.max" => thrust_max,
+        "feedforward" => feedforward,
     }
 }
+
+const KEYS: &[&str] = <PidGains as GainTable>::KEYS;
 
 /// The state of one three-channel PID loop: the integral term and the filtered measured derivative.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -41,7 +41,7 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
-use crate::gains::{self, Tunable};
+use crate::gains;
 use crate::mixer::{Authority, Mixer};
 use crate::params::QuadrotorParams;
 use crate::plant::rigid_body::{body_rate_from_euler_rate, quaternion_from_euler};
@@ -52,9 +52,9 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector2};
 use super::geometry;
 use super::lowpass::LowPass2;
 
-/// Gains of [`Px4`]. Keys for [`Tunable`]: `position.kp`, `velocity.{kp, ki, kd, derivative_cutoff,
-/// limit}`, `max_tilt`, `thrust.{min, max, xy_margin}`, `attitude.{kp, yaw_weight, rate_limit}`,
-/// `rate.{kp, ki, kd, ff, integral_limit, derivative_cutoff}`, `actuator_limits`.
+/// Gains of [`Px4`]. Keys for [`Tunable`](crate::Tunable): `position.kp`, `velocity.{kp, ki, kd, derivative_cutoff,
+/// limit}`, `max_tilt`, `thrust.{min, max, xy_margin}`, `attitude.{kp, yaw_weight, rate_limit}`, `rate.{kp, ki, kd, ff,
+/// integral_limit, derivative_cutoff}`, `actuator_limits`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Px4Gains {
     /// `MPC_XY_P, MPC_XY_P, MPC_Z_P` [1/s].
@@ -244,98 +244,28 @@ impl Px4Gains {
     }
 }
 
-const KEYS: &[&str] = &[
-    "position.kp",
-    "velocity.kp",
-    "velocity.ki",
-    "velocity.kd",
-    "velocity.derivative_cutoff",
-    "velocity.limit",
-    "max_tilt",
-    "thrust.min",
-    "thrust.max",
-    "thrust.xy_margin",
-    "attitude.kp",
-    "attitude.yaw_weight",
-    "attitude.rate_limit",
-    "rate.kp",
-    "rate.ki",
-    "rate.kd",
-    "rate.ff",
-    "rate.integral_limit",
-    "rate.derivative_cutoff",
-    "actuator_limits",
-];
-
-impl Px4Gains {
-    fn vec3_mut(&mut self, key: &str) -> Option<(&mut Vec3, &'static str)> {
-        let name = KEYS.iter().find(|k| **k == key)?;
-        Some((
-            match key {
-                "position.kp" => &mut self.position_kp,
-                "velocity.kp" => &mut self.velocity_kp,
-                "velocity.ki" => &mut self.velocity_ki,
-                "velocity.kd" => &mut self.velocity_kd,
-                "velocity.limit" => &mut self.velocity_limit,
-                "attitude.kp" => &mut self.attitude_kp,
-                "attitude.rate_limit" => &mut self.rate_limit,
-                "rate.kp" => &mut self.rate_kp,
-                "rate.ki" => &mut self.rate_ki,
-                "rate.kd" => &mut self.rate_kd,
-                "rate.ff" => &mut self.rate_ff,
-                "rate.integral_limit" => &mut self.rate_integral_limit,
-                _ => return None,
-            },
-            name,
-        ))
-    }
-
-    fn scalar_mut(&mut self, key: &str) -> Option<(&mut Real, &'static str)> {
-        let name = KEYS.iter().find(|k| **k == key)?;
-        Some((
-            match key {
-                "velocity.derivative_cutoff" => &mut self.velocity_derivative_cutoff,
-                "max_tilt" => &mut self.max_tilt,
-                "thrust.min" => &mut self.thrust_min,
-                "thrust.max" => &mut self.thrust_max,
-                "thrust.xy_margin" => &mut self.thrust_xy_margin,
-                "attitude.yaw_weight" => &mut self.yaw_weight,
-                "rate.derivative_cutoff" => &mut self.rate_derivative_cutoff,
-                _ => return None,
-            },
-            name,
-        ))
-    }
-}
-
-impl Tunable for Px4Gains {
-    fn keys(&self) -> &'static [&'static str] {
-        KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        if key == "actuator_limits" {
-            return gains::set_flag(&mut self.actuator_limits, "actuator_limits", value);
-        }
-        if let Some((v, name)) = self.vec3_mut(key) {
-            return gains::set_vec3(v, name, value);
-        }
-        match self.scalar_mut(key) {
-            Some((v, name)) => gains::set_scalar(v, name, value),
-            None => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        if key == "actuator_limits" {
-            return gains::get_scalar(Real::from(u8::from(self.actuator_limits)), out);
-        }
-        let mut g = *self;
-        if let Some((v, _)) = g.vec3_mut(key) {
-            return gains::get_vec3(v, out);
-        }
-        g.scalar_mut(key)
-            .and_then(|(v, _)| gains::get_scalar(*v, out))
+gains::tunable! {
+    Px4Gains {
+        "position.kp" => position_kp,
+        "velocity.kp" => velocity_kp,
+        "velocity.ki" => velocity_ki,
+        "velocity.kd" => velocity_kd,
+        "velocity.derivative_cutoff" => velocity_derivative_cutoff,
+        "velocity.limit" => velocity_limit,
+        "max_tilt" => max_tilt,
+        "thrust.min" => thrust_min,
+        "thrust.max" => thrust_max,
+        "thrust.xy_margin" => thrust_xy_margin,
+        "attitude.kp" => attitude_kp,
+        "attitude.yaw_weight" => yaw_weight,
+        "attitude.rate_limit" => rate_limit,
+        "rate.kp" => rate_kp,
+        "rate.ki" => rate_ki,
+        "rate.kd" => rate_kd,
+        "rate.ff" => rate_ff,
+        "rate.integral_limit" => rate_integral_limit,
+        "rate.derivative_cutoff" => rate_derivative_cutoff,
+        "actuator_limits" => actuator_limits,
     }
 }
 
@@ -630,6 +560,7 @@ impl Controller for Px4 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gains::Tunable;
 
     fn hover_state(p: Vec3) -> State {
         State {

@@ -36,7 +36,7 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Result};
-use crate::gains::{self, Tunable};
+use crate::gains;
 use crate::observer::{TanhGains, TrackingDifferentiator};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
@@ -47,8 +47,8 @@ use crate::plant::rigid_body::body_rate_from_euler_rate;
 use super::geometry::{self, Mat3, ThrustLimits};
 use super::pid::integrate_clamped;
 
-/// Gains of [`Se3`], normalised by the nominal mass and inertia. Keys for [`Tunable`]: `position.{kx, kv,
-/// ki, integral_limit}`, `attitude.{kr, kw, ki, integral_limit}`, `max_tilt`, `thrust.min`, `thrust.max`,
+/// Gains of [`Se3`], normalised by the nominal mass and inertia. Keys for [`Tunable`](crate::Tunable): `position.{kx,
+/// kv, ki, integral_limit}`, `attitude.{kr, kw, ki, integral_limit}`, `max_tilt`, `thrust.min`, `thrust.max`,
 /// `angular_feedforward`, `angular_feedforward.{r, a1, a2, b1, b2}`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Se3Gains {
@@ -143,97 +143,21 @@ impl Se3Gains {
     }
 }
 
-const KEYS: &[&str] = &[
-    "position.kx",
-    "position.kv",
-    "position.ki",
-    "position.integral_limit",
-    "attitude.kr",
-    "attitude.kw",
-    "attitude.ki",
-    "attitude.integral_limit",
-    "max_tilt",
-    "thrust.min",
-    "thrust.max",
-    "angular_feedforward",
-    "angular_feedforward.r",
-    "angular_feedforward.a1",
-    "angular_feedforward.a2",
-    "angular_feedforward.b1",
-    "angular_feedforward.b2",
-];
-
-impl Tunable for Se3Gains {
-    fn keys(&self) -> &'static [&'static str] {
-        KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        let f = &mut self.angular_feedforward_filter;
-        match key {
-            "position.kx" => gains::set_vec3(&mut self.kx, "position.kx", value),
-            "position.kv" => gains::set_vec3(&mut self.kv, "position.kv", value),
-            "position.ki" => gains::set_vec3(&mut self.position_ki, "position.ki", value),
-            "position.integral_limit" => gains::set_vec3(
-                &mut self.position_integral_limit,
-                "position.integral_limit",
-                value,
-            ),
-            "attitude.kr" => gains::set_vec3(&mut self.kr, "attitude.kr", value),
-            "attitude.kw" => gains::set_vec3(&mut self.kw, "attitude.kw", value),
-            "attitude.ki" => gains::set_vec3(&mut self.attitude_ki, "attitude.ki", value),
-            "attitude.integral_limit" => gains::set_vec3(
-                &mut self.attitude_integral_limit,
-                "attitude.integral_limit",
-                value,
-            ),
-            "max_tilt" => gains::set_scalar(&mut self.max_tilt, "max_tilt", value),
-            "thrust.min" => gains::set_scalar(&mut self.thrust_min, "thrust.min", value),
-            "thrust.max" => gains::set_scalar(&mut self.thrust_max, "thrust.max", value),
-            "angular_feedforward" => {
-                gains::set_flag(&mut self.angular_feedforward, "angular_feedforward", value)
-            }
-            "angular_feedforward.r" => gains::set_scalar(&mut f.r, "angular_feedforward.r", value),
-            "angular_feedforward.a1" => {
-                gains::set_scalar(&mut f.a1, "angular_feedforward.a1", value)
-            }
-            "angular_feedforward.a2" => {
-                gains::set_scalar(&mut f.a2, "angular_feedforward.a2", value)
-            }
-            "angular_feedforward.b1" => {
-                gains::set_scalar(&mut f.b1, "angular_feedforward.b1", value)
-            }
-            "angular_feedforward.b2" => {
-                gains::set_scalar(&mut f.b2, "angular_feedforward.b2", value)
-            }
-            _ => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        let f = &self.angular_feedforward_filter;
-        match key {
-            "position.kx" => gains::get_vec3(&self.kx, out),
-            "position.kv" => gains::get_vec3(&self.kv, out),
-            "position.ki" => gains::get_vec3(&self.position_ki, out),
-            "position.integral_limit" => gains::get_vec3(&self.position_integral_limit, out),
-            "attitude.kr" => gains::get_vec3(&self.kr, out),
-            "attitude.kw" => gains::get_vec3(&self.kw, out),
-            "attitude.ki" => gains::get_vec3(&self.attitude_ki, out),
-            "attitude.integral_limit" => gains::get_vec3(&self.attitude_integral_limit, out),
-            "max_tilt" => gains::get_scalar(self.max_tilt, out),
-            "thrust.min" => gains::get_scalar(self.thrust_min, out),
-            "thrust.max" => gains::get_scalar(self.thrust_max, out),
-            "angular_feedforward" => {
-                gains::get_scalar(if self.angular_feedforward { 1.0 } else { 0.0 }, out)
-            }
-            "angular_feedforward.r" => gains::get_scalar(f.r, out),
-            "angular_feedforward.a1" => gains::get_scalar(f.a1, out),
-            "angular_feedforward.a2" => gains::get_scalar(f.a2, out),
-            "angular_feedforward.b1" => gains::get_scalar(f.b1, out),
-            "angular_feedforward.b2" => gains::get_scalar(f.b2, out),
-            _ => None,
-        }
+gains::tunable! {
+    Se3Gains {
+        "position.kx" => kx,
+        "position.kv" => kv,
+        "position.ki" => position_ki,
+        "position.integral_limit" => position_integral_limit,
+        "attitude.kr" => kr,
+        "attitude.kw" => kw,
+        "attitude.ki" => attitude_ki,
+        "attitude.integral_limit" => attitude_integral_limit,
+        "max_tilt" => max_tilt,
+        "thrust.min" => thrust_min,
+        "thrust.max" => thrust_max,
+        "angular_feedforward" => angular_feedforward,
+        "angular_feedforward." => angular_feedforward_filter: TanhGains,
     }
 }
 

@@ -50,7 +50,7 @@
 use crate::cascade::{CascadeGains, NominalModel};
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
-use crate::gains::{self, Tunable};
+use crate::gains;
 use crate::observer::{TanhGains, TrackingDifferentiator};
 use crate::params::QuadrotorParams;
 use crate::state::{Command, Reference, State};
@@ -67,9 +67,9 @@ pub struct SuperTwistingGains {
     pub k2: Real,
 }
 
-/// Gains of [`Sosmc`]. Keys for [`Tunable`]: `altitude.{lambda, k1, k2}`, `yaw.{lambda, k1, k2}`,
-/// `horizontal.{lambda1, lambda2, lambda3, lambda4, k1, k2}`, `max_tilt`, `min_lift`,
-/// `attitude_filter.{r, a1, a2, b1, b2}` — all scalars.
+/// Gains of [`Sosmc`]. Keys for [`Tunable`](crate::Tunable): `altitude.{lambda, k1, k2}`, `yaw.{lambda, k1, k2}`,
+/// `horizontal.{lambda1, lambda2, lambda3, lambda4, k1, k2}`, `max_tilt`, `min_lift`, `attitude_filter.{r, a1, a2, b1,
+/// b2}` — all scalars.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SosmcGains {
     /// `λ_z > 0` [1/s].
@@ -175,72 +175,25 @@ impl SosmcGains {
         }
         .validate()
     }
-
-    fn field(&mut self, key: &str) -> Option<(&mut Real, &'static str)> {
-        let f = &mut self.attitude_filter;
-        Some(match key {
-            "altitude.lambda" => (&mut self.altitude_lambda, "altitude.lambda"),
-            "altitude.k1" => (&mut self.altitude.k1, "altitude.k1"),
-            "altitude.k2" => (&mut self.altitude.k2, "altitude.k2"),
-            "yaw.lambda" => (&mut self.yaw_lambda, "yaw.lambda"),
-            "yaw.k1" => (&mut self.yaw.k1, "yaw.k1"),
-            "yaw.k2" => (&mut self.yaw.k2, "yaw.k2"),
-            "horizontal.lambda1" => (&mut self.horizontal_lambda[0], LAMBDA_NAMES[0]),
-            "horizontal.lambda2" => (&mut self.horizontal_lambda[1], LAMBDA_NAMES[1]),
-            "horizontal.lambda3" => (&mut self.horizontal_lambda[2], LAMBDA_NAMES[2]),
-            "horizontal.lambda4" => (&mut self.horizontal_lambda[3], LAMBDA_NAMES[3]),
-            "horizontal.k1" => (&mut self.horizontal.k1, "horizontal.k1"),
-            "horizontal.k2" => (&mut self.horizontal.k2, "horizontal.k2"),
-            "max_tilt" => (&mut self.max_tilt, "max_tilt"),
-            "min_lift" => (&mut self.min_lift, "min_lift"),
-            "attitude_filter.r" => (&mut f.r, "attitude_filter.r"),
-            "attitude_filter.a1" => (&mut f.a1, "attitude_filter.a1"),
-            "attitude_filter.a2" => (&mut f.a2, "attitude_filter.a2"),
-            "attitude_filter.b1" => (&mut f.b1, "attitude_filter.b1"),
-            "attitude_filter.b2" => (&mut f.b2, "attitude_filter.b2"),
-            _ => return None,
-        })
-    }
 }
 
-const KEYS: &[&str] = &[
-    "altitude.lambda",
-    "altitude.k1",
-    "altitude.k2",
-    "yaw.lambda",
-    "yaw.k1",
-    "yaw.k2",
-    "horizontal.lambda1",
-    "horizontal.lambda2",
-    "horizontal.lambda3",
-    "horizontal.lambda4",
-    "horizontal.k1",
-    "horizontal.k2",
-    "max_tilt",
-    "min_lift",
-    "attitude_filter.r",
-    "attitude_filter.a1",
-    "attitude_filter.a2",
-    "attitude_filter.b1",
-    "attitude_filter.b2",
-];
-
-impl Tunable for SosmcGains {
-    fn keys(&self) -> &'static [&'static str] {
-        KEYS
-    }
-
-    fn set(&mut self, key: &str, value: &[Real]) -> Result<()> {
-        match self.field(key) {
-            Some((target, name)) => gains::set_scalar(target, name, value),
-            None => Err(gains::unknown()),
-        }
-    }
-
-    fn get(&self, key: &str, out: &mut [Real; 3]) -> Option<usize> {
-        let mut copy = *self;
-        let (v, _) = copy.field(key)?;
-        gains::get_scalar(*v, out)
+gains::tunable! {
+    SosmcGains {
+        "altitude.lambda" => altitude_lambda,
+        "altitude.k1" => (altitude.k1),
+        "altitude.k2" => (altitude.k2),
+        "yaw.lambda" => yaw_lambda,
+        "yaw.k1" => (yaw.k1),
+        "yaw.k2" => (yaw.k2),
+        "horizontal.lambda1" => (horizontal_lambda[0]),
+        "horizontal.lambda2" => (horizontal_lambda[1]),
+        "horizontal.lambda3" => (horizontal_lambda[2]),
+        "horizontal.lambda4" => (horizontal_lambda[3]),
+        "horizontal.k1" => (horizontal.k1),
+        "horizontal.k2" => (horizontal.k2),
+        "max_tilt" => max_tilt,
+        "min_lift" => min_lift,
+        "attitude_filter." => attitude_filter: TanhGains,
     }
 }
 
