@@ -11,7 +11,7 @@
 //! The sign of `ẍ_d` is eq. 21's (eq. 18's is a typo). [`NftsmcLaw`] is the [`LoopLaw`]; [`Nftsmc`] is the
 //! cascade with it in both loops (controller name `"nftsmc"`).
 
-use crate::cascade::{validate_cascade, Cascade, CascadeGains, LoopInput, LoopLaw};
+use crate::cascade::{cascade_gains, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
 use crate::gains::{self, GainTable};
@@ -154,31 +154,15 @@ impl Default for NftsmcGains {
     }
 }
 
-impl NftsmcGains {
+cascade_gains! {
     /// Checks every gain once.
     ///
     /// # Errors
     /// See [`NftsmcLoopGains::validate`] and [`CascadeGains::validate`].
-    pub fn validate(&self) -> Result<()> {
-        validate_cascade(
-            NFTSMC_KEYS,
-            self.position.validate(),
-            self.attitude.validate(),
-            &self.cascade,
-        )
-    }
+    NftsmcGains,
+    NftsmcLoopGains,
+    NFTSMC_KEYS
 }
-
-gains::tunable! {
-    NftsmcGains {
-        "position." => position: NftsmcLoopGains,
-        "attitude." => attitude: NftsmcLoopGains,
-        "" => cascade: CascadeGains,
-    }
-}
-
-/// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
-pub const NFTSMC_KEYS: &[&str] = <NftsmcGains as GainTable>::KEYS;
 
 /// The known-bound NFTSMC cascade (controller name `"nftsmc"`).
 pub type Nftsmc = Cascade<NftsmcLaw, NftsmcLaw>;

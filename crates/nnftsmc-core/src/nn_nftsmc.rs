@@ -18,7 +18,7 @@
 //! [`NnNftsmcLaw`] is the [`LoopLaw`]; [`NnNftsmc`] is the cascade with it in both loops (controller name
 //! `"nn-nftsmc"`).
 
-use crate::cascade::{validate_cascade, Cascade, CascadeGains, LoopInput, LoopLaw};
+use crate::cascade::{cascade_gains, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
 use crate::gains::{self, Gain, GainTable};
@@ -396,31 +396,15 @@ impl Default for NnNftsmcGains {
     }
 }
 
-impl NnNftsmcGains {
+cascade_gains! {
     /// Checks every gain once.
     ///
     /// # Errors
     /// See [`NnLoopGains::validate`] and [`CascadeGains::validate`].
-    pub fn validate(&self) -> Result<()> {
-        validate_cascade(
-            NN_NFTSMC_KEYS,
-            self.position.validate(),
-            self.attitude.validate(),
-            &self.cascade,
-        )
-    }
+    NnNftsmcGains,
+    NnLoopGains,
+    NN_NFTSMC_KEYS
 }
-
-gains::tunable! {
-    NnNftsmcGains {
-        "position." => position: NnLoopGains,
-        "attitude." => attitude: NnLoopGains,
-        "" => cascade: CascadeGains,
-    }
-}
-
-/// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
-pub const NN_NFTSMC_KEYS: &[&str] = <NnNftsmcGains as GainTable>::KEYS;
 
 /// The NN-NFTSMC cascade with `N` neurons per channel.
 pub type NnNftsmcWith<const N: usize> = Cascade<NnNftsmcLaw<N>, NnNftsmcLaw<N>>;

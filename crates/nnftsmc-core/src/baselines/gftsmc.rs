@@ -27,7 +27,7 @@
 //! `sig^(q0/p0)` is continuous (no `sign`), so there is no boundary layer to choose; the geometry, tilt limit,
 //! lift floor and the commanded-angle differentiator are the cascade's, shared with NN-NFTSMC.
 
-use crate::cascade::{validate_cascade, Cascade, CascadeGains, LoopInput, LoopLaw};
+use crate::cascade::{cascade_gains, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Error, Result};
 use crate::gains::{self, GainTable};
@@ -173,33 +173,17 @@ impl Default for GftsmcGains {
     }
 }
 
-impl GftsmcGains {
+cascade_gains! {
     /// Checks every gain once.
     ///
     /// # Errors
     /// [`Error`] naming the key, e.g. `"position.a"`: `a`, `b`, `phi`, `singularity_threshold` positive,
     /// `gamma` non-negative, `q, p, q0, p0` positive odd integers with `q < p`, `q0 < p0`; then the cascade's
     /// (see [`CascadeGains::validate`]).
-    pub fn validate(&self) -> Result<()> {
-        validate_cascade(
-            GFTSMC_KEYS,
-            self.position.validate(),
-            self.attitude.validate(),
-            &self.cascade,
-        )
-    }
+    GftsmcGains,
+    GftsmcLoopGains,
+    GFTSMC_KEYS
 }
-
-gains::tunable! {
-    GftsmcGains {
-        "position." => position: GftsmcLoopGains,
-        "attitude." => attitude: GftsmcLoopGains,
-        "" => cascade: CascadeGains,
-    }
-}
-
-/// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
-pub const GFTSMC_KEYS: &[&str] = <GftsmcGains as GainTable>::KEYS;
 
 /// The GFTSMC law of one loop: stateless apart from the singularity-guard counters.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,8 +1,6 @@
 //! The cascade's own gains ([`CascadeGains`]: the geometry's limits, the attitude-command differentiator, the
-//! actuator awareness of SPEC §2.7), their keys, and the check every cascade controller's gains share (its
-//! loops' errors named by their full keys). A cascade controller's gains declare their keys with
-//! `gains::tunable!`: `"position." => position`, `"attitude." => attitude` (the loop's gains) and
-//! `"" => cascade` ([`CascadeGains`]).
+//! actuator awareness of SPEC §2.7), their keys, and `cascade_gains!`, which declares every cascade controller's
+//! gains from its loops' (keys, `set`, `get` and `validate`).
 
 use crate::error::{self, Error, Result};
 use crate::gains::{self, GainTable};
@@ -171,17 +169,32 @@ gains::tunable! {
 /// are built from this one by `gains::tunable!`, so they cannot drift).
 pub const CASCADE_KEYS: &[&str] = <CascadeGains as GainTable>::KEYS;
 
-/// Checks a cascade's gains from its loops' checks, naming their errors as `keys` spells them.
-///
-/// # Errors
-/// The position loop's, then the attitude loop's, then [`CascadeGains::validate`]'s.
-pub(crate) fn validate_cascade(
-    keys: &'static [&'static str],
-    position: Result<()>,
-    attitude: Result<()>,
-    cascade: &CascadeGains,
-) -> Result<()> {
-    position.map_err(|e| e.within("position.", keys))?;
-    attitude.map_err(|e| e.within("attitude.", keys))?;
-    cascade.validate()
+/// Declares a cascade controller's gains `$gains`, a struct of `position` and `attitude` (the loops' `$loop`,
+/// each with its own `validate`) and `cascade` ([`CascadeGains`]): its keys (`position.` and `attitude.` before
+/// each of `$loop`'s keys, then [`CASCADE_KEYS`]) as the constant `$keys`, `set` and `get` (`gains::tunable!`),
+/// and `validate` (documented by the attributes before `$gains`): the position loop's check, then the attitude
+/// loop's, their errors named by the full key (`position.k1`, not `k1`), then [`CascadeGains::validate`].
+macro_rules! cascade_gains {
+    ($(#[$doc:meta])* $gains:ident, $loop:ty, $keys:ident) => {
+        impl $gains {
+            $(#[$doc])*
+            pub fn validate(&self) -> $crate::error::Result<()> {
+                (self.position.validate()).map_err(|e| e.within("position.", $keys))?;
+                (self.attitude.validate()).map_err(|e| e.within("attitude.", $keys))?;
+                self.cascade.validate()
+            }
+        }
+
+        $crate::gains::tunable! {
+            $gains {
+                "position." => position: $loop,
+                "attitude." => attitude: $loop,
+                "" => cascade: $crate::cascade::CascadeGains,
+            }
+        }
+
+        /// Every gain key: `position.` or `attitude.` and a per-loop key, then the cascade's keys.
+        pub const $keys: &[&str] = <$gains as $crate::gains::GainTable>::KEYS;
+    };
 }
+pub(crate) use cascade_gains;

@@ -82,7 +82,7 @@ mod nominal;
 #[cfg(test)]
 mod tests;
 
-pub(crate) use gains::validate_cascade;
+pub(crate) use gains::cascade_gains;
 pub use gains::{CascadeGains, CASCADE_KEYS};
 pub use law::{LoopInput, LoopLaw};
 pub(crate) use nominal::NominalModel;
