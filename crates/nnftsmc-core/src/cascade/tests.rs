@@ -227,6 +227,13 @@ fn bad_cascade_gains_are_named() {
     let mut f = d;
     f.attitude_filter.b1 = -1.0;
     assert_eq!(mk(f), "attitude_filter.b1");
+    for bad in [-1.0, Real::NAN, Real::INFINITY] {
+        let g = CascadeGains {
+            feedforward_filter: bad,
+            ..d
+        };
+        assert_eq!(mk(g), "feedforward_filter");
+    }
     let mut g = d;
     g.set("attitude_filter.r", &[80.0]).unwrap();
     let mut out = [0.0; 3];
