@@ -34,7 +34,7 @@ from typing import IO, TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequen
 
 import numpy as np
 
-from .simulation import _TABLE_LAYOUT, SimulationResult
+from .simulation import TABLE_LAYOUT, SimulationResult
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
@@ -54,7 +54,7 @@ __all__ = [
 
 #: A record trajectory's arrays and the columns they become: those of
 #: :meth:`~nnftsmc.SimulationResult.to_pandas`, in its order.
-_LAYOUT = _TABLE_LAYOUT
+_LAYOUT = TABLE_LAYOUT
 
 #: The variables of a trajectory, in column order (``saturated`` is 0 or 1 in sweeps).
 VARIABLES: Tuple[str, ...] = tuple(name for _, names in _LAYOUT for name in names)

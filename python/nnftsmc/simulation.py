@@ -35,7 +35,7 @@ _PAPER: Dict[int, "_scenarios.Scenario"] = {}
 
 #: The recorded arrays :meth:`SimulationResult.to_pandas` tabulates, in its column order, and the columns each
 #: becomes (:mod:`nnftsmc.export` writes the same).
-_TABLE_LAYOUT: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
+TABLE_LAYOUT: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
     ("position", ("x", "y", "z")),
     ("velocity", ("vx", "vy", "vz")),
     ("attitude", ("phi", "theta", "psi")),
@@ -375,7 +375,7 @@ class SimulationResult:
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("to_pandas() needs pandas: pip install 'nnftsmc[pandas]'") from e
         columns: Dict[str, np.ndarray] = {}
-        for name, names in _TABLE_LAYOUT:
+        for name, names in TABLE_LAYOUT:
             arr = getattr(self, name)
             if arr.ndim == 1:
                 columns[names[0]] = arr
