@@ -274,15 +274,21 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
         }
     }
 
+    /// `vz + g` with the floor `min_lift g` under it (keeps the thrust up and eq. 10 defined).
+    #[inline]
+    fn floored_lift(&self, vz: Real) -> Real {
+        let g = self.model.gravity;
+        (vz + g).max(self.gains.min_lift * g)
+    }
+
     /// Limits the position loop's `v` before eq. 9–10: the floor on `vz + g`, the tilt (with
     /// [`CascadeGains::reference_tilt`] the reference's own horizontal acceleration on top) and, with the
     /// actuator limits, the thrust range (vertical first); the horizontal part is scaled down.
     #[inline]
     fn bounded_demand(&self, v: &Vec3, reference_acceleration: &Vec3) -> Demand {
         let g = self.model.gravity;
-        let lift = (v.z + g).max(self.gains.min_lift * g);
-        let (mut vx, mut vy) = (v.x, v.y);
-        let horizontal = math::sqrt(vx * vx + vy * vy);
+        let lift = self.floored_lift(v.z);
+        let horizontal = math::sqrt(v.x * v.x + v.y * v.y);
         let mut max_horizontal = lift * self.tan_max_tilt;
         if self.tan_reference_tilt > self.tan_max_tilt {
             // the trajectory's own horizontal acceleration on top of the error-driven cone
@@ -291,13 +297,8 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             max_horizontal = (max_horizontal + feedforward).min(lift * self.tan_reference_tilt);
         }
         let bounded = self.actuation.bound_lift(v.z + g, lift, max_horizontal);
-        let (lift, mut cut) = (bounded.lift, bounded.cut);
-        if horizontal > bounded.max_horizontal {
-            let scale = bounded.max_horizontal / horizontal;
-            vx *= scale;
-            vy *= scale;
-            cut = true;
-        }
+        let (vx, vy, scaled) = scaled_within(v.x, v.y, horizontal, bounded.max_horizontal);
+        let (lift, cut) = (bounded.lift, bounded.cut || scaled);
         Demand {
             specific_thrust: Vec3::new(vx, vy, lift),
             virtual_control: Vec3::new(vx, vy, lift - g),
@@ -326,16 +327,9 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
     /// part within the larger of the two tilt limits), for [`CascadeGains::feedforward_filter`].
     #[inline]
     fn feedforward_tilt(&self, a: &Vec3, sin_yaw: Real, cos_yaw: Real) -> Vec3 {
-        let g = self.model.gravity;
-        let lift = (a.z + g).max(self.gains.min_lift * g);
-        let (mut ax, mut ay) = (a.x, a.y);
-        let horizontal = math::sqrt(ax * ax + ay * ay);
+        let lift = self.floored_lift(a.z);
         let most = lift * self.tan_reference_tilt.max(self.tan_max_tilt);
-        if horizontal > most {
-            let scale = most / horizontal;
-            ax *= scale;
-            ay *= scale;
-        }
+        let (ax, ay, _) = scaled_within(a.x, a.y, math::sqrt(a.x * a.x + a.y * a.y), most);
         let t = self
             .model
             .thrust_and_tilt(&Vec3::new(ax, ay, lift), sin_yaw, cos_yaw);
@@ -403,6 +397,17 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             rate: desired_rate,
             acceleration: Vec3::new(acceleration.x, acceleration.y, reference.yaw_acceleration),
         }
+    }
+}
+
+/// `(x, y)` of length `length` scaled down to the length `most` when it is longer, and whether it was.
+#[inline]
+fn scaled_within(x: Real, y: Real, length: Real, most: Real) -> (Real, Real, bool) {
+    if length > most {
+        let scale = most / length;
+        (x * scale, y * scale, true)
+    } else {
+        (x, y, false)
     }
 }
 
