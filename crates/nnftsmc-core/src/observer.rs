@@ -42,10 +42,14 @@ impl TanhGains {
     /// `−R² [a1 tanh(b1 ε) + a2 tanh(b2 z / R)]` element-wise.
     #[inline]
     fn law(&self, eps: &Vec3, z: &Vec3) -> Vec3 {
+        eps.zip_map(z, |e, z| self.law_one(e, z))
+    }
+
+    /// [`law`](Self::law) on one channel.
+    #[inline]
+    fn law_one(&self, e: Real, z: Real) -> Real {
         let r2 = self.r * self.r;
-        eps.zip_map(z, |e, z| {
-            -r2 * (self.a1 * math::tanh(self.b1 * e) + self.a2 * math::tanh(self.b2 * z / self.r))
-        })
+        -r2 * (self.a1 * math::tanh(self.b1 * e) + self.a2 * math::tanh(self.b2 * z / self.r))
     }
 }
 
@@ -133,6 +137,24 @@ impl TrackingDifferentiator {
         self.z2_dot = self.gains.law(&eps, &self.z2);
         self.z2 += self.z2_dot * dt;
         self.z1 += self.z2 * dt;
+        (self.z1, self.z2, self.z2_dot)
+    }
+
+    /// [`step`](Self::step) on the first two channels only, for an input whose third channel is always
+    /// zero (the commanded roll and pitch): from a reset to such an input the third channel's state is zero
+    /// and stays so, so this returns what `step` does there, bit for bit, without its two `tanh`.
+    pub(crate) fn step_xy(&mut self, v: &Vec3, dt: Real) -> (Vec3, Vec3, Vec3) {
+        debug_assert!(v.z == 0.0, "step_xy: the third channel must be zero");
+        if !self.started {
+            self.reset_to(*v);
+            return (self.z1, self.z2, self.z2_dot);
+        }
+        for i in 0..2 {
+            let eps = self.z1[i] - v[i];
+            self.z2_dot[i] = self.gains.law_one(eps, self.z2[i]);
+            self.z2[i] += self.z2_dot[i] * dt;
+            self.z1[i] += self.z2[i] * dt;
+        }
         (self.z1, self.z2, self.z2_dot)
     }
 
@@ -321,6 +343,35 @@ impl DisturbanceObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_two_channel_step_is_the_three_channel_step_on_a_flat_input() {
+        let gains = TanhGains {
+            r: 17.0,
+            a1: 1.3,
+            a2: 0.8,
+            b1: 2.5,
+            b2: 1.7,
+        };
+        let (mut full, mut xy) = (
+            TrackingDifferentiator::new(gains).unwrap(),
+            TrackingDifferentiator::new(gains).unwrap(),
+        );
+        for k in 0..2000 {
+            let t = k as Real * 1e-3;
+            // roll and pitch with steps and ramps, the third channel zero; a turn now and then
+            let v = Vec3::new(0.3 * math::sin(3.0 * t) + (k / 500) as Real * 0.1, -0.2 * t, 0.0);
+            if k % 97 == 0 {
+                full.turn_xy(math::cos(0.1), math::sin(0.1));
+                xy.turn_xy(math::cos(0.1), math::sin(0.1));
+            }
+            assert_eq!(full.step(&v, 1e-3), xy.step_xy(&v, 1e-3), "step {k}");
+        }
+        full.reset();
+        xy.reset();
+        let v = Vec3::new(0.1, 0.2, 0.0);
+        assert_eq!(full.step(&v, 1e-3), xy.step_xy(&v, 1e-3));
+    }
 
     #[test]
     fn a_turned_differentiator_reads_the_tilt_in_the_turned_frame() {

@@ -367,14 +367,14 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
         let (angle, rate, acceleration, mut desired) = match &mut self.feedforward {
             // the feedback's share filtered as its noise asks, the trajectory's as fast as the rate allows
             Some((f, lead)) => {
-                let (a1, r1, c1) = self.filter.step(&(commanded - share), dt);
-                let (a2, r2, c2) = f.step(&share, dt);
+                let (a1, r1, c1) = self.filter.step_xy(&(commanded - share), dt);
+                let (a2, r2, c2) = f.step_xy(&share, dt);
                 let angle = a1 + a2;
                 let desired = angle + r1 * (self.reference_lead_time * w) + r2 * (*lead * w);
                 (angle, r1 + r2, c1 + c2, desired)
             }
             None => {
-                let (angle, rate, acceleration) = self.filter.step(&commanded, dt);
+                let (angle, rate, acceleration) = self.filter.step_xy(&commanded, dt);
                 let desired = if self.reference_lead_time > 0.0 {
                     let t = self.reference_lead_time * w;
                     Vec3::new(angle.x + t * rate.x, angle.y + t * rate.y, 0.0)
