@@ -215,12 +215,10 @@ use crate::error::{self, Error, Result};
 use crate::mixer::Authority;
 use crate::nftsmc::{NftsmcGains, NftsmcLoopGains};
 use crate::nn_nftsmc::{NetworkInput, NnLoopGains, NnNftsmcGains};
-use crate::nn_nftsmc_st::NnNftsmcStGains;
 use crate::noise::{SensorNoise, DEFAULT_PRESET};
 use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
 use crate::rbf::{EtaGains, RbfGains};
-use crate::registry::{flight_ruled_names, AnyGains, ControllerKind};
 use crate::surface::SurfaceGains;
 use crate::{math, Real, Vec3};
 
@@ -266,6 +264,33 @@ const OBSERVER_NOISE_SHARE: Real = 0.5;
 const DIFFERENTIATOR_NOISE_SHARE: Real = 0.025;
 /// Damping of the linearised tanh law with the rule's shape (`a2 b2 / (2 √(a1 b1))`).
 const TANH_DAMPING: Real = core::f64::consts::FRAC_1_SQRT_2 as Real;
+
+/// A law's flight rule: its gains designed from the nominal vehicle, the control rate and the expected state
+/// estimate, where its defaults (the paper's, or a peer's own) are tuned for another vehicle and rate.
+/// Implemented here for the cascades that share [`FlightDesign`] (NN-NFTSMC, NFTSMC, GFTSMC) and for PX4's
+/// and INDI's own rules; the registry's table of laws names each kind's rule in its `flight` column, the
+/// one list of the kinds that have one ([`crate::registry::FLIGHT_RULED`]).
+pub trait FlightRule: Sized {
+    /// Flight gains for the vehicle `params` at the control rate `rate_hz` [Hz] with the expected state
+    /// estimate `sensing` (a rule that does not use it still checks it).
+    ///
+    /// # Errors
+    /// [`Error`] naming `rate` (not positive and finite), a parameter of [`QuadrotorParams::validate`] or
+    /// [`SensorNoise::validate`], or the rotor speed the vehicle lacks for the rule's authority.
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self>;
+
+    /// [`FlightRule::for_vehicle_sensing`] for the default expected sensing ([`DEFAULT_PRESET`]).
+    ///
+    /// # Errors
+    /// As [`FlightRule::for_vehicle_sensing`].
+    fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
+        Self::for_vehicle_sensing(params, rate_hz, &default_sensing())
+    }
+}
 
 /// What the rule derives from the vehicle and the rate, before it becomes gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -502,7 +527,7 @@ impl FlightDesign {
 }
 
 /// The default expected sensing of the rule ([`DEFAULT_PRESET`]).
-fn default_sensing() -> SensorNoise {
+pub(crate) fn default_sensing() -> SensorNoise {
     // the preset table always holds the default
     SensorNoise::preset(DEFAULT_PRESET).unwrap_or_default()
 }
@@ -547,21 +572,13 @@ struct LoopDesign {
     noise: [Real; 2],
 }
 
-impl NnNftsmcGains {
-    /// Flight gains for the vehicle `params` at the control rate `rate_hz` (module docs).
-    ///
-    /// # Errors
-    /// See [`FlightDesign::new`].
-    pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
-        Self::for_vehicle_sensing(params, rate_hz, &default_sensing())
-    }
-
+impl FlightRule for NnNftsmcGains {
     /// Flight gains for the vehicle `params` at `rate_hz` with the expected state estimate `sensing`
-    /// ([`FlightDesign::with_sensing`]; [`NnNftsmcGains::for_vehicle`] is this with [`DEFAULT_PRESET`]).
+    /// ([`FlightDesign::with_sensing`], module docs).
     ///
     /// # Errors
     /// See [`FlightDesign::with_sensing`].
-    pub fn for_vehicle_sensing(
+    fn for_vehicle_sensing(
         params: &QuadrotorParams,
         rate_hz: Real,
         sensing: &SensorNoise,
@@ -604,21 +621,13 @@ impl NnNftsmcGains {
     }
 }
 
-impl NftsmcGains {
+impl FlightRule for NftsmcGains {
     /// Flight gains for the known-bound ablation: NN-NFTSMC's flight surfaces, `K1`, boundary layers and
     /// cascade, with `K2` at NN-NFTSMC's `η̂` bound (module docs).
     ///
     /// # Errors
-    /// See [`FlightDesign::new`].
-    pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
-        Self::for_vehicle_sensing(params, rate_hz, &default_sensing())
-    }
-
-    /// As [`NftsmcGains::for_vehicle`] for the expected state estimate `sensing`.
-    ///
-    /// # Errors
     /// See [`FlightDesign::with_sensing`].
-    pub fn for_vehicle_sensing(
+    fn for_vehicle_sensing(
         params: &QuadrotorParams,
         rate_hz: Real,
         sensing: &SensorNoise,
@@ -640,22 +649,14 @@ impl NftsmcGains {
     }
 }
 
-impl GftsmcGains {
+impl FlightRule for GftsmcGains {
     /// Flight gains for GFTSMC: the linear surface slope `a` and reaching rate `φ` at the loop's bandwidth
     /// (poles `−a`, `−φ`), the terminal weight `b = a/4`, the terminal reaching gain `γ` at NN-NFTSMC's `η̂`
     /// bound, the singularity guard at 1 cm (10 mrad), the flight cascade (module docs).
     ///
     /// # Errors
-    /// See [`FlightDesign::new`].
-    pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
-        Self::for_vehicle_sensing(params, rate_hz, &default_sensing())
-    }
-
-    /// As [`GftsmcGains::for_vehicle`] for the expected state estimate `sensing`.
-    ///
-    /// # Errors
     /// See [`FlightDesign::with_sensing`].
-    pub fn for_vehicle_sensing(
+    fn for_vehicle_sensing(
         params: &QuadrotorParams,
         rate_hz: Real,
         sensing: &SensorNoise,
@@ -680,66 +681,20 @@ impl GftsmcGains {
     }
 }
 
-impl AnyGains {
-    /// Flight gains of `kind` for the vehicle `params` at `rate_hz` (module docs).
-    ///
-    /// # Errors
-    /// [`Error`] naming `controller` for a kind the rule does not cover (SOSMC, PID, SE(3): their defaults are
-    /// their gains; PX4 and INDI have their own rules, [`Px4Gains::for_vehicle`], [`IndiGains::for_vehicle`]), or as [`FlightDesign::new`].
-    pub fn for_vehicle(
-        kind: ControllerKind,
-        params: &QuadrotorParams,
-        rate_hz: Real,
-    ) -> Result<Self> {
-        Ok(match kind {
-            ControllerKind::NnNftsmc => {
-                AnyGains::NnNftsmc(NnNftsmcGains::for_vehicle(params, rate_hz)?)
-            }
-            ControllerKind::NnNftsmcSt => {
-                AnyGains::NnNftsmcSt(NnNftsmcStGains::for_vehicle(params, rate_hz)?)
-            }
-            ControllerKind::Nftsmc => AnyGains::Nftsmc(NftsmcGains::for_vehicle(params, rate_hz)?),
-            ControllerKind::Gftsmc => AnyGains::Gftsmc(GftsmcGains::for_vehicle(params, rate_hz)?),
-            ControllerKind::Px4 => AnyGains::Px4(Px4Gains::for_vehicle(params, rate_hz)?),
-            ControllerKind::Indi => AnyGains::Indi(IndiGains::for_vehicle(params, rate_hz)?),
-            _ => {
-                return Err(Error::Inconsistent {
-                    name: "controller",
-                    rule: concat!("flight gains exist for ", flight_ruled_names!()),
-                })
-            }
-        })
-    }
-
-    /// Flight gains of `kind` for `params` at `rate_hz` with the expected state estimate `sensing`
-    /// ([`FlightDesign::with_sensing`]); a kind whose rule does not take the sensing gets
-    /// [`AnyGains::for_vehicle`]'s gains.
-    ///
-    /// # Errors
-    /// As [`AnyGains::for_vehicle`], or a noise parameter of [`SensorNoise::validate`].
-    pub fn for_vehicle_sensing(
-        kind: ControllerKind,
-        params: &QuadrotorParams,
-        rate_hz: Real,
-        sensing: &SensorNoise,
-    ) -> Result<Self> {
-        Ok(match kind {
-            ControllerKind::NnNftsmc => AnyGains::NnNftsmc(NnNftsmcGains::for_vehicle_sensing(
-                params, rate_hz, sensing,
-            )?),
-            ControllerKind::NnNftsmcSt => AnyGains::NnNftsmcSt(
-                NnNftsmcStGains::for_vehicle_sensing(params, rate_hz, sensing)?,
-            ),
-            ControllerKind::Nftsmc => {
-                AnyGains::Nftsmc(NftsmcGains::for_vehicle_sensing(params, rate_hz, sensing)?)
-            }
-            ControllerKind::Gftsmc => {
-                AnyGains::Gftsmc(GftsmcGains::for_vehicle_sensing(params, rate_hz, sensing)?)
-            }
-            _ => {
+/// The rules that design without the expected sensing ([`Px4Gains::for_vehicle`], [`IndiGains::for_vehicle`],
+/// beside their laws): the sensing is checked, then the law's own rule (its inherent `for_vehicle`).
+macro_rules! sensing_free_rule {
+    ($($gains:ty),+) => {$(
+        impl FlightRule for $gains {
+            fn for_vehicle_sensing(
+                params: &QuadrotorParams,
+                rate_hz: Real,
+                sensing: &SensorNoise,
+            ) -> Result<Self> {
                 sensing.validate()?;
-                return Self::for_vehicle(kind, params, rate_hz);
+                <$gains>::for_vehicle(params, rate_hz)
             }
-        })
-    }
+        }
+    )+};
 }
+sensing_free_rule!(Px4Gains, IndiGains);

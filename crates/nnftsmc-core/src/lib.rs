@@ -98,6 +98,7 @@ pub mod vec_env;
 
 pub use controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 pub use error::{Error, Result};
+pub use flight::FlightRule;
 pub use gains::Tunable;
 pub use params::{Frame, Preset, QuadrotorParams};
 pub use plant::{Plant, StepInfo};

@@ -43,6 +43,7 @@
 use crate::cascade::Cascade;
 use crate::controller::{ControlOutput, Controller};
 use crate::error::Result;
+use crate::flight::FlightRule;
 use crate::gains;
 use crate::math;
 use crate::nn_nftsmc::{NnNftsmc, NnNftsmcGains, NnNftsmcLaw};

@@ -3,6 +3,7 @@
 
 use crate::controller::{ControlOutput, Controller};
 use crate::error::{Error, Result};
+use crate::flight::{self, FlightRule};
 use crate::gains::Tunable;
 use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
@@ -10,8 +11,22 @@ use crate::plant::PlantModel;
 use crate::state::{Reference, State};
 use crate::Real;
 
+/// The table of laws: a row a kind, `Variant => "name", controller, gains`, then `flight: rule` for a kind
+/// with a flight rule (`rule(params, rate_hz, sensing) -> Result<gains>`, a [`FlightRule`] or a preset's).
+/// Everything the registry knows of a kind is generated from its row; the `@` rules read the optional
+/// column.
 macro_rules! registry {
-    ($( $variant:ident => $name:literal, $ctrl:ty, $gains:ty; )+) => {
+    (@has_rule) => { false };
+    (@has_rule $rule:path) => { true };
+    (@flight $variant:ident; $params:ident, $rate_hz:ident, $sensing:ident) => { None };
+    (@flight $variant:ident $rule:path; $params:ident, $rate_hz:ident, $sensing:ident) => {
+        Some($rule($params, $rate_hz, $sensing).map(AnyGains::$variant))
+    };
+    (@kinds $($variant:ident [$rule:path])*) => { &[$(ControllerKind::$variant),*] };
+    (@names $first:literal [$first_rule:path] $($name:literal [$rule:path])*) => {
+        concat!($first $(, ", ", $name)*)
+    };
+    ($( $variant:ident => $name:literal, $ctrl:ty, $gains:ty $(, flight: $rule:path)?; )+) => {
         /// Every controller the crate has.
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
         pub enum ControllerKind {
@@ -62,7 +77,34 @@ macro_rules! registry {
             pub fn kind(&self) -> ControllerKind {
                 match self { $(AnyGains::$variant(_) => ControllerKind::$variant),+ }
             }
+
+            /// Whether `kind` has a flight rule (a `flight` column in its row; it is in [`FLIGHT_RULED`]).
+            pub const fn has_flight_rule(kind: ControllerKind) -> bool {
+                match kind { $(ControllerKind::$variant => registry!(@has_rule $($rule)?)),+ }
+            }
+
+            /// `kind`'s flight rule for `params` at `rate_hz` with `sensing`; `None` for a kind without one.
+            fn flight_rule(
+                kind: ControllerKind,
+                params: &QuadrotorParams,
+                rate_hz: Real,
+                sensing: &SensorNoise,
+            ) -> Option<Result<Self>> {
+                match kind {
+                    $(ControllerKind::$variant => registry!(@flight $variant $($rule)?; params, rate_hz, sensing)),+
+                }
+            }
         }
+
+        /// The kinds with a flight rule ([`AnyGains::for_vehicle_sensing`]), in the table's order: the one list
+        /// the dispatch, its error, the bindings and the C ABI read.
+        pub const FLIGHT_RULED: &[ControllerKind] = registry!(@kinds $($( $variant [$rule] )?)+);
+
+        /// [`FLIGHT_RULED`]'s names, comma-separated (for messages).
+        pub const FLIGHT_RULED_NAMES: &str = registry!(@names $($( $name [$rule] )?)+);
+
+        /// The rule of the error for a kind without a flight rule.
+        const NO_FLIGHT_RULE: &str = concat!("flight gains exist for ", registry!(@names $($( $name [$rule] )?)+));
 
         impl Tunable for AnyGains {
             fn keys(&self) -> &'static [&'static str] {
@@ -123,39 +165,59 @@ macro_rules! registry {
 }
 
 registry! {
-    NnNftsmc => "nn-nftsmc", crate::nn_nftsmc::NnNftsmc, crate::nn_nftsmc::NnNftsmcGains;
-    NnNftsmcSt => "nn-nftsmc-st", crate::nn_nftsmc_st::NnNftsmcSt, crate::nn_nftsmc_st::NnNftsmcStGains;
-    Nftsmc => "nftsmc", crate::nftsmc::Nftsmc, crate::nftsmc::NftsmcGains;
-    Gftsmc => "gftsmc", crate::baselines::Gftsmc, crate::baselines::GftsmcGains;
+    NnNftsmc => "nn-nftsmc", crate::nn_nftsmc::NnNftsmc, crate::nn_nftsmc::NnNftsmcGains,
+        flight: crate::nn_nftsmc::NnNftsmcGains::for_vehicle_sensing;
+    NnNftsmcSt => "nn-nftsmc-st", crate::nn_nftsmc_st::NnNftsmcSt, crate::nn_nftsmc_st::NnNftsmcStGains,
+        flight: crate::nn_nftsmc_st::NnNftsmcStGains::for_vehicle_sensing;
+    Nftsmc => "nftsmc", crate::nftsmc::Nftsmc, crate::nftsmc::NftsmcGains,
+        flight: crate::nftsmc::NftsmcGains::for_vehicle_sensing;
+    Gftsmc => "gftsmc", crate::baselines::Gftsmc, crate::baselines::GftsmcGains,
+        flight: crate::baselines::GftsmcGains::for_vehicle_sensing;
     Sosmc => "sosmc", crate::baselines::Sosmc, crate::baselines::SosmcGains;
     Pid => "pid", crate::baselines::Pid, crate::baselines::PidGains;
     Se3 => "se3", crate::baselines::Se3, crate::baselines::Se3Gains;
-    Px4 => "px4", crate::baselines::Px4, crate::baselines::Px4Gains;
-    Indi => "indi", crate::baselines::Indi, crate::baselines::IndiGains;
+    Px4 => "px4", crate::baselines::Px4, crate::baselines::Px4Gains,
+        flight: crate::baselines::Px4Gains::for_vehicle_sensing;
+    Indi => "indi", crate::baselines::Indi, crate::baselines::IndiGains,
+        flight: crate::baselines::IndiGains::for_vehicle_sensing;
 }
 
-/// [`FLIGHT_RULED`]'s names as one literal, for the messages that must be `&'static str` (`concat!` takes it);
-/// a test checks it against the list.
-macro_rules! flight_ruled_names {
-    () => {
-        "nn-nftsmc, nn-nftsmc-st, nftsmc, gftsmc, px4, indi"
-    };
+impl AnyGains {
+    /// Flight gains of `kind` for the vehicle `params` at `rate_hz` [Hz] with the expected state estimate
+    /// `sensing`: the rule its row names ([`FlightRule`], the module docs of [`crate::flight`]); a rule that
+    /// does not take the sensing (PX4's, INDI's) still checks it.
+    ///
+    /// # Errors
+    /// [`Error`] naming `controller` for a kind without a flight rule (SOSMC, PID, SE(3): their defaults are
+    /// their gains), a noise parameter of [`SensorNoise::validate`], or as the kind's [`FlightRule`].
+    pub fn for_vehicle_sensing(
+        kind: ControllerKind,
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        Self::flight_rule(kind, params, rate_hz, sensing).unwrap_or_else(|| {
+            sensing.validate()?;
+            Err(Error::Inconsistent {
+                name: "controller",
+                rule: NO_FLIGHT_RULE,
+            })
+        })
+    }
+
+    /// [`AnyGains::for_vehicle_sensing`] for the rule's default expected sensing
+    /// ([`crate::noise::DEFAULT_PRESET`]).
+    ///
+    /// # Errors
+    /// As [`AnyGains::for_vehicle_sensing`].
+    pub fn for_vehicle(
+        kind: ControllerKind,
+        params: &QuadrotorParams,
+        rate_hz: Real,
+    ) -> Result<Self> {
+        Self::for_vehicle_sensing(kind, params, rate_hz, &flight::default_sensing())
+    }
 }
-pub(crate) use flight_ruled_names;
-
-/// [`FLIGHT_RULED`]'s names, comma-separated (for messages).
-pub const FLIGHT_RULED_NAMES: &str = flight_ruled_names!();
-
-/// The kinds with a flight rule ([`AnyGains::for_vehicle`]): the one list the rule's match, its error, the
-/// bindings and the C ABI read.
-pub const FLIGHT_RULED: &[ControllerKind] = &[
-    ControllerKind::NnNftsmc,
-    ControllerKind::NnNftsmcSt,
-    ControllerKind::Nftsmc,
-    ControllerKind::Gftsmc,
-    ControllerKind::Px4,
-    ControllerKind::Indi,
-];
 
 /// Which gains a run starts from, before a user's own entries: the one rule `simulate`, `simulate_batch`,
 /// `montecarlo`, the gym environment and the RotorPy adapter share (through the bindings, which only convert).
@@ -209,11 +271,6 @@ impl GainSet {
 }
 
 impl AnyGains {
-    /// Whether [`AnyGains::for_vehicle`] has a rule for `kind` (it is in [`FLIGHT_RULED`]).
-    pub fn has_flight_rule(kind: ControllerKind) -> bool {
-        FLIGHT_RULED.contains(&kind)
-    }
-
     /// The gains a run of `kind` on `plant` starts from under `set` ([`GainSet`]), for the nominal vehicle
     /// `nominal` at the control rate `rate_hz` [Hz] with the expected state estimate `sensing`, and the
     /// set that decided them (never [`GainSet::Auto`]).
@@ -410,6 +467,7 @@ mod tests {
                 k.name()
             );
             assert_eq!(named(FLIGHT_RULED_NAMES), AnyGains::has_flight_rule(k));
+            assert_eq!(FLIGHT_RULED.contains(&k), AnyGains::has_flight_rule(k));
         }
     }
 }

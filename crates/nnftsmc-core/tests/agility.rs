@@ -8,7 +8,9 @@ use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
 use nnftsmc_core::noise::SensorNoise;
 use nnftsmc_core::plant::RigidBodyPlant;
 use nnftsmc_core::trajectory::{Segment, Signal, Trajectory};
-use nnftsmc_core::{math, Controller, Frame, Plant, QuadrotorParams, Real, Reference, State, Vec3};
+use nnftsmc_core::{
+    math, Controller, FlightRule, Frame, Plant, QuadrotorParams, Real, Reference, State, Vec3,
+};
 
 const RATE: Real = 100.0;
 

@@ -11,7 +11,7 @@ use nnftsmc_core::plant::{PlantModel, RigidBodyPlant};
 use nnftsmc_core::registry::{AnyGains, ControllerKind};
 use nnftsmc_core::sim::{self, SimConfig, Status};
 use nnftsmc_core::{
-    scenario, Controller, Frame, Plant, QuadrotorParams, Real, Reference, State, Vec3,
+    scenario, Controller, FlightRule, Frame, Plant, QuadrotorParams, Real, Reference, State, Vec3,
 };
 
 #[test]

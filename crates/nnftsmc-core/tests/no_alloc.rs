@@ -20,7 +20,7 @@ use nnftsmc_core::registry::{AnyGains, ControllerKind};
 use nnftsmc_core::scenario::Scenario;
 use nnftsmc_core::sim::{self, SimConfig, Status};
 use nnftsmc_core::uncertainty::{GroundEffect, Payload, RotorLoss, Uncertainty};
-use nnftsmc_core::{scenario, Controller, Plant, QuadrotorParams, Real, Vec3};
+use nnftsmc_core::{scenario, Controller, FlightRule, Plant, QuadrotorParams, Real, Vec3};
 
 thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };

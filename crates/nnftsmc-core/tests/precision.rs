@@ -16,7 +16,7 @@ use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
 use nnftsmc_core::noise::SensorNoise;
 use nnftsmc_core::plant::PlantModel;
 use nnftsmc_core::sim::{self, SimConfig, Status};
-use nnftsmc_core::{scenario, QuadrotorParams, Real};
+use nnftsmc_core::{scenario, FlightRule, QuadrotorParams, Real};
 
 // The tolerances are about 1.2 times (steady state) to four times (RMSE) the largest difference measured
 // over these cases (docs/EMBEDDING.md): f32 moves the steady state by up to 9 % (0.7 µm, paper sim 1) and

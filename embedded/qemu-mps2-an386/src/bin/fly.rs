@@ -28,7 +28,7 @@ use nnftsmc_core::noise::SensorNoise;
 use nnftsmc_core::plant::{AnyPlant, PlantModel};
 use nnftsmc_core::sim::{self, SimConfig, Status};
 use nnftsmc_core::{
-    math, scenario, ControlOutput, Controller, QuadrotorParams, Real, Reference, State,
+    math, scenario, ControlOutput, Controller, FlightRule, QuadrotorParams, Real, Reference, State,
 };
 
 /// Stack painted below the caller before a sampled step [bytes].

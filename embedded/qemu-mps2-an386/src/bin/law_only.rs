@@ -9,7 +9,7 @@ use core::ptr::{addr_of, addr_of_mut, read_volatile, write_volatile};
 
 use cortex_m_rt::entry;
 use nnftsmc_core::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
-use nnftsmc_core::{Command, Controller, QuadrotorParams, Reference, State};
+use nnftsmc_core::{Command, Controller, FlightRule, QuadrotorParams, Reference, State};
 
 /// What a flight stack's estimator and commander would write, and its mixer read.
 static mut STATE: State = unsafe { core::mem::zeroed() };
