@@ -33,22 +33,21 @@
 //!    smooth reference passes unchanged. Pole `p = ω_p/2`, half the position loop's linearised
 //!    bandwidth `ω_p = √(K1 γ2)`.
 //!
-//! Defaults ([`NnNftsmcStGains::default`]): the paper's tuned gains with `γ2 = 1.2`, `ε = 0.01` (m, rad),
-//! `ω = 2 /s`, the smoothing above and `freeze_when_saturated`. Flight gains ([`NnNftsmcStGains::for_vehicle`]):
-//! NN-NFTSMC's (their `γ2 = 1.25` and boundary layer are continuous already) with the reference smoothing;
+//! The variant is a preset of NN-NFTSMC: its gains ([`NnNftsmcGains`], the same keys) and its controller
+//! (the NN-NFTSMC cascade, [`NnNftsmcSt`] = [`NnNftsmc`]) are NN-NFTSMC's; what makes it the variant is the
+//! values, which the registry's row `nn-nftsmc-st` takes from here. Defaults ([`defaults`]): the paper's
+//! tuned gains with `γ2 = 1.2`, `ε = 0.01` (m, rad), `ω = 2 /s`, the smoothing above and
+//! `freeze_when_saturated`. Flight gains ([`for_vehicle_sensing`]): NN-NFTSMC's (their `γ2 = 1.25` and boundary layer are continuous already) with the reference smoothing;
 //! the super-twisting term is off there, measured: with the flight rule's larger `η̂` its `sig^½` (unbounded
 //! slope at `s = 0`) raised the rigid-body torque TV of sims 2–3 from 0.35–0.7 to 3.6–6.8 N m/s at 1 kHz and
 //! 100 Hz for a 1.5–2× smaller steady error.
 
-use crate::cascade::Cascade;
-use crate::controller::{ControlOutput, Controller};
 use crate::error::Result;
 use crate::flight::FlightRule;
-use crate::gains;
 use crate::math;
-use crate::nn_nftsmc::{NnNftsmc, NnNftsmcGains, NnNftsmcLaw};
+use crate::nn_nftsmc::{NnNftsmc, NnNftsmcGains};
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
-use crate::state::{Reference, State};
 use crate::{Real, Vec3};
 
 /// `γ2` of the variant's surfaces (module docs, 2).
@@ -58,117 +57,54 @@ pub const TWISTING_RATE: Real = 2.0;
 /// The super-twisting scale `ε` of the defaults (m in the position loop, rad in the attitude loop).
 pub const TWISTING_SCALE: Real = 0.01;
 
-/// Gains of `nn-nftsmc-st`: NN-NFTSMC's gains, with the variant's defaults (the keys are NN-NFTSMC's).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NnNftsmcStGains(pub NnNftsmcGains);
+/// The `nn-nftsmc-st` controller: the NN-NFTSMC cascade flying the variant's gains ([`defaults`],
+/// [`for_vehicle_sensing`]). Through the registry it is named `nn-nftsmc-st`; built alone it is an
+/// [`NnNftsmc`] and names itself `nn-nftsmc`.
+pub type NnNftsmcSt = NnNftsmc;
 
-/// The reference smoothing's pole `p = ω_p / 2` for a position loop of gain `K1` and exponent `γ2`.
-fn smoothing_for(g: &NnNftsmcGains) -> Real {
-    0.5 * math::sqrt(g.position.k1.x * g.position.surface.gamma2)
+/// Gains of `nn-nftsmc-st`: NN-NFTSMC's gains type (the variant is its values, [`defaults`]).
+#[deprecated(
+    note = "the variant's gains are `NnNftsmcGains`: `NnNftsmcGains::default()` is the paper's law, the \
+            variant's defaults are `nn_nftsmc_st::defaults()` and its flight gains \
+            `nn_nftsmc_st::for_vehicle_sensing`"
+)]
+pub type NnNftsmcStGains = NnNftsmcGains;
+
+/// `g` with the reference smoothing's pole `p = ω_p / 2` for its position loop's `K1` and `γ2` (module
+/// docs, 3).
+fn with_smoothing(mut g: NnNftsmcGains) -> NnNftsmcGains {
+    g.cascade.reference_smoothing = 0.5 * math::sqrt(g.position.k1.x * g.position.surface.gamma2);
+    g
 }
 
-impl Default for NnNftsmcStGains {
-    /// The paper's tuned NN-NFTSMC gains ([`NnNftsmcGains::default`]) with `γ2 = 1.2`, the super-twisting
-    /// term (`ω = 2 /s`, `ε = 0.01`), anti-windup, and the reference smoothing `p = ω_p/2` (module docs).
-    fn default() -> Self {
-        let mut g = NnNftsmcGains::default();
-        for l in [&mut g.position, &mut g.attitude] {
-            l.surface.gamma2 = GAMMA2;
-            l.boundary_layer = Vec3::repeat(TWISTING_SCALE);
-            l.twisting_rate = Vec3::repeat(TWISTING_RATE);
-            l.freeze_when_saturated = true;
-        }
-        g.cascade.reference_smoothing = smoothing_for(&g);
-        Self(g)
+/// The variant's defaults: the paper's tuned NN-NFTSMC gains ([`NnNftsmcGains::default`]) with `γ2 = 1.2`,
+/// the super-twisting term (`ω = 2 /s`, `ε = 0.01`), anti-windup, and the reference smoothing `p = ω_p/2`
+/// (module docs).
+pub fn defaults() -> NnNftsmcGains {
+    let mut g = NnNftsmcGains::default();
+    for l in [&mut g.position, &mut g.attitude] {
+        l.surface.gamma2 = GAMMA2;
+        l.boundary_layer = Vec3::repeat(TWISTING_SCALE);
+        l.twisting_rate = Vec3::repeat(TWISTING_RATE);
+        l.freeze_when_saturated = true;
     }
+    with_smoothing(g)
 }
 
-impl NnNftsmcStGains {
-    /// Checks every gain once (see [`NnNftsmcGains::validate`]).
-    ///
-    /// # Errors
-    /// As [`NnNftsmcGains::validate`].
-    pub fn validate(&self) -> Result<()> {
-        self.0.validate()
-    }
-
-    /// Flight gains for the vehicle `params` at `rate_hz`: NN-NFTSMC's ([`NnNftsmcGains::for_vehicle`]) with
-    /// the reference smoothing (module docs).
-    ///
-    /// # Errors
-    /// As [`NnNftsmcGains::for_vehicle`].
-    pub fn for_vehicle(params: &QuadrotorParams, rate_hz: Real) -> Result<Self> {
-        Self::from_flight(NnNftsmcGains::for_vehicle(params, rate_hz)?)
-    }
-
-    /// As [`NnNftsmcStGains::for_vehicle`] for the expected state estimate `sensing`
-    /// ([`NnNftsmcGains::for_vehicle_sensing`]).
-    ///
-    /// # Errors
-    /// As [`NnNftsmcGains::for_vehicle_sensing`].
-    pub fn for_vehicle_sensing(
-        params: &QuadrotorParams,
-        rate_hz: Real,
-        sensing: &crate::noise::SensorNoise,
-    ) -> Result<Self> {
-        Self::from_flight(NnNftsmcGains::for_vehicle_sensing(
-            params, rate_hz, sensing,
-        )?)
-    }
-
-    /// NN-NFTSMC's flight gains `g` with the reference smoothing.
-    fn from_flight(mut g: NnNftsmcGains) -> Result<Self> {
-        g.cascade.reference_smoothing = smoothing_for(&g);
-        g.validate()?;
-        Ok(Self(g))
-    }
-}
-
-gains::tunable! {
-    NnNftsmcStGains {
-        "" => 0: NnNftsmcGains,
-    }
-}
-
-/// The `nn-nftsmc-st` controller: the NN-NFTSMC cascade flying [`NnNftsmcStGains`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct NnNftsmcSt(NnNftsmc);
-
-impl NnNftsmcSt {
-    /// The controller for the `nominal` model.
-    ///
-    /// # Errors
-    /// [`crate::Error`] naming the first invalid gain or nominal parameter.
-    pub fn new(nominal: &QuadrotorParams, gains: &NnNftsmcStGains) -> Result<Self> {
-        let g = &gains.0;
-        g.validate()?;
-        nominal.validate()?;
-        Ok(Self(Cascade::from_validated_laws(
-            "nn-nftsmc-st",
-            nominal,
-            &g.cascade,
-            NnNftsmcLaw::from_validated(&g.position),
-            NnNftsmcLaw::from_validated(&g.attitude),
-        )?))
-    }
-
-    /// The cascade inside (its laws, for inspection).
-    pub fn cascade(&self) -> &NnNftsmc {
-        &self.0
-    }
-}
-
-impl Controller for NnNftsmcSt {
-    fn name(&self) -> &'static str {
-        self.0.name()
-    }
-    fn update(&mut self, t: Real, state: &State, reference: &Reference) -> ControlOutput {
-        self.0.update(t, state, reference)
-    }
-    fn reset(&mut self) {
-        self.0.reset()
-    }
-    fn set_saturated(&mut self, saturated: bool) {
-        self.0.set_saturated(saturated)
-    }
+/// The variant's flight gains for the vehicle `params` at `rate_hz` with the expected state estimate
+/// `sensing`: NN-NFTSMC's ([`NnNftsmcGains::for_vehicle_sensing`]) with the reference smoothing (module
+/// docs).
+///
+/// # Errors
+/// As [`NnNftsmcGains::for_vehicle_sensing`].
+pub fn for_vehicle_sensing(
+    params: &QuadrotorParams,
+    rate_hz: Real,
+    sensing: &SensorNoise,
+) -> Result<NnNftsmcGains> {
+    let g = with_smoothing(NnNftsmcGains::for_vehicle_sensing(
+        params, rate_hz, sensing,
+    )?);
+    g.validate()?;
+    Ok(g)
 }

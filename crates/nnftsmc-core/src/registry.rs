@@ -11,10 +11,11 @@ use crate::plant::PlantModel;
 use crate::state::{Reference, State};
 use crate::Real;
 
-/// The table of laws: a row a kind, `Variant => "name", controller, gains`, then `flight: rule` for a kind
-/// with a flight rule (`rule(params, rate_hz, sensing) -> Result<gains>`, a [`FlightRule`] or a preset's).
-/// Everything the registry knows of a kind is generated from its row; the `@` rules read the optional
-/// column.
+/// The table of laws: a row a kind, `Variant => "name", controller, gains`, then `defaults: fn` for a preset
+/// whose defaults are not its gains' `Default` (`fn() -> gains`), and `flight: rule` for a kind with a flight
+/// rule (`rule(params, rate_hz, sensing) -> Result<gains>`, a [`FlightRule`] or a preset's). Everything the
+/// registry knows of a kind (its name, also the name its controller reports here) is generated from its row;
+/// the `@` rules read the optional columns.
 macro_rules! registry {
     (@has_rule) => { false };
     (@has_rule $rule:path) => { true };
@@ -22,11 +23,16 @@ macro_rules! registry {
     (@flight $variant:ident $rule:path; $params:ident, $rate_hz:ident, $sensing:ident) => {
         Some($rule($params, $rate_hz, $sensing).map(AnyGains::$variant))
     };
+    (@defaults $gains:ty) => { <$gains>::default() };
+    (@defaults $gains:ty, $defaults:path) => { $defaults() };
     (@kinds $($variant:ident [$rule:path])*) => { &[$(ControllerKind::$variant),*] };
     (@names $first:literal [$first_rule:path] $($name:literal [$rule:path])*) => {
         concat!($first $(, ", ", $name)*)
     };
-    ($( $variant:ident => $name:literal, $ctrl:ty, $gains:ty $(, flight: $rule:path)?; )+) => {
+    ($(
+        $variant:ident => $name:literal, $ctrl:ty, $gains:ty
+        $(, defaults: $defaults:path)? $(, flight: $rule:path)?;
+    )+) => {
         /// Every controller the crate has.
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
         pub enum ControllerKind {
@@ -70,7 +76,9 @@ macro_rules! registry {
         impl AnyGains {
             /// The documented defaults of `kind`.
             pub fn default_for(kind: ControllerKind) -> Self {
-                match kind { $(ControllerKind::$variant => AnyGains::$variant(<$gains>::default())),+ }
+                match kind {
+                    $(ControllerKind::$variant => AnyGains::$variant(registry!(@defaults $gains $(, $defaults)?))),+
+                }
             }
 
             /// Which controller these gains are for.
@@ -149,7 +157,7 @@ macro_rules! registry {
 
         impl Controller for AnyController {
             fn name(&self) -> &'static str {
-                match self { $(AnyController::$variant(c) => c.name()),+ }
+                match self { $(AnyController::$variant(_) => $name),+ }
             }
             fn update(&mut self, t: Real, state: &State, reference: &Reference) -> ControlOutput {
                 match self { $(AnyController::$variant(c) => c.update(t, state, reference)),+ }
@@ -167,8 +175,8 @@ macro_rules! registry {
 registry! {
     NnNftsmc => "nn-nftsmc", crate::nn_nftsmc::NnNftsmc, crate::nn_nftsmc::NnNftsmcGains,
         flight: crate::nn_nftsmc::NnNftsmcGains::for_vehicle_sensing;
-    NnNftsmcSt => "nn-nftsmc-st", crate::nn_nftsmc_st::NnNftsmcSt, crate::nn_nftsmc_st::NnNftsmcStGains,
-        flight: crate::nn_nftsmc_st::NnNftsmcStGains::for_vehicle_sensing;
+    NnNftsmcSt => "nn-nftsmc-st", crate::nn_nftsmc::NnNftsmc, crate::nn_nftsmc::NnNftsmcGains,
+        defaults: crate::nn_nftsmc_st::defaults, flight: crate::nn_nftsmc_st::for_vehicle_sensing;
     Nftsmc => "nftsmc", crate::nftsmc::Nftsmc, crate::nftsmc::NftsmcGains,
         flight: crate::nftsmc::NftsmcGains::for_vehicle_sensing;
     Gftsmc => "gftsmc", crate::baselines::Gftsmc, crate::baselines::GftsmcGains,

@@ -3,7 +3,7 @@
 
 use nnftsmc_core::cascade::{LoopInput, LoopLaw};
 use nnftsmc_core::nn_nftsmc::{NnLoopGains, NnNftsmcGains, NnNftsmcLaw};
-use nnftsmc_core::nn_nftsmc_st::{NnNftsmcSt, NnNftsmcStGains};
+use nnftsmc_core::nn_nftsmc_st::{self, NnNftsmcSt};
 use nnftsmc_core::observer::ReferenceSmoother;
 use nnftsmc_core::plant::EulerPlant;
 use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind};
@@ -93,7 +93,7 @@ fn a_step_and_a_kink_become_continuous_transitions_that_decay() {
 }
 
 fn st_gains() -> NnLoopGains {
-    let mut g = NnNftsmcStGains::default().0.position;
+    let mut g = nn_nftsmc_st::defaults().position;
     g.rbf.learning_rate = 0.0;
     g
 }
@@ -164,13 +164,14 @@ fn the_variant_is_registered_and_has_flight_gains() {
     };
     // NN-NFTSMC's flight gains with the reference smoothing at half the position bandwidth
     let wp = (base.position.k1.x * base.position.surface.gamma2).sqrt();
-    assert!((flight.0.cascade.reference_smoothing - wp / 2.0).abs() < 1e-9);
-    let mut same = flight.0;
+    assert!((flight.cascade.reference_smoothing - wp / 2.0).abs() < 1e-9);
+    let mut same = flight;
     same.cascade.reference_smoothing = 0.0;
     assert_eq!(same, base);
-    let d = NnNftsmcStGains::default().0;
+    let d = nn_nftsmc_st::defaults();
     assert_eq!(d.position.twisting_rate, Vec3::repeat(2.0));
-    assert!(NnNftsmcSt::new(&p, &NnNftsmcStGains::default()).is_ok());
+    assert!(NnNftsmcSt::new(&p, &d).is_ok());
+    assert_eq!(AnyGains::default_for(kind), AnyGains::NnNftsmcSt(d));
     assert_eq!(
         AnyGains::for_vehicle(ControllerKind::Sosmc, &p, 100.0).unwrap_err(),
         Error::Inconsistent {

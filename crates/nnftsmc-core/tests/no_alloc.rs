@@ -14,7 +14,7 @@ use nnftsmc_core::batch::{self, Job, Watch};
 use nnftsmc_core::cancel::Cancel;
 use nnftsmc_core::nftsmc::{Nftsmc, NftsmcGains};
 use nnftsmc_core::nn_nftsmc::{NetworkInput, NnNftsmc, NnNftsmcGains};
-use nnftsmc_core::nn_nftsmc_st::{NnNftsmcSt, NnNftsmcStGains};
+use nnftsmc_core::nn_nftsmc_st::{self, NnNftsmcSt};
 use nnftsmc_core::plant::{EulerPlant, PlantModel, RigidBodyPlant};
 use nnftsmc_core::registry::{AnyGains, ControllerKind};
 use nnftsmc_core::scenario::Scenario;
@@ -130,8 +130,8 @@ fn ten_thousand_closed_loop_steps_allocate_nothing() {
     }
 
     // the continuous variant: super-twisting term, reference smoother, a rate-input network
-    let mut st_gains = NnNftsmcStGains::default();
-    st_gains.0.position.network_input = NetworkInput::Rate;
+    let mut st_gains = nn_nftsmc_st::defaults();
+    st_gains.position.network_input = NetworkInput::Rate;
     let mut st = NnNftsmcSt::new(&nominal, &st_gains).unwrap();
     assert_eq!(
         count_steps(&mut st, &mut euler, 10_000),
