@@ -10,7 +10,9 @@ use nnftsmc_core::error;
 use nnftsmc_core::noise::{SensorNoise, DEFAULT_PRESET};
 use nnftsmc_core::params::QuadrotorParams;
 use nnftsmc_core::plant::PlantModel;
-use nnftsmc_core::registry::{AnyController, AnyGains, ControllerKind, GainSet, FLIGHT_RULED};
+use nnftsmc_core::registry::{
+    AnyController, AnyGains, ControllerKind, GainSet, FLIGHT_RULED, FLIGHT_RULED_NAMES,
+};
 use nnftsmc_core::{Error, Real, Tunable};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -142,12 +144,10 @@ pub(crate) fn flight_gains<'py>(
     let kind = kind(name)?;
     let rate = convert::real(rate, "rate")?;
     if !AnyGains::has_flight_rule(kind) {
-        let ruled: Vec<&str> = FLIGHT_RULED.iter().map(ControllerKind::name).collect();
         return Err(invalid(
             "name",
             format_args!(
-                "no flight rule for {name:?}: flight gains exist for {} (the other controllers' defaults are their gains)",
-                ruled.join(", ")
+                "no flight rule for {name:?}: flight gains exist for {FLIGHT_RULED_NAMES} (the other controllers' defaults are their gains)",
             ),
         ));
     }
