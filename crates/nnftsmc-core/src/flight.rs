@@ -86,6 +86,18 @@
 //!   stack does: the attitude loop tracks Euler angles (a body-frame reduced-attitude variant, tried, flew
 //!   1.55 g at 1.1 m and was dropped), so past ≈ 50° of tilt the roll/pitch coupling is left to the observer;
 //!   `docs/FLIGHT.md` (*Agile flight*) has the whole sweep and where the law loses.
+//!   Where the Hummingbird's 1.5 g circle is lost to INDI (`docs/FLIGHT_STUDY.md`) the error is mostly a
+//!   steady outward radial offset (perfect state, 100 Hz: 29 mm radial, 11 mm along the path, 3 mm low; INDI
+//!   26 / 14 / 0.4 mm), the same without RotorPy's aerodynamics and, at 500 Hz, larger for ours (36 mm) where
+//!   INDI's falls to 4 mm. It does not move with either observer's bandwidth (position `R` 15 … 60: 30 … 30 mm)
+//!   nor with the network; it moves with the position loop's stiffness at the circle's frequency (3.8 rad/s
+//!   against `ω_p` = 5.3 rad/s): `β` halved 31 → 19 mm, `K1` doubled 31 → 21 mm. A separation `ω_p = ω_a / 3`
+//!   (tried, 2026-12-22) wins all three lost cells of the study (1.5 g circle 38.6 → 25.8 mm under `ekf-mocap`,
+//!   33.7 → 22.5 mm designed for it with a perfect state; step 3.20 → 3.15 mm) and 24 of its 33 cells, but
+//!   costs the Hummingbird its noise tolerance (slow circle at ×3 / ×4 the `ekf-mocap` errors, gains for
+//!   `ekf-mocap`: 10.9 / 20.6 → 17.8 / 32.4 mm, INDI 9.8 / 14.1) and the PX4 SIH quad 1–2 mm on its slow
+//!   circle and step; it was not kept. A separation chosen by the noise budget, or a stiffer loop only where
+//!   the trajectory asks for it, is the open lead.
 //!
 //! **Sensing** ([`FlightDesign::with_sensing`]; [`FlightDesign::new`] and every `for_vehicle` design for
 //! [`DEFAULT_PRESET`], an EKF fusing motion capture with the IMU, see [`crate::noise`]; `SensorNoise::none()`
