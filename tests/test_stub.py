@@ -134,9 +134,9 @@ def _stub_record():
 
 
 def _conforms(value, annotation: ast.expr) -> bool:
-    """Whether `value` is what a stub annotation of `str`, `int` and `Tuple[...]` says."""
+    """Whether `value` is what a stub annotation of `str`, `int`, `bool` and `Tuple[...]` says."""
     if isinstance(annotation, ast.Name):
-        return type(value) is {"str": str, "int": int}[annotation.id]
+        return type(value) is {"str": str, "int": int, "bool": bool}[annotation.id]
     assert isinstance(annotation, ast.Subscript) and ast.unparse(annotation.value) == "Tuple"
     args = annotation.slice.elts if isinstance(annotation.slice, ast.Tuple) else [annotation.slice]
     if not isinstance(value, tuple):
@@ -150,7 +150,7 @@ def _stub_constant(name: str) -> ast.expr:
     return next(n.annotation for n in TREE.body if isinstance(n, ast.AnnAssign) and ast.unparse(n.target) == name)
 
 
-@pytest.mark.parametrize("name", ["RECORD", "TRAJECTORY_COLUMNS"])
+@pytest.mark.parametrize("name", ["RECORD", "TRAJECTORY_COLUMNS", "SCENARIO_LAYOUT"])
 def test_the_record_constants_have_the_stubs_fields(name: str) -> None:
     assert _conforms(getattr(_nnftsmc, name), _stub_constant(name))
 

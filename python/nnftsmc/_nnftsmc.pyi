@@ -9,6 +9,8 @@ __version__: str
 MAX_SEGMENTS: int
 TRAJECTORY_COLUMNS: Tuple[str, ...]
 RECORD: Tuple[Tuple[str, int, str, str, Tuple[str, ...]], ...]
+# The scenario's layout: (key path, shape, optional) for each value (nnftsmc_core::scenario::Scenario::layout).
+SCENARIO_LAYOUT: Tuple[Tuple[Tuple[str, ...], str, bool], ...]
 CONVERGENCE_THRESHOLD: float
 
 _Vec = Union[Sequence[float], npt.NDArray[np.float64]]

@@ -1,52 +1,34 @@
 //! Scenarios as plain Python data, to and from the core's `Scenario`, and the functions that evaluate them.
 //!
-//! The dict layout (every key required except where a default is stated):
+//! The dict layout is the core's [`Scenario::layout`] (the module exports it as `SCENARIO_LAYOUT`): a dict of
+//! its top-level values and tables, each value by its shape. Every value is required but the optional ones
+//! (the `uncertainty` table and everything in it: absent keys keep the core's defaults, no uncertainty); a
+//! missing or bad value is named by its path (`initial.position`, `uncertainty.rotor_loss.rotor`). Today:
 //!
 //! ```text
-//! {"duration": s, "mass_error": Δm/m0, "inertia_error": [3], "setpoint": bool, "steady_state_window": s,
+//! {"duration": s, "mass_error": Δm/m0, "inertia_error": [3] | e, "setpoint": bool, "steady_state_window": s,
 //!  "initial": {"position": [3], "velocity": [3], "attitude": [3], "attitude_rate": [3]},
 //!  "reference": {"x": signal, "y": signal, "z": signal, "yaw": signal},
 //!  "disturbance": {"kind": "force" | "acceleration", "linear": [signal x3], "angular": [signal x3]},
-//!  "uncertainty": uncertainty}   (optional, default none)
+//!  "uncertainty": {"quadratic_drag": [3] | c, "parasitic_drag": [3] | c,      (N/(m/s)², default 0)
+//!                  "ground_effect": {"gain": k, "height": h},                  (default k = 0, h = 0.1 m)
+//!                  "rotor_loss": {"time": s, "rotor": 0..3, "fraction": f},   (default 0, 0, 0)
+//!                  "payload": {"time": s, "mass_fraction": f}}}               (default 0, 0)
 //! signal  = [segment, ...]   (increasing starts, at most MAX_SEGMENTS)
 //! segment = {"start": s, "poly": [c0, c1, c2], "sin": [A, ω, φ], "exp": [B, k, c]}   (poly/sin/exp default 0)
 //! ```
 //!
-//! A segment is `c0 + c1 t + c2 t² + A sin(ω t + φ) + B exp(k t + c)` from `start` on (`t` is absolute time).
-//!
-//! ```text
-//! uncertainty = {"quadratic_drag": [3] | c, "parasitic_drag": [3] | c,     (N/(m/s)², default 0)
-//!                "ground_effect": {"gain": k, "height": h},                  (default k = 0, h = 0.1 m)
-//!                "rotor_loss": {"time": s, "rotor": 0..3, "fraction": f},   (default 0, 0, 0)
-//!                "payload": {"time": s, "mass_fraction": f}}                 (default 0, 0)
-//! ```
-//!
-//! Every key of `uncertainty` and of its tables is optional (the core's defaults: no uncertainty); the
-//! formulas are `nnftsmc_core::uncertainty`'s.
+//! A segment is `c0 + c1 t + c2 t² + A sin(ω t + φ) + B exp(k t + c)` from `start` on (`t` is absolute time);
+//! the uncertainty's formulas are `nnftsmc_core::uncertainty`'s.
 
 use crate::convert::{self, dict, disturbance_kind, required, vec3};
 use crate::errors::{invalid, IntoPyResult};
-use nnftsmc_core::scenario::{self, DisturbanceProfile, Scenario};
-use nnftsmc_core::state::State;
-use nnftsmc_core::trajectory::{Segment, Signal, Trajectory, MAX_SEGMENTS};
-use nnftsmc_core::uncertainty::Uncertainty;
+use nnftsmc_core::scenario::{self, Field, Scenario, Slot};
+use nnftsmc_core::trajectory::{Segment, Signal, MAX_SEGMENTS};
 use nnftsmc_core::{Real, Vec3};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
-
-const SCENARIO_KEYS: [&str; 9] = [
-    "duration",
-    "mass_error",
-    "inertia_error",
-    "setpoint",
-    "steady_state_window",
-    "initial",
-    "reference",
-    "disturbance",
-    "uncertainty",
-];
-const AXES: [&str; 3] = ["x", "y", "z"];
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 fn triple(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[Real; 3]> {
     let v = vec3(obj, name)?;
@@ -131,180 +113,100 @@ fn rotor_index(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
         })
 }
 
-/// Where a key of the `uncertainty` layout lives in [`Uncertainty`].
-enum Slot<'a> {
-    /// Three numbers, or one for the three axes.
-    Vector(&'a mut Vec3),
-    /// A number.
-    Number(&'a mut Real),
-    /// A rotor index.
-    Rotor(&'a mut usize),
-}
-
-/// The `uncertainty` layout (above) as `(table, key, slot in u)`, `table` empty for the top level's own keys,
-/// in the layout's order: the one list [`uncertainty`] reads and [`uncertainty_to_py`] writes.
-fn uncertainty_layout(u: &mut Uncertainty) -> [(&'static str, &'static str, Slot<'_>); 9] {
-    let (ground, loss, payload) = (&mut u.ground_effect, &mut u.rotor_loss, &mut u.payload);
-    [
-        ("", "quadratic_drag", Slot::Vector(&mut u.quadratic_drag)),
-        ("", "parasitic_drag", Slot::Vector(&mut u.parasitic_drag)),
-        ("ground_effect", "gain", Slot::Number(&mut ground.gain)),
-        ("ground_effect", "height", Slot::Number(&mut ground.height)),
-        ("rotor_loss", "time", Slot::Number(&mut loss.time)),
-        ("rotor_loss", "rotor", Slot::Rotor(&mut loss.rotor)),
-        ("rotor_loss", "fraction", Slot::Number(&mut loss.fraction)),
-        ("payload", "time", Slot::Number(&mut payload.time)),
-        (
-            "payload",
-            "mass_fraction",
-            Slot::Number(&mut payload.mass_fraction),
-        ),
-    ]
-}
-
-/// The keys of `uncertainty` (`table` empty) or of its table `table`, in order.
-fn uncertainty_keys(table: &str) -> Vec<&'static str> {
+/// The keys of the table at `table` (`[]` for the top level), in the layout's order: the next key of every
+/// path below it.
+fn table_keys(table: &[&'static str]) -> Vec<&'static str> {
     let mut keys = Vec::new();
-    for (t, key, _) in uncertainty_layout(&mut Uncertainty::default()) {
-        let k = if table.is_empty() && !t.is_empty() {
-            t
-        } else if t == table {
-            key
-        } else {
-            continue;
-        };
-        if !keys.contains(&k) {
-            keys.push(k);
+    for field in Scenario::default().layout() {
+        if let Some((&key, _)) = field
+            .path
+            .strip_prefix(table)
+            .and_then(<[&str]>::split_first)
+        {
+            if !keys.contains(&key) {
+                keys.push(key);
+            }
         }
     }
     keys
 }
 
-/// The optional `uncertainty` dict (layout above); absent keys keep the core's defaults. Values are
-/// validated with the scenario.
-fn uncertainty(obj: &Bound<'_, PyAny>) -> PyResult<Uncertainty> {
-    dict(obj, "uncertainty", &uncertainty_keys(""))?;
-    let mut u = Uncertainty::default();
-    let mut checked = "";
-    for (table, key, slot) in uncertainty_layout(&mut u) {
-        let holder = if table.is_empty() {
-            Some(obj.clone())
-        } else {
-            convert::field(obj, table)?
-        };
-        let Some(holder) = holder else {
-            continue;
-        };
-        let what = match table {
-            "" => "uncertainty".to_string(),
-            t => format!("uncertainty.{t}"),
-        };
-        if table != checked {
-            dict(&holder, &what, &uncertainty_keys(table))?;
-            checked = table;
-        }
-        let Some(v) = convert::field(&holder, key)? else {
-            continue;
-        };
-        let name = format!("{what}.{key}");
-        match slot {
-            Slot::Vector(x) => *x = broadcast3(&v, &name)?,
-            Slot::Number(x) => *x = convert::real(&v, &name)?,
-            Slot::Rotor(x) => *x = rotor_index(&v, &name)?,
-        }
+/// How errors name the table at `table`: `scenario` for the top level, else its path (`uncertainty.payload`).
+fn table_name(table: &[&str]) -> String {
+    match table {
+        [] => "scenario".into(),
+        _ => table.join("."),
     }
-    Ok(u)
 }
 
-/// `u` in the layout above, every key present.
-fn uncertainty_to_py<'py>(py: Python<'py>, u: &Uncertainty) -> PyResult<Bound<'py, PyDict>> {
-    let mut u = *u;
-    let d = PyDict::new(py);
-    for (table, key, slot) in uncertainty_layout(&mut u) {
-        let target = match table {
-            "" => d.clone(),
-            t => match d.get_item(t)? {
-                Some(sub) => sub.cast_into::<PyDict>()?,
-                None => {
-                    let sub = PyDict::new(py);
-                    d.set_item(t, &sub)?;
-                    sub
-                }
-            },
-        };
-        match slot {
-            Slot::Vector(v) => target.set_item(key, v.as_slice().to_vec())?,
-            Slot::Number(x) => target.set_item(key, *x)?,
-            Slot::Rotor(r) => target.set_item(key, *r)?,
-        }
-    }
-    Ok(d)
-}
-
-/// A core scenario from the dict layout above, validated.
+/// A core scenario from the dict layout above, validated. The values are [`Scenario::layout`]'s, each table
+/// checked for unknown keys when first met; a missing value or table is named by its path (a missing table
+/// of optional values is the core's defaults).
 pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
-    dict(obj, "scenario", &SCENARIO_KEYS)?;
-    let get = |key: &str| required(obj, key, "scenario");
-    let initial = get("initial")?;
-    dict(
-        &initial,
-        "initial",
-        &["position", "velocity", "attitude", "attitude_rate"],
-    )?;
-    let init = |key: &str| {
-        vec3(
-            &required(&initial, key, "initial")?,
-            &format!("initial.{key}"),
-        )
-    };
-    let reference = get("reference")?;
-    dict(&reference, "reference", &["x", "y", "z", "yaw"])?;
-    let sig = |key: &str| {
-        signal(
-            &required(&reference, key, "reference")?,
-            &format!("reference.{key}"),
-        )
-    };
-    let dist = get("disturbance")?;
-    dict(&dist, "disturbance", &["kind", "linear", "angular"])?;
-    let s = Scenario {
-        duration: convert::real(&get("duration")?, "duration")?,
-        mass_error: convert::real(&get("mass_error")?, "mass_error")?,
-        inertia_error: vec3(&get("inertia_error")?, "inertia_error")?,
-        initial: State {
-            position: init("position")?,
-            velocity: init("velocity")?,
-            attitude: init("attitude")?,
-            attitude_rate: init("attitude_rate")?,
-        },
-        trajectory: Trajectory {
-            x: sig("x")?,
-            y: sig("y")?,
-            z: sig("z")?,
-            yaw: sig("yaw")?,
-        },
-        disturbance: DisturbanceProfile {
-            kind: disturbance_kind(&required(&dist, "kind", "disturbance")?, "disturbance.kind")?,
-            linear: signals3(
-                &required(&dist, "linear", "disturbance")?,
-                "disturbance.linear",
-            )?,
-            angular: signals3(
-                &required(&dist, "angular", "disturbance")?,
-                "disturbance.angular",
-            )?,
-        },
-        setpoint: get("setpoint")?
-            .extract()
-            .map_err(|_| invalid("setpoint", "setpoint: expected a bool"))?,
-        steady_state_window: convert::real(&get("steady_state_window")?, "steady_state_window")?,
-        uncertainty: convert::field(obj, "uncertainty")?
-            .map(|u| uncertainty(&u))
-            .transpose()?
-            .unwrap_or_default(),
-    };
+    let mut s = Scenario::default();
+    // the tables met so far, by path: a dict, or `None` where an optional table is absent
+    let mut tables: Vec<(&[&str], Option<Bound<'_, PyAny>>)> = Vec::new();
+    for Field {
+        path,
+        optional,
+        slot,
+    } in s.layout()
+    {
+        let Some((key, table)) = path.split_last() else {
+            continue;
+        };
+        let Some(holder) = table_at(obj, table, optional, &mut tables)? else {
+            continue;
+        };
+        let name = path.join(".");
+        let value = match (convert::field(&holder, key)?, optional) {
+            (Some(v), _) => v,
+            (None, true) => continue,
+            (None, false) => required(&holder, key, &table_name(table))?,
+        };
+        match slot {
+            Slot::Number(x) => *x = convert::real(&value, &name)?,
+            Slot::Vector(x) => *x = vec3(&value, &name)?,
+            Slot::Broadcast(x) => *x = broadcast3(&value, &name)?,
+            Slot::Flag(x) => {
+                *x = value
+                    .extract()
+                    .map_err(|_| invalid(&name, format_args!("{name}: expected a bool")))?
+            }
+            Slot::Signal(x) => *x = signal(&value, &name)?,
+            Slot::Signals(x) => *x = signals3(&value, &name)?,
+            Slot::Kind(x) => *x = disturbance_kind(&value, &name)?,
+            Slot::Rotor(x) => *x = rotor_index(&value, &name)?,
+        }
+    }
     s.validate().py()?;
     Ok(s)
+}
+
+/// The dict at `table` below `obj` (`obj` itself for `[]`), checked against its keys when first met and kept
+/// in `tables`; `None` when it is absent and `optional` (its values keep their defaults).
+fn table_at<'py>(
+    obj: &Bound<'py, PyAny>,
+    table: &'static [&'static str],
+    optional: bool,
+    tables: &mut Vec<(&'static [&'static str], Option<Bound<'py, PyAny>>)>,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
+    if let Some((_, found)) = tables.iter().find(|(t, _)| *t == table) {
+        return Ok(found.clone());
+    }
+    let found = match table.split_last() {
+        None => Some(obj.clone()),
+        Some((key, parent)) => match table_at(obj, parent, optional, tables)? {
+            None => None,
+            Some(holder) if optional => convert::field(&holder, key)?,
+            Some(holder) => Some(required(&holder, key, &table_name(parent))?),
+        },
+    };
+    if let Some(d) = &found {
+        dict(d, &table_name(table), &table_keys(table))?;
+    }
+    tables.push((table, found.clone()));
+    Ok(found)
 }
 
 fn segment_to_py<'py>(py: Python<'py>, s: &Segment) -> PyResult<Bound<'py, PyDict>> {
@@ -333,38 +235,47 @@ fn signals3_to_py<'py>(py: Python<'py>, s: &[Signal; 3]) -> PyResult<Bound<'py, 
     PyList::new(py, items)
 }
 
-/// The dict layout of a core scenario.
+/// The dict layout of a core scenario: every value of [`Scenario::layout`], in its order.
 pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
-    let v = |v: &nnftsmc_core::Vec3| v.as_slice().to_vec();
-    let initial = PyDict::new(py);
-    initial.set_item("position", v(&s.initial.position))?;
-    initial.set_item("velocity", v(&s.initial.velocity))?;
-    initial.set_item("attitude", v(&s.initial.attitude))?;
-    initial.set_item("attitude_rate", v(&s.initial.attitude_rate))?;
-    let reference = PyDict::new(py);
-    for (key, sig) in AXES.iter().chain(&["yaw"]).zip([
-        &s.trajectory.x,
-        &s.trajectory.y,
-        &s.trajectory.z,
-        &s.trajectory.yaw,
-    ]) {
-        reference.set_item(*key, signal_to_py(py, sig)?)?;
-    }
-    let dist = PyDict::new(py);
-    dist.set_item("kind", convert::disturbance_kind_name(s.disturbance.kind))?;
-    dist.set_item("linear", signals3_to_py(py, &s.disturbance.linear)?)?;
-    dist.set_item("angular", signals3_to_py(py, &s.disturbance.angular)?)?;
+    let mut s = *s;
     let d = PyDict::new(py);
-    d.set_item("duration", s.duration)?;
-    d.set_item("mass_error", s.mass_error)?;
-    d.set_item("inertia_error", v(&s.inertia_error))?;
-    d.set_item("setpoint", s.setpoint)?;
-    d.set_item("steady_state_window", s.steady_state_window)?;
-    d.set_item("initial", initial)?;
-    d.set_item("reference", reference)?;
-    d.set_item("disturbance", dist)?;
-    d.set_item("uncertainty", uncertainty_to_py(py, &s.uncertainty)?)?;
+    for Field { path, slot, .. } in s.layout() {
+        let Some((key, table)) = path.split_last() else {
+            continue;
+        };
+        let mut target = d.clone();
+        for t in table {
+            target = match target.get_item(t)? {
+                Some(sub) => sub.cast_into::<PyDict>()?,
+                None => {
+                    let sub = PyDict::new(py);
+                    target.set_item(t, &sub)?;
+                    sub
+                }
+            };
+        }
+        match slot {
+            Slot::Number(x) => target.set_item(key, *x)?,
+            Slot::Vector(v) | Slot::Broadcast(v) => target.set_item(key, v.as_slice().to_vec())?,
+            Slot::Flag(x) => target.set_item(key, *x)?,
+            Slot::Signal(x) => target.set_item(key, signal_to_py(py, x)?)?,
+            Slot::Signals(x) => target.set_item(key, signals3_to_py(py, x)?)?,
+            Slot::Kind(x) => target.set_item(key, convert::disturbance_kind_name(*x))?,
+            Slot::Rotor(x) => target.set_item(key, *x)?,
+        }
+    }
     Ok(d)
+}
+
+/// [`Scenario::layout`] as plain data, the module's `SCENARIO_LAYOUT`: `(path, shape, optional)` for each
+/// value, in its order (`(("initial", "position"), "vector", False)`, …).
+pub(crate) fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+    let rows = Scenario::default()
+        .layout()
+        .iter()
+        .map(|f| Ok((PyTuple::new(py, f.path)?, f.slot.shape(), f.optional)))
+        .collect::<PyResult<Vec<_>>>()?;
+    PyTuple::new(py, rows)
 }
 
 /// The built-in scenario of the paper's simulation `n` (1, 2 or 3), as the core defines it, in the dict layout.
