@@ -3,12 +3,13 @@ agree at sample times, joints included; the loader rejects malformed files namin
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from nnftsmc import scenarios
+from nnftsmc import _nnftsmc, scenarios
 
 PI = math.pi
 
@@ -232,3 +233,45 @@ def test_a_complex_value_is_named_as_such() -> None:
 def test_missing_file_is_file_not_found(tmp_path) -> None:
     with pytest.raises(FileNotFoundError):
         scenarios.load(tmp_path / "nope.toml")
+
+
+# --- the layout: the core's, the dataclasses its typed views -------------------------------------------------
+
+
+def _views():
+    """`(table path, dataclass view)` of each table of the core's layout, the top level first."""
+    s = scenarios.Scenario(name="", duration=1.0)
+    tables = {path[:depth] for path, _, _ in _nnftsmc.SCENARIO_LAYOUT for depth in range(len(path))}
+    for table in sorted(tables, key=len):
+        view = s
+        for key in table:
+            view = getattr(view, scenarios._FIELD.get(key, key))
+        yield table, view
+
+
+@pytest.mark.parametrize("table, view", list(_views()), ids=lambda v: ".".join(v) if isinstance(v, tuple) else "")
+def test_each_dataclass_has_the_fields_of_its_table_in_the_layout(table, view) -> None:
+    names = [f.name for f in dataclasses.fields(view)]
+    keys = [scenarios._FIELD.get(k, k) for k in scenarios._keys(table)]
+    if table == ():
+        # the Scenario's own fields besides the layout's: its name and description
+        assert sorted(names) == sorted(keys + ["name", "description"])
+    else:
+        assert names == keys
+
+
+def test_the_dict_layout_round_trips_through_the_core() -> None:
+    for n in scenarios.PAPER:
+        s = scenarios.paper(n)
+        d = s.to_dict()
+        assert [p for p, _, _ in _nnftsmc.SCENARIO_LAYOUT] == list(_paths(d))
+        assert scenarios.Scenario.from_dict(d, name=s.name, description=s.description) == s
+        assert _nnftsmc.check_scenario(d) == d
+
+
+def _paths(d, prefix=()):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _paths(v, prefix + (k,))
+        else:
+            yield prefix + (k,)

@@ -151,19 +151,79 @@ def _triple(v: Iterable[float]) -> Vec3:
     return (x, y, z)
 
 
-def _names(cls: type) -> Tuple[str, ...]:
-    """The field names of a dataclass, in order: the keys of its table in the dict layout and in TOML."""
-    return tuple(f.name for f in fields(cls))
-
-
 def _plain(value: Any) -> Any:
     """A field's value as the dict layout holds it: a dataclass as a dict of its fields in order, a sequence (a
     tuple, or a list or array given in its place) as a new list."""
     if is_dataclass(value):
-        return {name: _plain(getattr(value, name)) for name in _names(type(value))}
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
     if isinstance(value, (tuple, list, np.ndarray)):
         return [_plain(v) for v in value]
     return value
+
+
+#: The scenario's layout as the core defines it (``nnftsmc_core::scenario::Scenario::layout``, exported as
+#: ``SCENARIO_LAYOUT``): ``(path, shape, optional)`` for each value, in its order. :meth:`Scenario.to_dict`,
+#: :meth:`Scenario.from_dict`, :class:`Uncertainty`'s and the TOML reader walk it; the dataclasses below are its
+#: typed views, one field a key (tests/test_scenarios.py checks that they agree).
+_LAYOUT: Tuple[Tuple[Tuple[str, ...], str, bool], ...] = _nnftsmc.SCENARIO_LAYOUT
+
+#: The dataclass field that holds a table of the layout where the two names differ.
+_FIELD = {"reference": "trajectory"}
+
+
+def _keys(table: Tuple[str, ...]) -> Tuple[str, ...]:
+    """The keys of the layout's table at ``table`` (``()`` for the top level), in its order."""
+    keys: Dict[str, None] = {}
+    for path, _, _ in _LAYOUT:
+        if len(path) > len(table) and path[: len(table)] == table:
+            keys[path[len(table)]] = None
+    return tuple(keys)
+
+
+def _below(table: Tuple[str, ...]) -> Iterable[Tuple[Tuple[str, ...], str]]:
+    """``(path from table, shape)`` of each value of the layout below ``table``, in its order."""
+    for path, shape, _ in _LAYOUT:
+        if path[: len(table)] == table:
+            yield path[len(table) :], shape
+
+
+def _layout_dict(view: Any, table: Tuple[str, ...] = ()) -> Dict[str, Any]:
+    """The dict layout of the table at ``table`` from its dataclass view: every value of the layout, in its
+    order (a segment as :meth:`Segment.to_dict`, a sequence as a list)."""
+    out: Dict[str, Any] = {}
+    for path, _ in _below(table):
+        target, value = out, view
+        for key in path[:-1]:
+            target = target.setdefault(key, {})
+            value = getattr(value, _FIELD.get(key, key))
+        target[path[-1]] = _plain(getattr(value, _FIELD.get(path[-1], path[-1])))
+    return out
+
+
+def _put(tree: Dict[str, Any], path: Tuple[str, ...], value: Any) -> None:
+    """``value`` into a tree of dataclass field names at the layout's ``path``."""
+    for key in path[:-1]:
+        tree = tree.setdefault(_FIELD.get(key, key), {})
+    tree[_FIELD.get(path[-1], path[-1])] = value
+
+
+def _build(default: Any, tree: Mapping[str, Any]) -> Any:
+    """``default`` (a dataclass) with the fields of ``tree`` replaced, a nested tree replacing a nested
+    dataclass's fields."""
+    parts = {k: _build(getattr(default, k), v) if isinstance(v, dict) else v for k, v in tree.items()}
+    return replace(default, **parts)
+
+
+def _from_normalised(default: Any, d: Mapping[str, Any], table: Tuple[str, ...] = ()) -> Any:
+    """``default``, the view of the layout's table at ``table``, with every value of ``d`` (that table in the
+    binding's normalised layout: every key present)."""
+    tree: Dict[str, Any] = {}
+    for path, shape in _below(table):
+        value: Any = d
+        for key in path:
+            value = value[key]
+        _put(tree, path, _NORMALISED[shape](value) if shape in _NORMALISED else value)
+    return _build(default, tree)
 
 
 def _signal_from_list(items: Sequence[Mapping[str, Any]]) -> Signal:
@@ -172,6 +232,15 @@ def _signal_from_list(items: Sequence[Mapping[str, Any]]) -> Signal:
 
 def _constant(value: float) -> Signal:
     return (Segment.constant(value),)
+
+
+#: How a value of each shape of the layout reads from the normalised dict layout (the others as they are).
+_NORMALISED = {
+    "vector": _triple,
+    "broadcast": _triple,
+    "signal": _signal_from_list,
+    "signals": lambda v: tuple(_signal_from_list(s) for s in v),
+}
 
 
 @dataclass(frozen=True)
@@ -247,21 +316,16 @@ class Uncertainty:
     rotor_loss: RotorLoss = field(default_factory=RotorLoss)
     payload: Payload = field(default_factory=Payload)
 
-    # The fields above are the schema: to_dict, from_dict and the TOML reader take their keys from them (a
-    # vector field is 3 numbers, a dataclass field a table of its own fields).
+    # The fields above are the typed view of the layout's `uncertainty` table (_LAYOUT): to_dict, from_dict and
+    # the TOML reader take its keys and shapes from there.
 
     def to_dict(self) -> Dict[str, Any]:
-        return _plain(self)  # type: ignore[no-any-return]
+        return _layout_dict(self, ("uncertainty",))
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Uncertainty":
         """From the binding's normalised layout (every key present, see :meth:`to_dict`)."""
-        none = cls()
-        parts: Dict[str, Any] = {}
-        for name in _names(cls):
-            default = getattr(none, name)
-            parts[name] = type(default)(**d[name]) if is_dataclass(default) else _triple(d[name])
-        return cls(**parts)
+        return _from_normalised(cls(), d, ("uncertainty",))  # type: ignore[no-any-return]
 
 
 @dataclass(frozen=True)
@@ -287,42 +351,16 @@ class Scenario:
     description: str = ""
 
     def to_dict(self) -> Dict[str, Any]:
-        """The plain-data layout the binding takes (see ``nnftsmc._nnftsmc.check_scenario``)."""
-        return {
-            "duration": self.duration,
-            "mass_error": self.mass_error,
-            "inertia_error": list(self.inertia_error),
-            "setpoint": self.setpoint,
-            "steady_state_window": self.steady_state_window,
-            # the tables are their dataclasses' fields (a segment is Segment.to_dict())
-            "initial": _plain(self.initial),
-            "reference": _plain(self.trajectory),
-            "disturbance": _plain(self.disturbance),
-            "uncertainty": _plain(self.uncertainty),
-        }
+        """The plain-data layout the binding takes (see ``nnftsmc._nnftsmc.check_scenario``): every value of the
+        core's layout, in its order."""
+        return _layout_dict(self)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], name: str, description: str = "") -> "Scenario":
         """The inverse of :meth:`to_dict` (validated by the core first)."""
         d = _nnftsmc.check_scenario(dict(d))
-        ref, ini, dist = d["reference"], d["initial"], d["disturbance"]
-        return cls(
-            name=name,
-            description=description,
-            duration=d["duration"],
-            mass_error=d["mass_error"],
-            inertia_error=_triple(d["inertia_error"]),
-            setpoint=d["setpoint"],
-            steady_state_window=d["steady_state_window"],
-            initial=InitialState(**{k: _triple(ini[k]) for k in _names(InitialState)}),
-            trajectory=Trajectory(**{k: _signal_from_list(ref[k]) for k in _names(Trajectory)}),
-            disturbance=DisturbanceProfile(
-                kind=dist["kind"],
-                linear=tuple(_signal_from_list(s) for s in dist["linear"]),  # type: ignore[arg-type]
-                angular=tuple(_signal_from_list(s) for s in dist["angular"]),  # type: ignore[arg-type]
-            ),
-            uncertainty=Uncertainty.from_dict(d["uncertainty"]),
-        )
+        blank = cls(name=name, description=description, duration=d["duration"])
+        return _from_normalised(blank, d)  # type: ignore[no-any-return]
 
     def validate(self) -> "Scenario":
         """Raises ``ValueError`` naming the first invalid value; returns ``self``."""
@@ -378,9 +416,8 @@ def builtin(n: int) -> Scenario:
 # --- TOML loading ------------------------------------------------------------------------------------------
 
 
-#: The top-level keys of a scenario's dict layout (:meth:`Scenario.to_dict`), in its order; a TOML file has
-#: these and ``name``, ``description``.
-_LAYOUT_KEYS = tuple(Scenario(name="", duration=1.0).to_dict())
+#: The axes a TOML file names the three signals of a ``signals`` value by (the dict layout lists them).
+_AXES = {("disturbance", "linear"): ("x", "y", "z"), ("disturbance", "angular"): ("roll", "pitch", "yaw")}
 
 
 class _FileError(ValueError):
@@ -494,37 +531,41 @@ class _Reader:
         a, b, c = (self.signal(t.get(n, 0.0), f"{key}.{n}") for n in names)
         return (a, b, c)
 
-    def uncertainty(self, value: Any) -> Uncertainty:
-        """The ``[uncertainty]`` table by :class:`Uncertainty`'s fields: a vector field is 3 numbers or one for
-        the three axes, a dataclass field a table of its fields (numbers; ``rotor_loss.rotor`` an index);
-        absent keys keep the defaults."""
-        key = "uncertainty"
-        t = self.table(value, key, _names(Uncertainty))
-        none = Uncertainty()
-        parts: Dict[str, Any] = {}
-        for name in _names(Uncertainty):
-            k = f"{key}.{name}"
-            default = getattr(none, name)
-            if not is_dataclass(default):
-                parts[name] = self.vector(t.get(name, 0.0), k, broadcast=True)
-                continue
-            names = _names(type(default))
-            sub = self.table(t.get(name, {}), k, names)
-            given = {n: self.like(getattr(default, n), sub[n], f"{k}.{n}") for n in names if n in sub}
-            parts[name] = replace(default, **given)
-        return Uncertainty(**parts)
-
-    def like(self, default: Any, value: Any, key: str) -> Union[int, float]:
-        """``value`` read as what ``default`` is: a number, or an integer — the schema's one, a rotor index (the
-        core checks the range)."""
-        if not isinstance(default, int):
-            return self.number(value, key)
+    def rotor(self, value: Any, key: str) -> int:
+        """A rotor index (the core checks the range)."""
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(key, f"expected a rotor index 0, 1, 2 or 3, got {value!r}")
         return value
 
+    def flag(self, value: Any, key: str) -> bool:
+        if not isinstance(value, bool):
+            raise self.fail(key, "expected true or false")
+        return value
+
+    def kind(self, value: Any, key: str) -> str:
+        if value not in ("force", "acceleration"):
+            raise self.fail(key, f"expected \"force\" or \"acceleration\", got {value!r}")
+        return value  # type: ignore[no-any-return]
+
+    def value(self, path: Tuple[str, ...], shape: str, raw: Any) -> Any:
+        """``raw``, the value of the layout's ``path``, read as its ``shape`` in the TOML file's forms: a signal
+        as a number, a segment or segments, three signals as a table of their axes, a vector of the
+        ``broadcast`` shape also as one number."""
+        key = ".".join(path)
+        if shape == "vector":
+            return self.vector(raw, key)
+        if shape == "broadcast":
+            return self.vector(raw, key, broadcast=True)
+        if shape == "signals":
+            return self.signals(raw, key, _AXES[path])
+        read = {"number": self.number, "flag": self.flag, "signal": self.signal, "kind": self.kind, "rotor": self.rotor}
+        return read[shape](raw, key)
+
     def scenario(self, doc: Mapping[str, Any], default_name: str) -> Scenario:
-        top = self.table(doc, "", ("name", "description", *_LAYOUT_KEYS))
+        """The scenario of a TOML document: the core's layout (:data:`_LAYOUT`) in the file's forms, every value
+        optional but ``duration`` (an absent one keeps :class:`Scenario`'s default; ``steady_state_window``
+        defaults to ``duration / 4``)."""
+        top = self.table(doc, "", ("name", "description", *_keys(())))
         if "duration" not in top:
             raise self.fail("duration", "missing (the simulated time in s)")
         duration = self.number(top["duration"], "duration")
@@ -533,37 +574,18 @@ class _Reader:
         for k in ("name", "description"):
             if k in top and not isinstance(top[k], str):
                 raise self.fail(k, "expected a string")
-        setpoint = top.get("setpoint", False)
-        if not isinstance(setpoint, bool):
-            raise self.fail("setpoint", "expected true or false")
-        ini = self.table(top.get("initial", {}), "initial", _names(InitialState))
-        initial = InitialState(**{k: self.vector(ini[k], f"initial.{k}") for k in _names(InitialState) if k in ini})
-        ref = self.table(top.get("reference", {}), "reference", _names(Trajectory))
-        trajectory = Trajectory(**{k: self.signal(ref[k], f"reference.{k}") for k in _names(Trajectory) if k in ref})
-        dist = self.table(top.get("disturbance", {}), "disturbance", ("kind", "linear", "angular"))
-        kind = dist.get("kind", "force")
-        if kind not in ("force", "acceleration"):
-            raise self.fail("disturbance.kind", f"expected \"force\" or \"acceleration\", got {kind!r}")
-        disturbance = DisturbanceProfile(
-            kind=kind,
-            linear=self.signals(dist.get("linear", {}), "disturbance.linear", ("x", "y", "z")),
-            angular=self.signals(dist.get("angular", {}), "disturbance.angular", ("roll", "pitch", "yaw")),
-        )
-        s = Scenario(
-            name=top.get("name", default_name),
-            description=top.get("description", ""),
-            duration=duration,
-            mass_error=self.number(top.get("mass_error", 0.0), "mass_error"),
-            inertia_error=self.vector(top.get("inertia_error", 0.0), "inertia_error", broadcast=True),
-            setpoint=setpoint,
-            steady_state_window=self.number(top.get("steady_state_window", duration / 4.0), "steady_state_window"),
-            initial=initial,
-            trajectory=trajectory,
-            disturbance=disturbance,
-            uncertainty=self.uncertainty(top.get("uncertainty", {})),
-        )
+        given: Dict[str, Any] = {"steady_state_window": duration / 4.0}
+        for path, shape, _ in _LAYOUT:
+            holder = top
+            for depth in range(1, len(path)):
+                table = path[:depth]
+                holder = self.table(holder.get(table[-1], {}), ".".join(table), _keys(table))
+            if path[-1] in holder:
+                _put(given, path, self.value(path, shape, holder[path[-1]]))
+        blank = Scenario(name=top.get("name", default_name), description=top.get("description", ""), duration=duration)
+        s = _build(blank, given)
         try:
-            return s.validate()
+            return s.validate()  # type: ignore[no-any-return]
         except ValueError as e:
             raise self.fail(getattr(e, "parameter", "scenario"), str(e)) from None
 
