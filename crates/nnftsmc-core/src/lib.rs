@@ -13,7 +13,8 @@
 //! - [`params`], [`mixer`], [`plant`] (the seed's Euler-angle model and a 6-DOF rigid body), [`rk4`];
 //! - [`surface`] (eq. 15), [`observer`] (eq. 28), [`rbf`] (eq. 29–36), [`nftsmc`] (eq. 21), [`nn_nftsmc`]
 //!   (eq. 35), [`cascade`] (eq. 7–10), all behind the [`controller::Controller`] trait;
-//! - [`trajectory`], [`scenario`] (the seed's three simulations), [`sim`] (the closed loop), [`metrics`].
+//! - [`trajectory`], [`scenario`] (the seed's three simulations), [`sim`] (the closed loop), [`metrics`];
+//!   [`layout`] (a scenario's and a segment's values as plain data, for codecs).
 //! - [`uncertainty`] (drag, ground effect, rotor loss and payload inside the plants' dynamics).
 //! - [`noise`] (seeded sensor noise), [`montecarlo`] (reproducible robustness studies), [`batch`] (many
 //!   runs at once), [`record`] (what a recorded run and a batch keep of each sample), [`cancel`] (stopping
@@ -72,6 +73,7 @@ pub mod controller;
 pub mod error;
 pub mod flight;
 pub mod gains;
+pub mod layout;
 pub mod math;
 pub mod metrics;
 pub mod mixer;

@@ -4,12 +4,14 @@
 //! are separate fields, so no order has to be remembered.
 //!
 //! A scenario's layout as plain data — the keys of its tables and the shape of each value — is defined once,
-//! here: [`Scenario::layout`]. The binding's codec (the dict layout) and the Python package's dataclasses and
-//! TOML reader walk it; adding a field is its line there.
+//! here: [`Scenario::layout`] (and a segment's in [`Segment::layout`]; see [`crate::layout`]). The binding's
+//! codec (the dict layout) and the Python package's dataclasses and TOML reader walk it; adding a field is its
+//! line there.
 // The seed's rounded constants (3.14, 8.94, 8.944) are its data, not approximations of π to fix.
 #![allow(clippy::approx_constant)]
 
 use crate::error::{self, Result};
+use crate::layout::{Field, Slot};
 use crate::math::PI;
 use crate::params::QuadrotorParams;
 use crate::plant::{AnyPlant, PlantModel};
@@ -101,57 +103,6 @@ impl Scenario {
     pub fn plant(&self, model: PlantModel, nominal: &QuadrotorParams) -> Result<AnyPlant> {
         AnyPlant::new(model, self.plant_params(nominal)?)?.with_uncertainty(self.uncertainty)
     }
-}
-
-/// Where one value of a [`Scenario::layout`] lives in the scenario, and its shape.
-#[derive(Debug)]
-pub enum Slot<'a> {
-    /// A number.
-    Number(&'a mut Real),
-    /// Exactly three numbers.
-    Vector(&'a mut Vec3),
-    /// Three numbers, or one for the three axes.
-    Broadcast(&'a mut Vec3),
-    /// A flag.
-    Flag(&'a mut bool),
-    /// A piecewise [`Signal`].
-    Signal(&'a mut Signal),
-    /// Three signals, one per axis.
-    Signals(&'a mut [Signal; 3]),
-    /// A [`DisturbanceKind`].
-    Kind(&'a mut DisturbanceKind),
-    /// A rotor index (0 to 3; [`Uncertainty::validate`] checks the range).
-    Rotor(&'a mut usize),
-}
-
-impl Slot<'_> {
-    /// The shape's name, as the binding exports it (`SCENARIO_LAYOUT`).
-    pub fn shape(&self) -> &'static str {
-        match self {
-            Slot::Number(_) => "number",
-            Slot::Vector(_) => "vector",
-            Slot::Broadcast(_) => "broadcast",
-            Slot::Flag(_) => "flag",
-            Slot::Signal(_) => "signal",
-            Slot::Signals(_) => "signals",
-            Slot::Kind(_) => "kind",
-            Slot::Rotor(_) => "rotor",
-        }
-    }
-}
-
-/// One value of a [`Scenario::layout`].
-#[derive(Debug)]
-pub struct Field<'a> {
-    /// Its keys from the top level: `["duration"]`, `["initial", "position"]`,
-    /// `["uncertainty", "rotor_loss", "rotor"]`. Every key but the last names a table; the joined path
-    /// (`initial.position`) names the value in errors.
-    pub path: &'static [&'static str],
-    /// A scenario may leave it out, keeping [`Scenario::default`]'s value (the uncertainty's parts: none);
-    /// every other value is required, so that a typo cannot silently zero one.
-    pub optional: bool,
-    /// Where it lives.
-    pub slot: Slot<'a>,
 }
 
 /// The number of values in a [`Scenario::layout`].
@@ -417,75 +368,6 @@ mod tests {
         let mut s = paper(3).unwrap();
         s.mass_error = -1.0;
         assert_eq!(s.validate().unwrap_err().parameter(), "mass_error");
-    }
-
-    #[test]
-    fn the_layout_names_each_value_once_and_groups_each_table() {
-        let mut s = Scenario::default();
-        let layout = s.layout();
-        for (i, a) in layout.iter().enumerate() {
-            assert!(
-                layout[..i].iter().all(|b| b.path != a.path),
-                "{:?} twice",
-                a.path
-            );
-            // a table's values stand together, so a codec meets each table once
-            let table = &a.path[..a.path.len() - 1];
-            if let Some(j) = layout[..i].iter().position(|b| b.path.starts_with(table)) {
-                assert!(
-                    layout[j..i].iter().all(|b| b.path.starts_with(table)),
-                    "{:?}",
-                    a.path
-                );
-            }
-            // a value is no table's name
-            assert!(layout
-                .iter()
-                .all(|b| !b.path[..b.path.len() - 1].starts_with(a.path)));
-            // a table is optional or not as a whole: a codec may skip an absent optional one
-            if a.path.len() > 1 {
-                let kin = layout
-                    .iter()
-                    .filter(|b| b.path.len() > 1 && b.path[0] == a.path[0]);
-                assert!(
-                    kin.into_iter().all(|b| b.optional == a.optional),
-                    "{:?}",
-                    a.path
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn each_slot_of_the_layout_is_a_field_of_its_own() {
-        // a distinct value through each slot, then each read back: no two slots share a field
-        let value = |i: usize| (i + 1) as Real;
-        let mut s = Scenario::default();
-        for (i, field) in s.layout().into_iter().enumerate() {
-            let v = value(i);
-            match field.slot {
-                Slot::Number(x) => *x = v,
-                Slot::Vector(x) | Slot::Broadcast(x) => *x = Vec3::repeat(v),
-                Slot::Flag(x) => *x = !*x,
-                Slot::Signal(x) => *x = Signal::constant(v),
-                Slot::Signals(x) => *x = [Signal::constant(v); 3],
-                Slot::Kind(x) => *x = DisturbanceKind::Acceleration,
-                Slot::Rotor(x) => *x = i,
-            }
-        }
-        for (i, field) in s.layout().into_iter().enumerate() {
-            let v = value(i);
-            let kept = match field.slot {
-                Slot::Number(x) => *x == v,
-                Slot::Vector(x) | Slot::Broadcast(x) => *x == Vec3::repeat(v),
-                Slot::Flag(x) => *x,
-                Slot::Signal(x) => *x == Signal::constant(v),
-                Slot::Signals(x) => *x == [Signal::constant(v); 3],
-                Slot::Kind(x) => *x == DisturbanceKind::Acceleration,
-                Slot::Rotor(x) => *x == i,
-            };
-            assert!(kept, "{:?}", field.path);
-        }
     }
 
     #[test]

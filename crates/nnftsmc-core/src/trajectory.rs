@@ -5,6 +5,7 @@
 //! sim 3) and has exact first and second derivatives.
 
 use crate::error::{self, Error, Result};
+use crate::layout::{Field, Slot};
 use crate::state::Reference;
 use crate::{math, Real, Vec3};
 
@@ -74,6 +75,41 @@ impl Segment {
         s.exp_rate = rate;
         s.exp_shift = shift;
         s
+    }
+
+    /// The segment's layout ([`crate::layout`]), in its order: `start` [s] (required), then the coefficient
+    /// triples `poly` `[c0, c1, c2]`, `sin` `[A, ω, φ]` and `exp` `[B, k, c]` (each optional: absent is 0).
+    pub fn layout(&mut self) -> [Field<'_>; 4] {
+        let [c0, c1, c2] = &mut self.poly;
+        let triple = |path, slot| Field {
+            path,
+            optional: true,
+            slot: Slot::Triple(slot),
+        };
+        [
+            Field {
+                path: &["start"],
+                optional: false,
+                slot: Slot::Number(&mut self.start),
+            },
+            triple(&["poly"], [c0, c1, c2]),
+            triple(
+                &["sin"],
+                [
+                    &mut self.sin_amplitude,
+                    &mut self.sin_frequency,
+                    &mut self.sin_phase,
+                ],
+            ),
+            triple(
+                &["exp"],
+                [
+                    &mut self.exp_amplitude,
+                    &mut self.exp_rate,
+                    &mut self.exp_shift,
+                ],
+            ),
+        ]
     }
 
     /// `(f, ḟ, f̈)` at `t`.
