@@ -150,7 +150,7 @@ def _stub_constant(name: str) -> ast.expr:
     return next(n.annotation for n in TREE.body if isinstance(n, ast.AnnAssign) and ast.unparse(n.target) == name)
 
 
-@pytest.mark.parametrize("name", ["RECORD", "TRAJECTORY_COLUMNS", "SCENARIO_LAYOUT"])
+@pytest.mark.parametrize("name", ["RECORD", "TRAJECTORY_COLUMNS", "SCENARIO_LAYOUT", "SEGMENT_LAYOUT"])
 def test_the_record_constants_have_the_stubs_fields(name: str) -> None:
     assert _conforms(getattr(_nnftsmc, name), _stub_constant(name))
 

@@ -9,8 +9,10 @@ __version__: str
 MAX_SEGMENTS: int
 TRAJECTORY_COLUMNS: Tuple[str, ...]
 RECORD: Tuple[Tuple[str, int, str, str, Tuple[str, ...]], ...]
-# The scenario's layout: (key path, shape, optional) for each value (nnftsmc_core::scenario::Scenario::layout).
+# The core's layouts (nnftsmc_core::layout): (key path, shape, optional) for each value of a scenario's dict
+# and of a segment's.
 SCENARIO_LAYOUT: Tuple[Tuple[Tuple[str, ...], str, bool], ...]
+SEGMENT_LAYOUT: Tuple[Tuple[Tuple[str, ...], str, bool], ...]
 CONVERGENCE_THRESHOLD: float
 
 _Vec = Union[Sequence[float], npt.NDArray[np.float64]]

@@ -37,7 +37,8 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
         PyTuple::new(m.py(), nnftsmc_core::batch::COLUMNS)?,
     )?;
     m.add("RECORD", simulate::record_layout(m.py())?)?;
-    m.add("SCENARIO_LAYOUT", scenario::layout(m.py())?)?;
+    m.add("SCENARIO_LAYOUT", scenario::scenario_layout(m.py())?)?;
+    m.add("SEGMENT_LAYOUT", scenario::segment_layout(m.py())?)?;
     m.add_class::<params::PyQuadrotorParams>()?;
     m.add_class::<plant::PyPlant>()?;
     m.add_class::<controller::PyController>()?;

@@ -23,38 +23,25 @@
 
 use crate::convert::{self, dict, disturbance_kind, required, vec3};
 use crate::errors::{invalid, IntoPyResult};
-use nnftsmc_core::scenario::{self, Field, Scenario, Slot};
+use nnftsmc_core::layout::{Field, Slot};
+use nnftsmc_core::scenario::{self, Scenario};
 use nnftsmc_core::trajectory::{Segment, Signal, MAX_SEGMENTS};
 use nnftsmc_core::{Real, Vec3};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
+/// Exactly three numbers.
 fn triple(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[Real; 3]> {
     let v = vec3(obj, name)?;
     Ok([v.x, v.y, v.z])
 }
 
+/// A segment from its dict (the core's [`Segment::layout`]); `what` names it (`reference.x[0]`).
 fn segment(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Segment> {
-    let d = dict(obj, what, &["start", "poly", "sin", "exp"])?;
-    let part = |key: &str| -> PyResult<[Real; 3]> {
-        match d.get_item(key)? {
-            Some(v) => triple(&v, &format!("{what}.{key}")),
-            None => Ok([0.0; 3]),
-        }
-    };
-    let [sin_amplitude, sin_frequency, sin_phase] = part("sin")?;
-    let [exp_amplitude, exp_rate, exp_shift] = part("exp")?;
-    Ok(Segment {
-        start: convert::real(&required(obj, "start", what)?, &format!("{what}.start"))?,
-        poly: part("poly")?,
-        sin_amplitude,
-        sin_frequency,
-        sin_phase,
-        exp_amplitude,
-        exp_rate,
-        exp_shift,
-    })
+    let mut s = Segment::default();
+    decode(obj, what, &format!("{what}."), s.layout())?;
+    Ok(s)
 }
 
 fn signal(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Signal> {
@@ -113,16 +100,12 @@ fn rotor_index(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
         })
 }
 
-/// The keys of the table at `table` (`[]` for the top level), in the layout's order: the next key of every
-/// path below it.
-fn table_keys(table: &[&'static str]) -> Vec<&'static str> {
+/// The keys of the table at `table` (`[]` for the top level) among `paths`, in their order: the next key of
+/// every path below it.
+fn table_keys(paths: &[&'static [&'static str]], table: &[&'static str]) -> Vec<&'static str> {
     let mut keys = Vec::new();
-    for field in Scenario::default().layout() {
-        if let Some((&key, _)) = field
-            .path
-            .strip_prefix(table)
-            .and_then(<[&str]>::split_first)
-        {
+    for path in paths {
+        if let Some((&key, _)) = path.strip_prefix(table).and_then(<[&str]>::split_first) {
             if !keys.contains(&key) {
                 keys.push(key);
             }
@@ -131,42 +114,78 @@ fn table_keys(table: &[&'static str]) -> Vec<&'static str> {
     keys
 }
 
-/// How errors name the table at `table`: `scenario` for the top level, else its path (`uncertainty.payload`).
-fn table_name(table: &[&str]) -> String {
-    match table {
-        [] => "scenario".into(),
-        _ => table.join("."),
-    }
-}
-
-/// A core scenario from the dict layout above, validated. The values are [`Scenario::layout`]'s, each table
-/// checked for unknown keys when first met; a missing value or table is named by its path (a missing table
-/// of optional values is the core's defaults).
-pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
-    let mut s = Scenario::default();
+/// The values of `layout` from the dict `obj`, written to their slots. Each table is checked for unknown keys
+/// when first met; a missing value or table is named by its path (a missing optional one keeps its default,
+/// `None` counting as missing). `what` names `obj` in the errors about its own keys (`scenario`,
+/// `reference.x[0]`), `prefix` starts every other name (`""` for a scenario, whose values are named by their
+/// paths alone: `initial.position`).
+fn decode<const N: usize>(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    prefix: &str,
+    layout: [Field<'_>; N],
+) -> PyResult<()> {
+    let paths = layout.each_ref().map(|f| f.path);
+    let name = |table: &[&str]| match table {
+        [] => what.to_string(),
+        _ => format!("{prefix}{}", table.join(".")),
+    };
     // the tables met so far, by path: a dict, or `None` where an optional table is absent
     let mut tables: Vec<(&[&str], Option<Bound<'_, PyAny>>)> = Vec::new();
     for Field {
         path,
         optional,
         slot,
-    } in s.layout()
+    } in layout
     {
         let Some((key, table)) = path.split_last() else {
             continue;
         };
-        let Some(holder) = table_at(obj, table, optional, &mut tables)? else {
+        // the holder of `key`: the tables on its path in turn, each met once
+        for depth in 0..=table.len() {
+            if tables.iter().any(|(t, _)| *t == &table[..depth]) {
+                continue;
+            }
+            let found = match depth.checked_sub(1) {
+                None => Some(obj.clone()),
+                Some(up) => match tables.iter().find(|(t, _)| *t == &table[..up]) {
+                    Some((_, Some(parent))) if optional => convert::field(parent, table[up])?,
+                    Some((_, Some(parent))) => {
+                        Some(required(parent, table[up], &name(&table[..up]))?)
+                    }
+                    _ => None,
+                },
+            };
+            if let Some(d) = &found {
+                dict(
+                    d,
+                    &name(&table[..depth]),
+                    &table_keys(&paths, &table[..depth]),
+                )?;
+            }
+            tables.push((&table[..depth], found));
+        }
+        let holder = tables
+            .iter()
+            .find(|(t, _)| *t == table)
+            .and_then(|(_, d)| d.clone());
+        let Some(holder) = holder else {
             continue;
         };
-        let name = path.join(".");
         let value = match (convert::field(&holder, key)?, optional) {
             (Some(v), _) => v,
             (None, true) => continue,
-            (None, false) => required(&holder, key, &table_name(table))?,
+            (None, false) => required(&holder, key, &name(table))?,
         };
+        let name = format!("{prefix}{}", path.join("."));
         match slot {
             Slot::Number(x) => *x = convert::real(&value, &name)?,
             Slot::Vector(x) => *x = vec3(&value, &name)?,
+            Slot::Triple(x) => {
+                for (x, v) in x.into_iter().zip(triple(&value, &name)?) {
+                    *x = v;
+                }
+            }
             Slot::Broadcast(x) => *x = broadcast3(&value, &name)?,
             Slot::Flag(x) => {
                 *x = value
@@ -179,67 +198,24 @@ pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
             Slot::Rotor(x) => *x = rotor_index(&value, &name)?,
         }
     }
+    Ok(())
+}
+
+/// A core scenario from the dict layout above ([`Scenario::layout`]), validated.
+pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    let mut s = Scenario::default();
+    decode(obj, "scenario", "", s.layout())?;
     s.validate().py()?;
     Ok(s)
 }
 
-/// The dict at `table` below `obj` (`obj` itself for `[]`), checked against its keys when first met and kept
-/// in `tables`; `None` when it is absent and `optional` (its values keep their defaults).
-fn table_at<'py>(
-    obj: &Bound<'py, PyAny>,
-    table: &'static [&'static str],
-    optional: bool,
-    tables: &mut Vec<(&'static [&'static str], Option<Bound<'py, PyAny>>)>,
-) -> PyResult<Option<Bound<'py, PyAny>>> {
-    if let Some((_, found)) = tables.iter().find(|(t, _)| *t == table) {
-        return Ok(found.clone());
-    }
-    let found = match table.split_last() {
-        None => Some(obj.clone()),
-        Some((key, parent)) => match table_at(obj, parent, optional, tables)? {
-            None => None,
-            Some(holder) if optional => convert::field(&holder, key)?,
-            Some(holder) => Some(required(&holder, key, &table_name(parent))?),
-        },
-    };
-    if let Some(d) = &found {
-        dict(d, &table_name(table), &table_keys(table))?;
-    }
-    tables.push((table, found.clone()));
-    Ok(found)
-}
-
-fn segment_to_py<'py>(py: Python<'py>, s: &Segment) -> PyResult<Bound<'py, PyDict>> {
+/// The dict of every value of `layout`, in its order, tables nested.
+fn encode<'py, const N: usize>(
+    py: Python<'py>,
+    layout: [Field<'_>; N],
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("start", s.start)?;
-    d.set_item("poly", s.poly.to_vec())?;
-    d.set_item("sin", vec![s.sin_amplitude, s.sin_frequency, s.sin_phase])?;
-    d.set_item("exp", vec![s.exp_amplitude, s.exp_rate, s.exp_shift])?;
-    Ok(d)
-}
-
-fn signal_to_py<'py>(py: Python<'py>, s: &Signal) -> PyResult<Bound<'py, PyList>> {
-    let items = s
-        .segments()
-        .iter()
-        .map(|seg| segment_to_py(py, seg))
-        .collect::<PyResult<Vec<_>>>()?;
-    PyList::new(py, items)
-}
-
-fn signals3_to_py<'py>(py: Python<'py>, s: &[Signal; 3]) -> PyResult<Bound<'py, PyList>> {
-    let items = s
-        .iter()
-        .map(|sig| signal_to_py(py, sig))
-        .collect::<PyResult<Vec<_>>>()?;
-    PyList::new(py, items)
-}
-
-/// The dict layout of a core scenario: every value of [`Scenario::layout`], in its order.
-pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
-    let mut s = *s;
-    let d = PyDict::new(py);
-    for Field { path, slot, .. } in s.layout() {
+    for Field { path, slot, .. } in layout {
         let Some((key, table)) = path.split_last() else {
             continue;
         };
@@ -257,6 +233,7 @@ pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, P
         match slot {
             Slot::Number(x) => target.set_item(key, *x)?,
             Slot::Vector(v) | Slot::Broadcast(v) => target.set_item(key, v.as_slice().to_vec())?,
+            Slot::Triple(x) => target.set_item(key, x.map(|x| *x).to_vec())?,
             Slot::Flag(x) => target.set_item(key, *x)?,
             Slot::Signal(x) => target.set_item(key, signal_to_py(py, x)?)?,
             Slot::Signals(x) => target.set_item(key, signals3_to_py(py, x)?)?,
@@ -267,15 +244,49 @@ pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, P
     Ok(d)
 }
 
-/// [`Scenario::layout`] as plain data, the module's `SCENARIO_LAYOUT`: `(path, shape, optional)` for each
-/// value, in its order (`(("initial", "position"), "vector", False)`, …).
-pub(crate) fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
-    let rows = Scenario::default()
-        .layout()
+fn signal_to_py<'py>(py: Python<'py>, s: &Signal) -> PyResult<Bound<'py, PyList>> {
+    let items = s
+        .segments()
+        .iter()
+        .map(|seg| encode(py, { *seg }.layout()))
+        .collect::<PyResult<Vec<_>>>()?;
+    PyList::new(py, items)
+}
+
+fn signals3_to_py<'py>(py: Python<'py>, s: &[Signal; 3]) -> PyResult<Bound<'py, PyList>> {
+    let items = s
+        .iter()
+        .map(|sig| signal_to_py(py, sig))
+        .collect::<PyResult<Vec<_>>>()?;
+    PyList::new(py, items)
+}
+
+/// The dict layout of a core scenario: every value of [`Scenario::layout`], in its order.
+pub(crate) fn to_py<'py>(py: Python<'py>, s: &Scenario) -> PyResult<Bound<'py, PyDict>> {
+    encode(py, { *s }.layout())
+}
+
+/// A layout as plain data: `(path, shape, optional)` for each value, in its order
+/// (`(("initial", "position"), "vector", False)`, …).
+fn rows<'py, const N: usize>(
+    py: Python<'py>,
+    layout: [Field<'_>; N],
+) -> PyResult<Bound<'py, PyTuple>> {
+    let rows = layout
         .iter()
         .map(|f| Ok((PyTuple::new(py, f.path)?, f.slot.shape(), f.optional)))
         .collect::<PyResult<Vec<_>>>()?;
     PyTuple::new(py, rows)
+}
+
+/// The module's `SCENARIO_LAYOUT` ([`Scenario::layout`]).
+pub(crate) fn scenario_layout(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+    rows(py, Scenario::default().layout())
+}
+
+/// The module's `SEGMENT_LAYOUT` ([`Segment::layout`]).
+pub(crate) fn segment_layout(py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+    rows(py, Segment::default().layout())
 }
 
 /// The built-in scenario of the paper's simulation `n` (1, 2 or 3), as the core defines it, in the dict layout.
