@@ -260,6 +260,10 @@ def test_each_dataclass_has_the_fields_of_its_table_in_the_layout(table, view) -
         assert names == keys
 
 
+def test_a_segment_has_the_fields_of_the_cores_segment_layout() -> None:
+    assert [f.name for f in dataclasses.fields(scenarios.Segment)] == [k for (k,), _, _ in _nnftsmc.SEGMENT_LAYOUT]
+
+
 def test_the_dict_layout_round_trips_through_the_core() -> None:
     for n in scenarios.PAPER:
         s = scenarios.paper(n)

@@ -76,7 +76,7 @@ import math
 import operator
 import os
 import sys
-from dataclasses import dataclass, field, fields, is_dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Union
 
@@ -125,17 +125,18 @@ class Segment:
     exp: Vec3 = (0.0, 0.0, 0.0)
     """``(B, k [1/s], c)``."""
 
+    # The fields above are the typed view of the core's segment layout (_nnftsmc.SEGMENT_LAYOUT): to_dict and
+    # from_dict take its keys from there.
+
     def to_dict(self) -> Dict[str, Any]:
-        return _plain(self)  # type: ignore[no-any-return]
+        return {key: _plain(getattr(self, key)) for (key,), _, _ in _nnftsmc.SEGMENT_LAYOUT}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "Segment":
-        return cls(
-            start=float(d["start"]),
-            poly=_triple(d.get("poly", (0.0, 0.0, 0.0))),
-            sin=_triple(d.get("sin", (0.0, 0.0, 0.0))),
-            exp=_triple(d.get("exp", (0.0, 0.0, 0.0))),
-        )
+        """From a segment's dict: ``start`` required, an absent triple 0."""
+        read = {"number": float, "triple": _triple}
+        layout = _nnftsmc.SEGMENT_LAYOUT
+        return cls(**{key: read[shape](d[key]) for (key,), shape, optional in layout if key in d or not optional})
 
     @classmethod
     def constant(cls, value: float, start: float = 0.0) -> "Segment":
@@ -152,10 +153,10 @@ def _triple(v: Iterable[float]) -> Vec3:
 
 
 def _plain(value: Any) -> Any:
-    """A field's value as the dict layout holds it: a dataclass as a dict of its fields in order, a sequence (a
-    tuple, or a list or array given in its place) as a new list."""
-    if is_dataclass(value):
-        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
+    """A value as the dict layout holds it: a segment as :meth:`Segment.to_dict`, a sequence (a tuple, or a list
+    or array given in its place) as a new list."""
+    if isinstance(value, Segment):
+        return value.to_dict()
     if isinstance(value, (tuple, list, np.ndarray)):
         return [_plain(v) for v in value]
     return value
