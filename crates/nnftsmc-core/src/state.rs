@@ -111,6 +111,24 @@ pub enum DisturbanceKind {
     Acceleration,
 }
 
+impl DisturbanceKind {
+    /// Every kind, in order.
+    pub const ALL: [Self; 2] = [Self::Force, Self::Acceleration];
+
+    /// The kind's name in a scenario's layout and the binding: `"force"` or `"acceleration"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Force => "force",
+            Self::Acceleration => "acceleration",
+        }
+    }
+
+    /// The kind of a [`name`](Self::name); `None` for any other string.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
 /// An external disturbance at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Disturbance {
@@ -135,5 +153,18 @@ impl Disturbance {
     pub fn validate(&self) -> crate::Result<()> {
         crate::error::finite3("disturbance", &self.linear)?;
         crate::error::finite3("disturbance", &self.angular)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disturbance_kinds_round_trip_through_their_names() {
+        for kind in DisturbanceKind::ALL {
+            assert_eq!(DisturbanceKind::from_name(kind.name()), Some(kind));
+        }
+        assert_eq!(DisturbanceKind::from_name("wind"), None);
     }
 }
