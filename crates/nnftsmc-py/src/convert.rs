@@ -264,30 +264,19 @@ pub(crate) fn reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference> {
     })
 }
 
-/// `"force"` or `"acceleration"`.
+/// A disturbance kind by its core name ([`DisturbanceKind::name`]: `"force"` or `"acceleration"`).
 pub(crate) fn disturbance_kind(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<DisturbanceKind> {
+    let names = DisturbanceKind::ALL.map(DisturbanceKind::name);
     let s: String = obj.extract().map_err(|_| {
+        let quoted = names.map(|n| format!("{n:?}")).join(" or ");
+        invalid(name, format_args!("{name}: expected {quoted}"))
+    })?;
+    DisturbanceKind::from_name(&s).ok_or_else(|| {
         invalid(
             name,
-            format_args!("{name}: expected \"force\" or \"acceleration\""),
+            format_args!("{name}: unknown kind {s:?} (known: {})", names.join(", ")),
         )
-    })?;
-    match s.as_str() {
-        "force" => Ok(DisturbanceKind::Force),
-        "acceleration" => Ok(DisturbanceKind::Acceleration),
-        other => Err(invalid(
-            name,
-            format_args!("{name}: unknown kind {other:?} (known: force, acceleration)"),
-        )),
-    }
-}
-
-/// The name of a disturbance kind, as [`disturbance_kind`] reads it.
-pub(crate) fn disturbance_kind_name(kind: DisturbanceKind) -> &'static str {
-    match kind {
-        DisturbanceKind::Force => "force",
-        DisturbanceKind::Acceleration => "acceleration",
-    }
+    })
 }
 
 /// A disturbance from `{"kind": "force" | "acceleration", "linear": 3 numbers, "angular": 3 numbers}`

@@ -237,7 +237,7 @@ fn encode<'py, const N: usize>(
             Slot::Flag(x) => target.set_item(key, *x)?,
             Slot::Signal(x) => target.set_item(key, signal_to_py(py, x)?)?,
             Slot::Signals(x) => target.set_item(key, signals3_to_py(py, x)?)?,
-            Slot::Kind(x) => target.set_item(key, convert::disturbance_kind_name(*x))?,
+            Slot::Kind(x) => target.set_item(key, x.name())?,
             Slot::Rotor(x) => target.set_item(key, *x)?,
         }
     }
@@ -381,7 +381,7 @@ pub(crate) fn disturbance<'py>(
         angular.extend_from_slice(d.angular.as_slice());
     }
     let d = PyDict::new(py);
-    d.set_item("kind", convert::disturbance_kind_name(s.disturbance.kind))?;
+    d.set_item("kind", s.disturbance.kind.name())?;
     d.set_item("linear", convert::rows3(py, linear)?)?;
     d.set_item("angular", convert::rows3(py, angular)?)?;
     Ok(d)

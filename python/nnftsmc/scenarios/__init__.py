@@ -543,11 +543,6 @@ class _Reader:
             raise self.fail(key, "expected true or false")
         return value
 
-    def kind(self, value: Any, key: str) -> str:
-        if value not in ("force", "acceleration"):
-            raise self.fail(key, f"expected \"force\" or \"acceleration\", got {value!r}")
-        return value  # type: ignore[no-any-return]
-
     def value(self, path: Tuple[str, ...], shape: str, raw: Any) -> Any:
         """``raw``, the value of the layout's ``path``, read as its ``shape`` in the TOML file's forms: a signal
         as a number, a segment or segments, three signals as a table of their axes, a vector of the
@@ -559,7 +554,9 @@ class _Reader:
             return self.vector(raw, key, broadcast=True)
         if shape == "signals":
             return self.signals(raw, key, _AXES[path])
-        read = {"number": self.number, "flag": self.flag, "signal": self.signal, "kind": self.kind, "rotor": self.rotor}
+        if shape == "kind":
+            return raw  # the core knows the kinds' names: validating the scenario names a wrong one
+        read = {"number": self.number, "flag": self.flag, "signal": self.signal, "rotor": self.rotor}
         return read[shape](raw, key)
 
     def scenario(self, doc: Mapping[str, Any], default_name: str) -> Scenario:
