@@ -2,10 +2,16 @@
 //!
 //! The paper's order for its six coordinates is `[φ, θ, ψ, x, y, z]`; here the position and attitude halves
 //! are separate fields, so no order has to be remembered.
+//!
+//! A scenario's layout as plain data — the keys of its tables and the shape of each value — is defined once,
+//! here: [`Scenario::layout`] (and a segment's in [`Segment::layout`]; see [`crate::layout`]). The binding's
+//! codec (the dict layout) and the Python package's dataclasses and TOML reader walk it; adding a field is its
+//! line there.
 // The seed's rounded constants (3.14, 8.94, 8.944) are its data, not approximations of π to fix.
 #![allow(clippy::approx_constant)]
 
 use crate::error::{self, Result};
+use crate::layout::{Field, Slot};
 use crate::math::PI;
 use crate::params::QuadrotorParams;
 use crate::plant::{AnyPlant, PlantModel};
@@ -37,8 +43,9 @@ impl DisturbanceProfile {
     }
 }
 
-/// One simulation case.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One simulation case. `Default` is a blank to fill from a [`Scenario::layout`]: zero duration (which does not
+/// validate), at rest at the origin, a zero reference, no disturbance, error or uncertainty.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Scenario {
     /// Simulated time [s].
     pub duration: Real,
@@ -95,6 +102,115 @@ impl Scenario {
     /// See [`Scenario::plant_params`] and [`Uncertainty::validate`].
     pub fn plant(&self, model: PlantModel, nominal: &QuadrotorParams) -> Result<AnyPlant> {
         AnyPlant::new(model, self.plant_params(nominal)?)?.with_uncertainty(self.uncertainty)
+    }
+}
+
+/// The number of values in a [`Scenario::layout`].
+pub const LAYOUT_LEN: usize = 25;
+
+impl Scenario {
+    /// The scenario's layout, in its order: top-level values first, then the tables `initial` (the
+    /// [`State`]), `reference` (the [`Trajectory`]), `disturbance` and `uncertainty`, each value with its key
+    /// path, whether it may be left out and where it lives in `self`.
+    pub fn layout(&mut self) -> [Field<'_>; LAYOUT_LEN] {
+        let Scenario {
+            duration,
+            mass_error,
+            inertia_error,
+            initial,
+            trajectory,
+            disturbance,
+            uncertainty,
+            setpoint,
+            steady_state_window,
+        } = self;
+        let (ground, loss, payload) = (
+            &mut uncertainty.ground_effect,
+            &mut uncertainty.rotor_loss,
+            &mut uncertainty.payload,
+        );
+        let required = |path, slot| Field {
+            path,
+            optional: false,
+            slot,
+        };
+        let optional = |path, slot| Field {
+            path,
+            optional: true,
+            slot,
+        };
+        [
+            required(&["duration"], Slot::Number(duration)),
+            required(&["mass_error"], Slot::Number(mass_error)),
+            required(&["inertia_error"], Slot::Broadcast(inertia_error)),
+            required(&["setpoint"], Slot::Flag(setpoint)),
+            required(&["steady_state_window"], Slot::Number(steady_state_window)),
+            required(
+                &["initial", "position"],
+                Slot::Vector(&mut initial.position),
+            ),
+            required(
+                &["initial", "velocity"],
+                Slot::Vector(&mut initial.velocity),
+            ),
+            required(
+                &["initial", "attitude"],
+                Slot::Vector(&mut initial.attitude),
+            ),
+            required(
+                &["initial", "attitude_rate"],
+                Slot::Vector(&mut initial.attitude_rate),
+            ),
+            required(&["reference", "x"], Slot::Signal(&mut trajectory.x)),
+            required(&["reference", "y"], Slot::Signal(&mut trajectory.y)),
+            required(&["reference", "z"], Slot::Signal(&mut trajectory.z)),
+            required(&["reference", "yaw"], Slot::Signal(&mut trajectory.yaw)),
+            required(&["disturbance", "kind"], Slot::Kind(&mut disturbance.kind)),
+            required(
+                &["disturbance", "linear"],
+                Slot::Signals(&mut disturbance.linear),
+            ),
+            required(
+                &["disturbance", "angular"],
+                Slot::Signals(&mut disturbance.angular),
+            ),
+            optional(
+                &["uncertainty", "quadratic_drag"],
+                Slot::Broadcast(&mut uncertainty.quadratic_drag),
+            ),
+            optional(
+                &["uncertainty", "parasitic_drag"],
+                Slot::Broadcast(&mut uncertainty.parasitic_drag),
+            ),
+            optional(
+                &["uncertainty", "ground_effect", "gain"],
+                Slot::Number(&mut ground.gain),
+            ),
+            optional(
+                &["uncertainty", "ground_effect", "height"],
+                Slot::Number(&mut ground.height),
+            ),
+            optional(
+                &["uncertainty", "rotor_loss", "time"],
+                Slot::Number(&mut loss.time),
+            ),
+            optional(
+                &["uncertainty", "rotor_loss", "rotor"],
+                Slot::Rotor(&mut loss.rotor),
+            ),
+            optional(
+                &["uncertainty", "rotor_loss", "fraction"],
+                Slot::Number(&mut loss.fraction),
+            ),
+            optional(
+                &["uncertainty", "payload", "time"],
+                Slot::Number(&mut payload.time),
+            ),
+            optional(
+                &["uncertainty", "payload", "mass_fraction"],
+                Slot::Number(&mut payload.mass_fraction),
+            ),
+        ]
     }
 }
 
