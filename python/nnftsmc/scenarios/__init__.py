@@ -432,6 +432,8 @@ class _Reader:
         self.source = source
 
     def fail(self, key: str, message: str) -> _FileError:
+        # a check of the core's names its parameter already: the key once
+        message = message[len(key) + 2 :] if message.startswith(f"{key}: ") else message
         err = _FileError(f"{self.source}: {key}: {message}")
         err.parameter = key  # type: ignore[attr-defined]
         return err
