@@ -221,6 +221,8 @@ def test_malformed_files_name_the_file_and_the_key(tmp_path, text: str, key: str
     message = str(info.value)
     assert str(path) in message and key in message, message
     assert info.value.parameter == key  # type: ignore[attr-defined]
+    # a core check's message names its key already: the key once
+    assert not message.split(f"{path}: ", 1)[-1].startswith(f"{key}: {key}: "), message
     # a long expression is quoted cut, with its length
     assert len(message) < len(str(path)) + 300, message
 
