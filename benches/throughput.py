@@ -15,6 +15,9 @@ printed beside it — on a loaded machine they show what each core achieved whil
 - ``TrackingVectorEnv(N, copy=False)`` in residual mode (the NN-NFTSMC base law at every plant step plus the
   action), N = ``--sizes``, every core, plus N = the largest size on 1 and on 2 threads and in direct mode —
   0.01 N vehicle-seconds a step, automatic resets included. Actions are fixed random numbers in ``±0.1``;
+- the same two at RotorPy's own step (:data:`RIGID_100HZ`): the rigid body at 100 Hz with its flight gains,
+  one plant step per environment step (0.01 vehicle-seconds), the single environment against ``N`` = the
+  largest size — the comparison with RotorPy's batched figure at equal step;
 - RotorPy's ``Environment.run`` (its ``Multirotor``, Crazyflie parameters, ``SE3Control``, a circle) at
   ``sim_rate`` 100 Hz (its default) and 1 kHz (our step): simulated seconds per wall second;
 - RotorPy 3's batched CPU figure as the issue quotes it (≈ 12 k frames/s; a frame is one drone-step, as
@@ -39,7 +42,6 @@ from nnftsmc.report.stamp import machine_line
 
 DT = 1e-3
 REPEAT = 10
-STEP_SECONDS = DT * REPEAT  # simulated seconds per environment step
 #: RotorPy 3's batched-CPU figure as issue 21 quotes it (frames, i.e. drone-steps, per second)
 ROTORPY_BATCHED_CPU_FPS = 12_000.0
 
@@ -71,8 +73,18 @@ def rate(step: Callable[[], None], simulated_per_call: float, seconds: float) ->
             return value
 
 
-def single(mode: str, seconds: float) -> float:
-    env = TrackingEnv(3, mode=mode, dt=DT, action_repeat=REPEAT)
+#: The environments' configuration: the paper plant at 1 kHz, ten plant steps an environment step.
+PAPER_1KHZ: Dict[str, object] = {"dt": DT, "action_repeat": REPEAT}
+#: RotorPy's step: the rigid body at 100 Hz (its flight gains), one plant step an environment step.
+RIGID_100HZ: Dict[str, object] = {"plant": "rigid-body", "dt": 0.01, "action_repeat": 1}
+
+
+def _step_seconds(config: Dict[str, object]) -> float:
+    return float(config["dt"]) * int(config["action_repeat"])  # type: ignore[arg-type]
+
+
+def single(mode: str, seconds: float, config: Dict[str, object] = PAPER_1KHZ) -> float:
+    env = TrackingEnv(3, mode=mode, **config)
     env.reset(seed=0)
     action = np.random.default_rng(0).uniform(-0.1, 0.1, 4).astype(np.float32)
 
@@ -81,14 +93,15 @@ def single(mode: str, seconds: float) -> float:
         if terminated or truncated:
             env.reset()
 
-    return rate(step, STEP_SECONDS, seconds)
+    return rate(step, _step_seconds(config), seconds)
 
 
-def vector(n: int, mode: str, threads: Optional[int], seconds: float) -> float:
-    env = TrackingVectorEnv(n, 3, mode=mode, dt=DT, action_repeat=REPEAT, threads=threads, copy=False)
+def vector(n: int, mode: str, threads: Optional[int], seconds: float,
+           config: Dict[str, object] = PAPER_1KHZ) -> float:
+    env = TrackingVectorEnv(n, 3, mode=mode, threads=threads, copy=False, **config)
     env.reset(seed=0)
     actions = np.random.default_rng(0).uniform(-0.1, 0.1, (n, 4)).astype(np.float32)
-    return rate(lambda: env.step(actions), n * STEP_SECONDS, seconds)
+    return rate(lambda: env.step(actions), n * _step_seconds(config), seconds)
 
 
 def rotorpy_sequential(sim_rate: int, seconds: float) -> Optional[float]:
@@ -175,6 +188,11 @@ def main() -> None:
     rows.append((f"`TrackingVectorEnv(N={big})`, residual, 1 thread", one))
     rows.append((f"`TrackingVectorEnv(N={big})`, residual, 2 threads", two))
     rows.append((f"`TrackingVectorEnv(N={big})`, direct, every core", vector(big, "direct", None, s)))
+    # at RotorPy's 100 Hz step: the rigid body with the flight gains, one plant step an environment step
+    base100 = single("residual", s, RIGID_100HZ)
+    rows.append(("`TrackingEnv`, residual, rigid body at 100 Hz (flight gains)", base100))
+    big100 = vector(big, "residual", None, s, RIGID_100HZ)
+    rows.append((f"`TrackingVectorEnv(N={big})`, residual, rigid body at 100 Hz, every core", big100))
     rp100 = rotorpy_sequential(100, s)
     rp1k = rotorpy_sequential(1000, s)
     rows.append(("RotorPy `Environment` + `SE3Control`, 100 Hz (sequential)", rp100))
@@ -206,6 +224,8 @@ def main() -> None:
         print(f"  against RotorPy's batched CPU run measured here: {best / batched[1]:,.1f}×")
     print(f"  in frames (drone-steps) per second: {best / DT:,.0f} against 12,000 ({best / DT / 12_000:,.0f}×)")
     print(f"goal ≥ 1.8× on two threads: {two / one:.2f}× (N={big})")
+    print(f"at RotorPy's 100 Hz step (rigid body, flight gains, N={big}): {big100 / base100:,.0f}× the single "
+          f"TrackingEnv of the same configuration, {big100 / quoted100:,.1f}× RotorPy's quoted batched CPU figure")
 
 
 if __name__ == "__main__":
