@@ -360,7 +360,11 @@ mod tests {
         for k in 0..2000 {
             let t = k as Real * 1e-3;
             // roll and pitch with steps and ramps, the third channel zero; a turn now and then
-            let v = Vec3::new(0.3 * math::sin(3.0 * t) + (k / 500) as Real * 0.1, -0.2 * t, 0.0);
+            let v = Vec3::new(
+                0.3 * math::sin(3.0 * t) + (k / 500) as Real * 0.1,
+                -0.2 * t,
+                0.0,
+            );
             if k % 97 == 0 {
                 full.turn_xy(math::cos(0.1), math::sin(0.1));
                 xy.turn_xy(math::cos(0.1), math::sin(0.1));
