@@ -33,6 +33,8 @@ pub mod pid;
 pub mod px4;
 pub mod se3;
 pub mod sosmc;
+#[cfg(test)]
+mod test_support;
 
 pub use gftsmc::{Gftsmc, GftsmcGains, GftsmcLaw, GftsmcLoopGains, GuardCounts};
 pub use indi::{Indi, IndiGains};

@@ -426,20 +426,13 @@ impl Controller for Pid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::baselines::test_support::assert_holds_hover;
 
     #[test]
     fn hover_needs_hover_thrust_and_no_torque() {
         let p = QuadrotorParams::default();
         let mut c = Pid::new(&p, &PidGains::default()).unwrap();
-        let hold = Reference::hold(Vec3::new(1.0, 2.0, 3.0), 0.4);
-        let s = State {
-            position: hold.position,
-            attitude: Vec3::new(0.0, 0.0, 0.4),
-            ..State::default()
-        };
-        let out = c.update(0.0, &s, &hold);
-        assert!((out.command.thrust - p.hover_thrust()).abs() < 1e-4);
-        assert!(out.command.torque.amax() < 1e-9);
+        assert_holds_hover(&mut c, &p, 1, 1e-9);
     }
 
     #[test]

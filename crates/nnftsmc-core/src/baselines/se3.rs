@@ -330,22 +330,13 @@ impl Controller for Se3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::baselines::test_support::assert_holds_hover;
 
     #[test]
     fn hover_needs_hover_thrust_and_no_torque() {
         let p = QuadrotorParams::default();
         let mut c = Se3::new(&p, &Se3Gains::default()).unwrap();
-        let hold = Reference::hold(Vec3::new(1.0, 2.0, 3.0), 0.4);
-        let s = State {
-            position: hold.position,
-            attitude: Vec3::new(0.0, 0.0, 0.4),
-            ..State::default()
-        };
-        for k in 0..3 {
-            let out = c.update(k as Real * 1e-3, &s, &hold);
-            assert!((out.command.thrust - p.hover_thrust()).abs() < 1e-4);
-            assert!(out.command.torque.amax() < 1e-6, "{:?}", out.command.torque);
-        }
+        assert_holds_hover(&mut c, &p, 3, 1e-6);
     }
 
     #[test]
