@@ -46,24 +46,14 @@ fn invalid_gains_name_the_key() {
         ("max_tilt", &[2.0]),
         ("attitude_filter.r", &[0.0]),
     ];
-    for (key, value) in cases {
-        let mut g = GftsmcGains::default();
-        g.set(key, value).unwrap();
-        assert_eq!(g.validate().unwrap_err().parameter(), key, "{key}");
-        assert_eq!(gftsmc(&g).unwrap_err().parameter(), key, "{key}");
-    }
+    assert_invalid_gains_name_the_key(&cases, GftsmcGains::validate, Gftsmc::new);
 }
 
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
+    assert_keys_round_trip::<GftsmcGains>();
     let mut g = GftsmcGains::default();
     let mut out = [0.0; 3];
-    for &key in g.keys() {
-        let n = g.get(key, &mut out).expect(key);
-        let value = out;
-        g.set(key, &value[..n]).unwrap();
-    }
-    assert_eq!(g, GftsmcGains::default());
     g.set("attitude.phi", &[10.0, 20.0, 5.0]).unwrap();
     assert_eq!(g.get("attitude.phi", &mut out), Some(3));
     assert_eq!(out, [10.0, 20.0, 5.0]);

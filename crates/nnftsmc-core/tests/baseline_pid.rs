@@ -31,32 +31,15 @@ fn invalid_gains_name_the_key() {
         ("thrust.min", &[1.5]),
         ("thrust.max", &[0.9]),
     ];
-    for (key, value) in cases {
-        let mut g = PidGains::default();
-        g.set(key, value).unwrap();
-        assert_eq!(g.validate().unwrap_err().parameter(), key);
-        assert_eq!(pid(&g).unwrap_err().parameter(), key);
-    }
-    let p = QuadrotorParams {
-        mass: -1.0,
-        ..QuadrotorParams::default()
-    };
-    assert_eq!(
-        Pid::new(&p, &PidGains::default()).unwrap_err().parameter(),
-        "mass"
-    );
+    assert_invalid_gains_name_the_key(&cases, PidGains::validate, Pid::new);
+    assert_bad_vehicle_is_named(|p| Pid::new(p, &PidGains::default()));
 }
 
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
+    assert_keys_round_trip::<PidGains>();
     let mut g = PidGains::default();
     let mut out = [0.0; 3];
-    for &key in g.keys() {
-        let n = g.get(key, &mut out).expect(key);
-        let value = out;
-        g.set(key, &value[..n]).unwrap();
-    }
-    assert_eq!(g, PidGains::default());
     g.set("rate.kp", &[10.0, 20.0, 5.0]).unwrap();
     assert_eq!(g.get("rate.kp", &mut out), Some(3));
     assert_eq!(out, [10.0, 20.0, 5.0]);

@@ -31,32 +31,15 @@ fn invalid_gains_name_the_key() {
         ("thrust.max", &[0.9]),
         ("angular_feedforward.r", &[0.0]),
     ];
-    for (key, value) in cases {
-        let mut g = Se3Gains::default();
-        g.set(key, value).unwrap();
-        assert_eq!(g.validate().unwrap_err().parameter(), key);
-        assert_eq!(se3(&g).unwrap_err().parameter(), key);
-    }
-    let p = QuadrotorParams {
-        mass: -1.0,
-        ..QuadrotorParams::default()
-    };
-    assert_eq!(
-        Se3::new(&p, &Se3Gains::default()).unwrap_err().parameter(),
-        "mass"
-    );
+    assert_invalid_gains_name_the_key(&cases, Se3Gains::validate, Se3::new);
+    assert_bad_vehicle_is_named(|p| Se3::new(p, &Se3Gains::default()));
 }
 
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
+    assert_keys_round_trip::<Se3Gains>();
     let mut g = Se3Gains::default();
     let mut out = [0.0; 3];
-    for &key in g.keys() {
-        let n = g.get(key, &mut out).expect(key);
-        let value = out;
-        g.set(key, &value[..n]).unwrap();
-    }
-    assert_eq!(g, Se3Gains::default());
     g.set("attitude.kr", &[10.0, 20.0, 5.0]).unwrap();
     assert_eq!(g.get("attitude.kr", &mut out), Some(3));
     assert_eq!(out, [10.0, 20.0, 5.0]);

@@ -32,34 +32,15 @@ fn invalid_gains_name_the_key() {
         ("min_lift", &[1.5]),
         ("attitude_filter.b2", &[0.0]),
     ];
-    for (key, value) in cases {
-        let mut g = SosmcGains::default();
-        g.set(key, value).unwrap();
-        assert_eq!(g.validate().unwrap_err().parameter(), key);
-        assert_eq!(sosmc(&g).unwrap_err().parameter(), key);
-    }
-    let p = QuadrotorParams {
-        mass: -1.0,
-        ..QuadrotorParams::default()
-    };
-    assert_eq!(
-        Sosmc::new(&p, &SosmcGains::default())
-            .unwrap_err()
-            .parameter(),
-        "mass"
-    );
+    assert_invalid_gains_name_the_key(&cases, SosmcGains::validate, Sosmc::new);
+    assert_bad_vehicle_is_named(|p| Sosmc::new(p, &SosmcGains::default()));
 }
 
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
+    assert_keys_round_trip::<SosmcGains>();
     let mut g = SosmcGains::default();
     let mut out = [0.0; 3];
-    for &key in g.keys() {
-        let n = g.get(key, &mut out).expect(key);
-        let value = out;
-        g.set(key, &value[..n]).unwrap();
-    }
-    assert_eq!(g, SosmcGains::default());
     g.set("horizontal.lambda2", &[3.0]).unwrap();
     assert_eq!(g.get("horizontal.lambda2", &mut out), Some(1));
     assert_eq!(out[0], 3.0);

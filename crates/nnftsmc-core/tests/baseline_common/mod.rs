@@ -1,12 +1,13 @@
 //! Shared checks of the baseline tests (`tests/baseline_*.rs`): the hover-and-step flight and the seed's
-//! three scenarios on the Euler-angle plant with Set A nominal parameters.
+//! three scenarios on the Euler-angle plant with Set A nominal parameters, and the gains' validation and
+//! keys.
 #![allow(dead_code)]
 
 use nnftsmc_core::plant::EulerPlant;
 use nnftsmc_core::scenario::{self, DisturbanceProfile, Scenario};
 use nnftsmc_core::sim::{self, SimConfig, Status, Summary};
 use nnftsmc_core::trajectory::{Segment, Signal, Trajectory};
-use nnftsmc_core::{Controller, QuadrotorParams, Real, State, Uncertainty, Vec3};
+use nnftsmc_core::{Controller, Error, QuadrotorParams, Real, State, Tunable, Uncertainty, Vec3};
 
 /// Where the quadrotor hovers before the step [m].
 pub const START: [Real; 3] = [1.0, -1.0, 2.0];
@@ -157,4 +158,41 @@ pub fn assert_paper_scenarios_complete(controller: &mut dyn Controller) -> [Summ
         assert!(m.rmse_norm.is_finite() && m.steady_state_rms_norm.is_finite());
         s
     })
+}
+
+/// Each `(key, value)` set on the default gains `G` breaks a rule that both `validate` and the
+/// constructor `build` (Set A nominal parameters) name by that key.
+pub fn assert_invalid_gains_name_the_key<G: Tunable + Default, C>(
+    cases: &[(&str, &[Real])],
+    validate: impl Fn(&G) -> Result<(), Error>,
+    build: impl Fn(&QuadrotorParams, &G) -> Result<C, Error>,
+) {
+    for &(key, value) in cases {
+        let mut g = G::default();
+        g.set(key, value).unwrap();
+        assert_eq!(validate(&g).unwrap_err().parameter(), key, "{key}");
+        let e = build(&QuadrotorParams::default(), &g).err().expect(key);
+        assert_eq!(e.parameter(), key, "{key}");
+    }
+}
+
+/// The constructor `build` refuses a vehicle of negative mass, naming `"mass"`.
+pub fn assert_bad_vehicle_is_named<C>(build: impl Fn(&QuadrotorParams) -> Result<C, Error>) {
+    let p = QuadrotorParams {
+        mass: -1.0,
+        ..QuadrotorParams::default()
+    };
+    assert_eq!(build(&p).err().expect("mass").parameter(), "mass");
+}
+
+/// Reading every key of the default gains `G` and setting it back leaves them the default.
+pub fn assert_keys_round_trip<G: Tunable + Default + PartialEq + core::fmt::Debug>() {
+    let mut g = G::default();
+    let mut out = [0.0; 3];
+    for &key in g.keys() {
+        let n = g.get(key, &mut out).expect(key);
+        let value = out;
+        g.set(key, &value[..n]).unwrap();
+    }
+    assert_eq!(g, G::default());
 }
