@@ -121,6 +121,31 @@ ACTION_NAMES = ("thrust", "tau_phi", "tau_theta", "tau_psi")
 _Gains = Mapping[str, Union[float, Sequence[float]]]
 
 
+def _parameter_error(parameter: str, message: str) -> ParameterError:
+    err = ParameterError(message)
+    err.parameter = parameter
+    return err
+
+
+def _positive_int(name: str, value: Any) -> None:
+    """Raises the :class:`ParameterError` naming ``name`` unless ``value`` is a positive integer."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise _parameter_error(name, f"{name}: must be a positive integer, got {value!r}")
+
+
+def _trajectory_scenario(scenario: ScenarioLike) -> _Scenario:
+    """``scenario`` as a :class:`~nnftsmc.scenarios.Scenario`, refused (naming ``scenario``) when it is a set-point
+    one: the core smooths its steps inside its simulation, which an environment stepping the plant cannot do."""
+    sc = as_scenario(scenario)
+    if sc.setpoint:
+        raise _parameter_error(
+            "scenario",
+            f"scenario: {sc.name!r} is a set-point scenario; its steps are smoothed inside the core's "
+            "simulation, which the environment cannot reproduce — use a trajectory scenario",
+        )
+    return sc
+
+
 def _wrap(angle: float) -> float:
     """``angle`` wrapped to ``[−π, π]``."""
     return math.remainder(angle, 2.0 * math.pi)
@@ -187,14 +212,8 @@ class TrackingEnv(gymnasium.Env):
         ):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name}: must be a non-negative number, got {value!r}")
-        if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
-            raise ValueError(f"action_repeat: must be a positive integer, got {action_repeat!r}")
-        sc = as_scenario(scenario)
-        if sc.setpoint:
-            raise ValueError(
-                f"scenario: {sc.name!r} is a set-point scenario; its steps are smoothed inside the core's "
-                "simulation, which the environment cannot reproduce — use a trajectory scenario"
-            )
+        _positive_int("action_repeat", action_repeat)
+        sc = _trajectory_scenario(scenario)
         self.scenario = sc
         self.mode = mode
         self.nominal = params if params is not None else QuadrotorParams.preset("A")
@@ -395,12 +414,6 @@ if ENV_ID not in gymnasium.registry:
     gymnasium.register(id=ENV_ID, entry_point=f"{__name__}:TrackingEnv")
 
 
-def _parameter_error(parameter: str, message: str) -> ParameterError:
-    err = ParameterError(message)
-    err.parameter = parameter
-    return err
-
-
 def _per_env(value: Any, n: int, name: str, single: Tuple[type, ...]) -> list:
     """``value`` once per environment: itself ``n`` times when it is one of ``single``, else a sequence of ``n``."""
     if value is None or isinstance(value, single):
@@ -448,25 +461,16 @@ class TrackingVectorEnv(gymnasium.vector.VectorEnv):
         threads: Optional[int] = None,
         copy: bool = True,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise _parameter_error("num_envs", f"num_envs: must be a positive integer, got {num_envs!r}")
+        _positive_int("num_envs", num_envs)
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
             raise _parameter_error("threads", f"threads: must be a positive integer or None, got {threads!r}")
-        if isinstance(action_repeat, bool) or not isinstance(action_repeat, int) or action_repeat < 1:
-            raise _parameter_error("action_repeat", f"action_repeat: must be a positive integer, got {action_repeat!r}")
+        _positive_int("action_repeat", action_repeat)
         n = int(num_envs)
         single = (int, str, os.PathLike, _Scenario)
         if isinstance(scenario, single):
-            scenarios = [as_scenario(scenario)] * n
+            scenarios = [_trajectory_scenario(scenario)] * n
         else:
-            scenarios = [as_scenario(s) for s in _per_env(scenario, n, "scenario", single)]
-        for sc in scenarios:
-            if sc.setpoint:
-                raise _parameter_error(
-                    "scenario",
-                    f"scenario: {sc.name!r} is a set-point scenario; its steps are smoothed inside the core's "
-                    "simulation, which the environment cannot reproduce — use a trajectory scenario",
-                )
+            scenarios = [_trajectory_scenario(s) for s in _per_env(scenario, n, "scenario", single)]
         self.scenarios = scenarios
         self.params = _per_env(params, n, "params", (QuadrotorParams,))
         self.mode = mode
