@@ -4,7 +4,7 @@ mod baseline_common;
 
 use baseline_common::*;
 use nnftsmc_core::baselines::{Gftsmc, GftsmcGains, GuardCounts};
-use nnftsmc_core::{Controller, Error, QuadrotorParams, Real, Tunable};
+use nnftsmc_core::{Controller, Error, QuadrotorParams, Real};
 
 fn gftsmc(gains: &GftsmcGains) -> Result<Gftsmc, Error> {
     Gftsmc::new(&QuadrotorParams::default(), gains)
@@ -13,11 +13,8 @@ fn gftsmc(gains: &GftsmcGains) -> Result<Gftsmc, Error> {
 #[test]
 fn hover_and_step_settles() {
     let mut c = gftsmc(&GftsmcGains::default()).unwrap();
-    assert_eq!(c.name(), "gftsmc");
-    let f = hover_and_step(&mut c);
-    println!("gftsmc hover-and-step: {f:?}");
+    assert_hover_and_step(&mut c, "gftsmc");
     println!("guard: {:?}", c.singularity_guard());
-    assert_hover_and_step("gftsmc", &f);
 }
 
 #[test]
@@ -52,17 +49,8 @@ fn invalid_gains_name_the_key() {
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
     assert_keys_round_trip::<GftsmcGains>();
-    let mut g = GftsmcGains::default();
-    let mut out = [0.0; 3];
-    g.set("attitude.phi", &[10.0, 20.0, 5.0]).unwrap();
-    assert_eq!(g.get("attitude.phi", &mut out), Some(3));
-    assert_eq!(out, [10.0, 20.0, 5.0]);
-    assert_eq!(
-        g.set("position.k1", &[1.0]),
-        Err(Error::Unknown { name: "gain" })
-    );
-    assert_eq!(g.set("phi", &[1.0]), Err(Error::Unknown { name: "gain" }));
-    assert_eq!(g.get("velocity.kp", &mut out), None);
+    assert_per_channel_key::<GftsmcGains>("attitude.phi");
+    assert_unknown_keys::<GftsmcGains>(&["position.k1", "phi", "velocity.kp"]);
 }
 
 #[test]

@@ -4,7 +4,7 @@ mod baseline_common;
 
 use baseline_common::*;
 use nnftsmc_core::baselines::{Pid, PidGains};
-use nnftsmc_core::{Controller, Error, QuadrotorParams, Real, Tunable};
+use nnftsmc_core::{Error, QuadrotorParams, Real, Tunable};
 
 fn pid(gains: &PidGains) -> Result<Pid, Error> {
     Pid::new(&QuadrotorParams::default(), gains)
@@ -13,10 +13,7 @@ fn pid(gains: &PidGains) -> Result<Pid, Error> {
 #[test]
 fn hover_and_step_settles() {
     let mut c = pid(&PidGains::default()).unwrap();
-    assert_eq!(c.name(), "pid");
-    let f = hover_and_step(&mut c);
-    println!("pid hover-and-step: {f:?}");
-    assert_hover_and_step("pid", &f);
+    assert_hover_and_step(&mut c, "pid");
 }
 
 #[test]
@@ -38,18 +35,9 @@ fn invalid_gains_name_the_key() {
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
     assert_keys_round_trip::<PidGains>();
-    let mut g = PidGains::default();
-    let mut out = [0.0; 3];
-    g.set("rate.kp", &[10.0, 20.0, 5.0]).unwrap();
-    assert_eq!(g.get("rate.kp", &mut out), Some(3));
-    assert_eq!(out, [10.0, 20.0, 5.0]);
-    assert_eq!(
-        g.set("rate.kq", &[1.0]),
-        Err(Error::Unknown { name: "gain" })
-    );
-    assert_eq!(g.set("gamma", &[1.0]), Err(Error::Unknown { name: "gain" }));
-    assert_eq!(g.get("position.k1", &mut out), None);
-    assert!(g.set("max_tilt", &[Real::NAN]).is_err());
+    assert_per_channel_key::<PidGains>("rate.kp");
+    assert_unknown_keys::<PidGains>(&["rate.kq", "gamma", "position.k1"]);
+    assert!(PidGains::default().set("max_tilt", &[Real::NAN]).is_err());
 }
 
 #[test]

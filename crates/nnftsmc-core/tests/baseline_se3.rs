@@ -4,7 +4,7 @@ mod baseline_common;
 
 use baseline_common::*;
 use nnftsmc_core::baselines::{Se3, Se3Gains};
-use nnftsmc_core::{Controller, Error, QuadrotorParams, Real, Tunable};
+use nnftsmc_core::{Error, QuadrotorParams, Real, Tunable};
 
 fn se3(gains: &Se3Gains) -> Result<Se3, Error> {
     Se3::new(&QuadrotorParams::default(), gains)
@@ -13,10 +13,7 @@ fn se3(gains: &Se3Gains) -> Result<Se3, Error> {
 #[test]
 fn hover_and_step_settles() {
     let mut c = se3(&Se3Gains::default()).unwrap();
-    assert_eq!(c.name(), "se3");
-    let f = hover_and_step(&mut c);
-    println!("se3 hover-and-step: {f:?}");
-    assert_hover_and_step("se3", &f);
+    assert_hover_and_step(&mut c, "se3");
 }
 
 #[test]
@@ -38,18 +35,9 @@ fn invalid_gains_name_the_key() {
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
     assert_keys_round_trip::<Se3Gains>();
-    let mut g = Se3Gains::default();
-    let mut out = [0.0; 3];
-    g.set("attitude.kr", &[10.0, 20.0, 5.0]).unwrap();
-    assert_eq!(g.get("attitude.kr", &mut out), Some(3));
-    assert_eq!(out, [10.0, 20.0, 5.0]);
-    assert_eq!(
-        g.set("attitude.kq", &[1.0]),
-        Err(Error::Unknown { name: "gain" })
-    );
-    assert_eq!(g.set("gamma", &[1.0]), Err(Error::Unknown { name: "gain" }));
-    assert_eq!(g.get("position.k1", &mut out), None);
-    assert!(g.set("max_tilt", &[Real::NAN]).is_err());
+    assert_per_channel_key::<Se3Gains>("attitude.kr");
+    assert_unknown_keys::<Se3Gains>(&["attitude.kq", "gamma", "position.k1"]);
+    assert!(Se3Gains::default().set("max_tilt", &[Real::NAN]).is_err());
 }
 
 #[test]

@@ -13,10 +13,7 @@ fn sosmc(gains: &SosmcGains) -> Result<Sosmc, Error> {
 #[test]
 fn hover_and_step_settles() {
     let mut c = sosmc(&SosmcGains::default()).unwrap();
-    assert_eq!(c.name(), "sosmc");
-    let f = hover_and_step(&mut c);
-    println!("sosmc hover-and-step: {f:?}");
-    assert_hover_and_step("sosmc", &f);
+    assert_hover_and_step(&mut c, "sosmc");
 }
 
 #[test]
@@ -47,12 +44,7 @@ fn keys_round_trip_and_unknown_keys_are_rejected() {
     assert_eq!(g.horizontal_lambda[1], 3.0);
     // the gains are scalars: three values are refused
     assert!(g.set("yaw.lambda", &[1.0, 2.0, 3.0]).is_err());
-    assert_eq!(
-        g.set("horizontal.lambda5", &[1.0]),
-        Err(Error::Unknown { name: "gain" })
-    );
-    assert_eq!(g.set("gamma", &[1.0]), Err(Error::Unknown { name: "gain" }));
-    assert_eq!(g.get("position.k1", &mut out), None);
+    assert_unknown_keys::<SosmcGains>(&["horizontal.lambda5", "gamma", "position.k1"]);
     assert!(g.set("max_tilt", &[Real::NAN]).is_err());
 }
 

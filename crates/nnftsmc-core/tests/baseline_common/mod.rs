@@ -100,10 +100,13 @@ pub fn hover_and_step(controller: &mut dyn Controller) -> StepFlight {
     }
 }
 
-/// The hover-and-step requirements every baseline must meet: the run completes, hover is held to 1 mm
-/// before the step, the error norm stays inside a 2 cm band from 6 s after the step on, and ends (last 2 s)
-/// within 1 cm and 0.01 rad of yaw, never tilting past 50°.
-pub fn assert_hover_and_step(name: &str, f: &StepFlight) {
+/// The hover-and-step requirements every baseline must meet, flown by `controller` (whose name is `name`):
+/// the run completes, hover is held to 1 mm before the step, the error norm stays inside a 2 cm band from
+/// 6 s after the step on, and ends (last 2 s) within 1 cm and 0.01 rad of yaw, never tilting past 50°.
+pub fn assert_hover_and_step(controller: &mut dyn Controller, name: &str) {
+    assert_eq!(controller.name(), name);
+    let f = hover_and_step(controller);
+    println!("{name} hover-and-step: {f:?}");
     assert_eq!(f.summary.status, Status::Completed, "{name}: {f:?}");
     assert!(
         f.hover_error < 1e-3,
@@ -195,4 +198,27 @@ pub fn assert_keys_round_trip<G: Tunable + Default + PartialEq + core::fmt::Debu
         g.set(key, &value[..n]).unwrap();
     }
     assert_eq!(g, G::default());
+}
+
+/// The per-channel gain `key` of `G` takes three values and reads them back.
+pub fn assert_per_channel_key<G: Tunable + Default>(key: &str) {
+    let mut g = G::default();
+    let mut out = [0.0; 3];
+    g.set(key, &[10.0, 20.0, 5.0]).unwrap();
+    assert_eq!(g.get(key, &mut out), Some(3), "{key}");
+    assert_eq!(out, [10.0, 20.0, 5.0], "{key}");
+}
+
+/// `G` has none of `keys`: setting one is `Error::Unknown` (a gain), reading one finds nothing.
+pub fn assert_unknown_keys<G: Tunable + Default>(keys: &[&str]) {
+    let mut g = G::default();
+    let mut out = [0.0; 3];
+    for &key in keys {
+        assert_eq!(
+            g.set(key, &[1.0]),
+            Err(Error::Unknown { name: "gain" }),
+            "{key}"
+        );
+        assert_eq!(g.get(key, &mut out), None, "{key}");
+    }
 }
