@@ -273,6 +273,34 @@ struct PlantSlot {
     plant: RigidBodyPlant,
 }
 
+/// What a handle points to: its opaque C type, the magic word its init function writes first and the
+/// argument name its checks report.
+trait Slot {
+    type Handle;
+    const MAGIC: u32;
+    const ARG: &'static str;
+}
+
+impl Slot for ControllerSlot {
+    type Handle = NnftsmcController;
+    const MAGIC: u32 = CONTROLLER_MAGIC;
+    const ARG: &'static str = "controller";
+}
+
+impl Slot for PlantSlot {
+    type Handle = NnftsmcPlant;
+    const MAGIC: u32 = PLANT_MAGIC;
+    const ARG: &'static str = "plant";
+}
+
+impl ControllerSlot {
+    /// After a reset or new gains: no step yet, so the next one integrates nothing.
+    fn restart(&mut self) {
+        self.last_t = None;
+        self.output = ControlOutput::default();
+    }
+}
+
 const _: () = assert!(size_of::<ControllerSlot>() <= NNFTSMC_CONTROLLER_SIZE);
 const _: () = assert!(align_of::<ControllerSlot>() <= NNFTSMC_CONTROLLER_ALIGN);
 const _: () = assert!(size_of::<PlantSlot>() <= NNFTSMC_PLANT_SIZE);
@@ -383,6 +411,13 @@ fn status_of(e: &Error) -> NnftsmcStatus {
     }
 }
 
+impl Fail<'static> {
+    /// The pointer argument `arg` is null.
+    fn null(arg: &'static str) -> Self {
+        Fail(NnftsmcStatus::NullPointer, Failure::Null(arg))
+    }
+}
+
 fn core_failure(arg: &'static str, e: Error) -> Fail<'static> {
     Fail(status_of(&e), Failure::Core(arg, e))
 }
@@ -408,7 +443,7 @@ unsafe fn boundary<'a>(
 /// # Safety
 /// `p` is null or valid for reads of a `T`.
 unsafe fn input<'a, T>(p: *const T, arg: &'static str) -> Outcome<'static, &'a T> {
-    unsafe { p.as_ref() }.ok_or(Fail(NnftsmcStatus::NullPointer, Failure::Null(arg)))
+    unsafe { p.as_ref() }.ok_or(Fail::null(arg))
 }
 
 /// `p` as an exclusive reference, or the null-pointer failure naming `arg`.
@@ -416,7 +451,7 @@ unsafe fn input<'a, T>(p: *const T, arg: &'static str) -> Outcome<'static, &'a T
 /// # Safety
 /// `p` is null or valid for writes of a `T`.
 unsafe fn output<'a, T>(p: *mut T, arg: &'static str) -> Outcome<'static, &'a mut T> {
-    unsafe { p.as_mut() }.ok_or(Fail(NnftsmcStatus::NullPointer, Failure::Null(arg)))
+    unsafe { p.as_mut() }.ok_or(Fail::null(arg))
 }
 
 /// A NUL-terminated UTF-8 string argument.
@@ -425,7 +460,7 @@ unsafe fn output<'a, T>(p: *mut T, arg: &'static str) -> Outcome<'static, &'a mu
 /// `p` is null or a NUL-terminated string.
 unsafe fn text<'a>(p: *const c_char, arg: &'static str) -> Outcome<'static, &'a str> {
     if p.is_null() {
-        return Err(Fail(NnftsmcStatus::NullPointer, Failure::Null(arg)));
+        return Err(Fail::null(arg));
     }
     unsafe { CStr::from_ptr(p) }.to_str().map_err(|_| {
         Fail(
@@ -438,7 +473,7 @@ unsafe fn text<'a>(p: *const c_char, arg: &'static str) -> Outcome<'static, &'a 
 /// Checks that `buffer` can hold a `T` (null, size, alignment) and returns it typed.
 fn place<T>(buffer: *mut c_void, size: usize, align: usize) -> Outcome<'static, *mut T> {
     if buffer.is_null() {
-        return Err(Fail(NnftsmcStatus::NullPointer, Failure::Null("buffer")));
+        return Err(Fail::null("buffer"));
     }
     if size < size_of::<T>() {
         return Err(Fail(
@@ -459,14 +494,11 @@ fn place<T>(buffer: *mut c_void, size: usize, align: usize) -> Outcome<'static, 
 ///
 /// # Safety
 /// `handle` is null or points to at least `size_of::<S>()` readable bytes (a buffer given to an init
-/// function); when its first word is `magic`, it holds an `S` initialised by that init function.
-unsafe fn slot<'a, S, H>(
-    handle: *const H,
-    magic: u32,
-    arg: &'static str,
-) -> Outcome<'static, &'a mut S> {
+/// function); when its first word is `S::MAGIC`, it holds an `S` initialised by that init function.
+unsafe fn slot<'a, S: Slot>(handle: *const S::Handle) -> Outcome<'static, &'a mut S> {
+    let arg = S::ARG;
     if handle.is_null() {
-        return Err(Fail(NnftsmcStatus::NullPointer, Failure::Null(arg)));
+        return Err(Fail::null(arg));
     }
     if (handle as usize) % align_of::<S>() != 0 {
         return Err(Fail(
@@ -475,7 +507,7 @@ unsafe fn slot<'a, S, H>(
         ));
     }
     // Every slot is `repr(C)` with its `u32` magic first.
-    if unsafe { ptr::read(handle.cast::<u32>()) } != magic {
+    if unsafe { ptr::read(handle.cast::<u32>()) } != S::MAGIC {
         return Err(Fail(NnftsmcStatus::NotInitialised, Failure::NotInit(arg)));
     }
     Ok(unsafe { &mut *(handle as *mut S) })
@@ -548,70 +580,68 @@ impl NnftsmcVehicle {
     }
 }
 
-impl NnftsmcState {
-    fn to_core(self) -> State {
-        State {
-            position: vec3(&self.position),
-            velocity: vec3(&self.velocity),
-            attitude: vec3(&self.attitude),
-            attitude_rate: vec3(&self.attitude_rate),
-        }
+/// A field of a C struct and the core's field it mirrors: `[NnftsmcReal; 3]` is a `Vec3`, a scalar itself.
+trait Mirror {
+    type Core;
+    fn to_core(&self) -> Self::Core;
+    fn from_core(core: &Self::Core) -> Self;
+}
+
+impl Mirror for [NnftsmcReal; 3] {
+    type Core = Vec3;
+    fn to_core(&self) -> Vec3 {
+        vec3(self)
+    }
+    fn from_core(core: &Vec3) -> Self {
+        array3(core)
     }
 }
 
-/// For Rust callers of the ABI (tests, benchmarks): the core's state as the C struct.
-impl From<&State> for NnftsmcState {
-    fn from(s: &State) -> Self {
-        Self {
-            position: array3(&s.position),
-            velocity: array3(&s.velocity),
-            attitude: array3(&s.attitude),
-            attitude_rate: array3(&s.attitude_rate),
-        }
+impl Mirror for NnftsmcReal {
+    type Core = nnftsmc_core::Real;
+    fn to_core(&self) -> Self {
+        *self
+    }
+    fn from_core(core: &Self) -> Self {
+        *core
     }
 }
 
-/// For Rust callers of the ABI (tests, benchmarks): the core's reference as the C struct.
-impl From<&Reference> for NnftsmcReference {
-    fn from(r: &Reference) -> Self {
-        Self {
-            position: array3(&r.position),
-            velocity: array3(&r.velocity),
-            acceleration: array3(&r.acceleration),
-            yaw: r.yaw,
-            yaw_rate: r.yaw_rate,
-            yaw_acceleration: r.yaw_acceleration,
+/// The conversions of a C struct whose fields mirror the core type's, each field named once:
+/// `From<&$core> for $c` (`<-`: what the ABI hands out; Rust callers such as tests use it too) and, with
+/// `<->`, `$c::to_core` (what the ABI takes in).
+macro_rules! mirror {
+    ($c:ident <- $core:ident { $($field:ident),+ $(,)? }) => {
+        impl From<&$core> for $c {
+            fn from(v: &$core) -> Self {
+                Self {
+                    $($field: Mirror::from_core(&v.$field)),+
+                }
+            }
         }
-    }
+    };
+    ($c:ident <-> $core:ident { $($field:ident),+ $(,)? }) => {
+        mirror!($c <- $core { $($field),+ });
+
+        impl $c {
+            fn to_core(self) -> $core {
+                $core {
+                    $($field: Mirror::to_core(&self.$field)),+
+                }
+            }
+        }
+    };
 }
 
-impl NnftsmcReference {
-    fn to_core(self) -> Reference {
-        Reference {
-            position: vec3(&self.position),
-            velocity: vec3(&self.velocity),
-            acceleration: vec3(&self.acceleration),
-            yaw: self.yaw,
-            yaw_rate: self.yaw_rate,
-            yaw_acceleration: self.yaw_acceleration,
-        }
-    }
-}
+mirror!(NnftsmcState <-> State { position, velocity, attitude, attitude_rate });
+mirror!(NnftsmcReference <-> Reference {
+    position, velocity, acceleration, yaw, yaw_rate, yaw_acceleration
+});
+mirror!(NnftsmcCommand <-> Command { thrust, torque });
 
-impl NnftsmcLoopDiagnostics {
-    fn from_core(d: &LoopDiagnostics) -> Self {
-        Self {
-            error: array3(&d.error),
-            s: array3(&d.s),
-            equivalent: array3(&d.equivalent),
-            switching: array3(&d.switching),
-            nn_estimate: array3(&d.nn_estimate),
-            observer_estimate: array3(&d.observer_estimate),
-            eta_hat: array3(&d.eta_hat),
-            output: array3(&d.output),
-        }
-    }
-}
+mirror!(NnftsmcLoopDiagnostics <- LoopDiagnostics {
+    error, s, equivalent, switching, nn_estimate, observer_estimate, eta_hat, output
+});
 
 /// [`NNFTSMC_ABI_VERSION`] of the library (compare with the header's).
 #[no_mangle]
@@ -770,10 +800,10 @@ pub unsafe extern "C" fn nnftsmc_controller_set_gain(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            let s = slot::<ControllerSlot, _>(controller, CONTROLLER_MAGIC, "controller")?;
+            let s = slot::<ControllerSlot>(controller)?;
             let key = text(key, "key")?;
             if values.is_null() {
-                return Err(Fail(NnftsmcStatus::NullPointer, Failure::Null("values")));
+                return Err(Fail::null("values"));
             }
             let values = core::slice::from_raw_parts(values, count);
             let mut gains = s.gains;
@@ -784,8 +814,7 @@ pub unsafe extern "C" fn nnftsmc_controller_set_gain(
                 AnyController::new(&s.nominal, &gains).map_err(|e| core_failure("", e))?;
             s.gains = gains;
             s.controller = rebuilt;
-            s.last_t = None;
-            s.output = ControlOutput::default();
+            s.restart();
             Ok(())
         })
     }
@@ -805,7 +834,7 @@ pub unsafe extern "C" fn nnftsmc_controller_get_gain(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            let s = slot::<ControllerSlot, _>(controller, CONTROLLER_MAGIC, "controller")?;
+            let s = slot::<ControllerSlot>(controller)?;
             let key = text(key, "key")?;
             let values = output(values.cast::<[NnftsmcReal; 3]>(), "values")?;
             let count = output(count, "count")?;
@@ -840,11 +869,7 @@ pub unsafe extern "C" fn nnftsmc_controller_step(
     unsafe {
         boundary(err, || {
             let out = output(command, "command")?;
-            let c = step(controller, t, state, reference)?;
-            *out = NnftsmcCommand {
-                thrust: c.thrust,
-                torque: array3(&c.torque),
-            };
+            *out = NnftsmcCommand::from(&step(controller, t, state, reference)?);
             Ok(())
         })
     }
@@ -868,7 +893,7 @@ pub unsafe extern "C" fn nnftsmc_controller_step_rotors(
         boundary(err, || {
             let out = output(rotors, "rotors")?;
             let command = step(controller, t, state, reference)?;
-            let s = slot::<ControllerSlot, _>(controller, CONTROLLER_MAGIC, "controller")?;
+            let s = slot::<ControllerSlot>(controller)?;
             let allocation = s.mixer.allocate(&command);
             s.controller.set_saturated(allocation.saturated);
             *out = NnftsmcRotors {
@@ -887,7 +912,7 @@ unsafe fn step(
     state: *const NnftsmcState,
     reference: *const NnftsmcReference,
 ) -> Outcome<'static, Command> {
-    let s = unsafe { slot::<ControllerSlot, _>(controller, CONTROLLER_MAGIC, "controller") }?;
+    let s = unsafe { slot::<ControllerSlot>(controller) }?;
     let state = unsafe { input(state, "state") }?.to_core();
     let reference = unsafe { input(reference, "reference") }?.to_core();
     // One pass over the 25 inputs (`x * 0` is NaN exactly when `x` is not finite, and the sum of zeros
@@ -956,7 +981,7 @@ pub unsafe extern "C" fn nnftsmc_controller_set_saturated(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            slot::<ControllerSlot, _>(controller, CONTROLLER_MAGIC, "controller")?
+            slot::<ControllerSlot>(controller)?
                 .controller
                 .set_saturated(saturated);
             Ok(())
@@ -975,10 +1000,9 @@ pub unsafe extern "C" fn nnftsmc_controller_reset(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            let s = slot::<ControllerSlot, _>(controller, CONTROLLER_MAGIC, "controller")?;
+            let s = slot::<ControllerSlot>(controller)?;
             s.controller.reset();
-            s.last_t = None;
-            s.output = ControlOutput::default();
+            s.restart();
             Ok(())
         })
     }
@@ -996,12 +1020,12 @@ pub unsafe extern "C" fn nnftsmc_controller_diagnostics(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            let s = slot::<ControllerSlot, _>(controller, CONTROLLER_MAGIC, "controller")?;
+            let s = slot::<ControllerSlot>(controller)?;
             let out = output(out, "out")?;
             let d = &s.output.diagnostics;
             *out = NnftsmcDiagnostics {
-                position: NnftsmcLoopDiagnostics::from_core(&d.position),
-                attitude: NnftsmcLoopDiagnostics::from_core(&d.attitude),
+                position: NnftsmcLoopDiagnostics::from(&d.position),
+                attitude: NnftsmcLoopDiagnostics::from(&d.attitude),
                 attitude_command: array3(&d.attitude_command),
                 virtual_control: array3(&d.virtual_control),
             };
@@ -1051,7 +1075,7 @@ pub unsafe extern "C" fn nnftsmc_plant_reset(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            let p = slot::<PlantSlot, _>(plant, PLANT_MAGIC, "plant")?;
+            let p = slot::<PlantSlot>(plant)?;
             let state = input(state, "state")?.to_core();
             state.validate().map_err(|e| core_failure("state", e))?;
             p.plant.reset(&state);
@@ -1076,12 +1100,8 @@ pub unsafe extern "C" fn nnftsmc_plant_step(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            let p = slot::<PlantSlot, _>(plant, PLANT_MAGIC, "plant")?;
-            let c = input(command, "command")?;
-            let command = nnftsmc_core::Command {
-                thrust: c.thrust,
-                torque: vec3(&c.torque),
-            };
+            let p = slot::<PlantSlot>(plant)?;
+            let command = input(command, "command")?.to_core();
             if !command.is_finite() {
                 return Err(core_failure("", Error::NotFinite { name: "command" }));
             }
@@ -1107,7 +1127,7 @@ pub unsafe extern "C" fn nnftsmc_plant_state(
 ) -> NnftsmcStatus {
     unsafe {
         boundary(err, || {
-            let p = slot::<PlantSlot, _>(plant, PLANT_MAGIC, "plant")?;
+            let p = slot::<PlantSlot>(plant)?;
             *output(out, "out")? = NnftsmcState::from(&p.plant.state());
             Ok(())
         })
