@@ -32,7 +32,7 @@ use crate::error::Result;
 use crate::mixer::Mixer;
 use crate::params::QuadrotorParams;
 use crate::plant::rigid_body::quaternion_from_euler;
-use crate::plant::{Plant, StepInfo};
+use crate::plant::{FromParams, Plant, StepInfo, Truth};
 use crate::rk4::rk4_step;
 use crate::state::{Command, Disturbance, DisturbanceKind, State};
 use crate::uncertainty::Uncertainty;
@@ -64,8 +64,8 @@ struct Coefficients {
     gyro_pitch: Real,
 }
 
-impl Coefficients {
-    fn new(p: &QuadrotorParams) -> Self {
+impl FromParams for Coefficients {
+    fn from_params(p: &QuadrotorParams) -> Self {
         let i = p.inertia;
         let inv_inertia = i.map(|v| 1.0 / v);
         Self {
@@ -100,10 +100,7 @@ struct Held {
 pub struct EulerPlant {
     params: QuadrotorParams,
     mixer: Mixer,
-    coefficients: Coefficients,
-    /// The coefficients with the payload on board (the same as `coefficients` without one).
-    loaded: Coefficients,
-    uncertainty: Uncertainty,
+    truth: Truth<Coefficients>,
     gyroscopic: bool,
     x: Vector12,
     time: Real,
@@ -119,9 +116,7 @@ impl EulerPlant {
         Ok(Self {
             params,
             mixer,
-            coefficients: Coefficients::new(&params),
-            loaded: Coefficients::new(&params),
-            uncertainty: Uncertainty::default(),
+            truth: Truth::new(&params),
             gyroscopic: true,
             x: Vector12::zeros(),
             time: 0.0,
@@ -144,19 +139,13 @@ impl EulerPlant {
     /// # Errors
     /// [`crate::Error`] from [`Uncertainty::validate`], naming the field.
     pub fn with_uncertainty(mut self, uncertainty: Uncertainty) -> Result<Self> {
-        uncertainty.validate()?;
-        self.loaded = Coefficients::new(
-            &self
-                .params
-                .with_uncertainty(uncertainty.payload.mass_fraction, Vec3::zeros())?,
-        );
-        self.uncertainty = uncertainty;
+        self.truth.fly(&self.params, uncertainty)?;
         Ok(self)
     }
 
     /// The uncertainty the plant flies.
     pub fn uncertainty(&self) -> &Uncertainty {
-        &self.uncertainty
+        &self.truth.uncertainty
     }
 
     /// Reduces the held command and disturbance to the accelerations the right-hand side adds, with the
@@ -170,7 +159,7 @@ impl EulerPlant {
     ) -> Held {
         // The rotors realise the command; a lost rotor's share is scaled on the way (module docs of
         // `crate::uncertainty`): exact inverse, scale, forward map.
-        let realised = match self.uncertainty.lost_rotor(t) {
+        let realised = match self.truth.uncertainty.lost_rotor(t) {
             Some((rotor, kept)) => {
                 let mut squares = self.mixer.unclipped_speed_squares(command);
                 squares[rotor] *= kept;
@@ -282,13 +271,9 @@ impl Plant for EulerPlant {
 
     fn step(&mut self, command: &Command, disturbance: &Disturbance, dt: Real) -> StepInfo {
         debug_assert!(dt > 0.0 && dt.is_finite(), "dt = {dt}");
-        let c = if self.uncertainty.loaded(self.time) {
-            &self.loaded
-        } else {
-            &self.coefficients
-        };
+        let c = self.truth.at(self.time);
         let held = self.held(c, self.time, command, disturbance);
-        let u = &self.uncertainty;
+        let u = &self.truth.uncertainty;
         self.x = rk4_step(&self.x, dt, |x| Self::derivative(c, &held, u, x));
         self.time += dt;
         StepInfo { saturated: false }

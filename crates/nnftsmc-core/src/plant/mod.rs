@@ -20,6 +20,56 @@ use crate::Real;
 pub use euler::EulerPlant;
 pub use rigid_body::RigidBodyPlant;
 
+/// A plant's right-hand-side coefficients, computed from its true parameters.
+trait FromParams {
+    fn from_params(p: &QuadrotorParams) -> Self;
+}
+
+/// What a plant flies besides its parameters: the uncertainty ([`crate::uncertainty`]) and the
+/// right-hand-side coefficients `C` without and with the payload on board, with the rule for which set a
+/// step uses.
+#[derive(Debug, Clone, PartialEq)]
+struct Truth<C> {
+    uncertainty: Uncertainty,
+    empty: C,
+    loaded: C,
+}
+
+impl<C: FromParams + Copy> Truth<C> {
+    /// No uncertainty: both sets are `params`' own.
+    fn new(params: &QuadrotorParams) -> Self {
+        let c = C::from_params(params);
+        Self {
+            uncertainty: Uncertainty::default(),
+            empty: c,
+            loaded: c,
+        }
+    }
+
+    /// Flies `uncertainty` on `params`: the loaded set has the payload's mass fraction added (inertia
+    /// unchanged).
+    ///
+    /// # Errors
+    /// [`Error`] from [`Uncertainty::validate`], naming the field.
+    fn fly(&mut self, params: &QuadrotorParams, uncertainty: Uncertainty) -> Result<()> {
+        uncertainty.validate()?;
+        self.loaded = C::from_params(
+            &params.with_uncertainty(uncertainty.payload.mass_fraction, crate::Vec3::zeros())?,
+        );
+        self.uncertainty = uncertainty;
+        Ok(())
+    }
+
+    /// The coefficients of a step starting at `t`.
+    fn at(&self, t: Real) -> &C {
+        if self.uncertainty.loaded(t) {
+            &self.loaded
+        } else {
+            &self.empty
+        }
+    }
+}
+
 /// What one plant step reports besides the new state.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepInfo {

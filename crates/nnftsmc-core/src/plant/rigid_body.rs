@@ -42,7 +42,7 @@
 use crate::error::Result;
 use crate::mixer::Mixer;
 use crate::params::QuadrotorParams;
-use crate::plant::{Plant, StepInfo};
+use crate::plant::{FromParams, Plant, StepInfo, Truth};
 use crate::rk4::rk4_step;
 use crate::state::{Command, Disturbance, DisturbanceKind, State};
 use crate::uncertainty::Uncertainty;
@@ -78,8 +78,8 @@ struct Coefficients {
     inv_motor_time_constant: Real,
 }
 
-impl Coefficients {
-    fn new(p: &QuadrotorParams) -> Self {
+impl FromParams for Coefficients {
+    fn from_params(p: &QuadrotorParams) -> Self {
         Self {
             mass: p.mass,
             inv_mass: 1.0 / p.mass,
@@ -113,10 +113,7 @@ struct Held {
 pub struct RigidBodyPlant {
     params: QuadrotorParams,
     mixer: Mixer,
-    coefficients: Coefficients,
-    /// The coefficients with the payload on board (the same as `coefficients` without one).
-    loaded: Coefficients,
-    uncertainty: Uncertainty,
+    truth: Truth<Coefficients>,
     gyroscopic: bool,
     motor_lag: bool,
     priority_allocation: bool,
@@ -135,9 +132,7 @@ impl RigidBodyPlant {
         let mut plant = Self {
             params,
             mixer,
-            coefficients: Coefficients::new(&params),
-            loaded: Coefficients::new(&params),
-            uncertainty: Uncertainty::default(),
+            truth: Truth::new(&params),
             gyroscopic: true,
             motor_lag: true,
             priority_allocation: true,
@@ -177,19 +172,13 @@ impl RigidBodyPlant {
     /// # Errors
     /// [`crate::Error`] from [`Uncertainty::validate`], naming the field.
     pub fn with_uncertainty(mut self, uncertainty: Uncertainty) -> Result<Self> {
-        uncertainty.validate()?;
-        self.loaded = Coefficients::new(
-            &self
-                .params
-                .with_uncertainty(uncertainty.payload.mass_fraction, Vec3::zeros())?,
-        );
-        self.uncertainty = uncertainty;
+        self.truth.fly(&self.params, uncertainty)?;
         Ok(self)
     }
 
     /// The uncertainty the plant flies.
     pub fn uncertainty(&self) -> &Uncertainty {
-        &self.uncertainty
+        &self.truth.uncertainty
     }
 
     /// Whether the rotors follow their command with the first-order lag `τ_m`.
@@ -222,7 +211,7 @@ impl RigidBodyPlant {
     /// The right-hand side of SPEC §1.2 with `held` and the step's coefficients `c` fixed.
     #[inline]
     fn derivative(&self, c: &Coefficients, held: &Held, x: &Vector17) -> Vector17 {
-        let u = &self.uncertainty;
+        let u = &self.truth.uncertainty;
         let rotors = [x[ROTORS], x[ROTORS + 1], x[ROTORS + 2], x[ROTORS + 3]];
         let mut wrench = match held.lost_rotor {
             Some((rotor, speed_factor)) => {
@@ -361,12 +350,9 @@ impl Plant for RigidBodyPlant {
         } else {
             self.mixer.inverse(command)
         };
-        let c = if self.uncertainty.loaded(self.time) {
-            &self.loaded
-        } else {
-            &self.coefficients
-        };
+        let c = self.truth.at(self.time);
         let lost_rotor = self
+            .truth
             .uncertainty
             .lost_rotor(self.time)
             .map(|(rotor, kept)| (rotor, math::sqrt(kept)));
