@@ -79,6 +79,16 @@ pub struct ThrustLimits {
 }
 
 impl ThrustLimits {
+    /// The limits from gains that give `min` and `max` as multiples of the nominal weight `m0 g`
+    /// (`thrust.min`, `thrust.max`): `min g` and `max g` in specific thrust, with `gravity` `g` [m/s²].
+    pub fn of_weight(min: Real, max: Real, max_tilt: Real, gravity: Real) -> Self {
+        Self {
+            min: min * gravity,
+            max: max * gravity,
+            max_tilt,
+        }
+    }
+
     /// Clamps `f_z` to `[min, max]`, then shortens the horizontal part (direction kept) to within the tilt
     /// limit `|f_xy| ≤ f_z tan(max_tilt)` and the total limit `|f| ≤ max` (priority to altitude, as PX4).
     pub fn apply(&self, f: &Vec3) -> Vec3 {

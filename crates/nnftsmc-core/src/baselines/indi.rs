@@ -256,11 +256,12 @@ impl Indi {
             mass: nominal.mass,
             inertia: nominal.inertia,
             gravity: nominal.gravity,
-            limits: ThrustLimits {
-                min: gains.thrust_min * nominal.gravity,
-                max: gains.thrust_max * nominal.gravity,
-                max_tilt: gains.max_tilt,
-            },
+            limits: ThrustLimits::of_weight(
+                gains.thrust_min,
+                gains.thrust_max,
+                gains.max_tilt,
+                nominal.gravity,
+            ),
             attitude_kp,
             mixer,
             rotors: MotorLag::new(gains.motor_lag.then_some(nominal.motor_time_constant)),

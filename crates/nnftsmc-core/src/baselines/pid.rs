@@ -300,11 +300,12 @@ impl Pid {
             mass: nominal.mass,
             inertia: nominal.inertia,
             gravity: nominal.gravity,
-            limits: ThrustLimits {
-                min: gains.thrust_min * nominal.gravity,
-                max: gains.thrust_max * nominal.gravity,
-                max_tilt: gains.max_tilt,
-            },
+            limits: ThrustLimits::of_weight(
+                gains.thrust_min,
+                gains.thrust_max,
+                gains.max_tilt,
+                nominal.gravity,
+            ),
             velocity: PidLoop::default(),
             rate: PidLoop::default(),
             last_t: None,

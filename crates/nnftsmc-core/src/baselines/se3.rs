@@ -191,11 +191,12 @@ impl Se3 {
             mass: nominal.mass,
             inertia: nominal.inertia,
             gravity: nominal.gravity,
-            limits: ThrustLimits {
-                min: gains.thrust_min * nominal.gravity,
-                max: gains.thrust_max * nominal.gravity,
-                max_tilt: gains.max_tilt,
-            },
+            limits: ThrustLimits::of_weight(
+                gains.thrust_min,
+                gains.thrust_max,
+                gains.max_tilt,
+                nominal.gravity,
+            ),
             position_integral: Vec3::zeros(),
             attitude_integral: Vec3::zeros(),
             omega_d_filter: TrackingDifferentiator::from_validated(
