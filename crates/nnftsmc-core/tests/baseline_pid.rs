@@ -4,7 +4,7 @@ mod baseline_common;
 
 use baseline_common::*;
 use nnftsmc_core::baselines::{Pid, PidGains};
-use nnftsmc_core::{Controller, Error, QuadrotorParams, Real, Tunable};
+use nnftsmc_core::{Error, QuadrotorParams, Real, Tunable};
 
 fn pid(gains: &PidGains) -> Result<Pid, Error> {
     Pid::new(&QuadrotorParams::default(), gains)
@@ -13,10 +13,7 @@ fn pid(gains: &PidGains) -> Result<Pid, Error> {
 #[test]
 fn hover_and_step_settles() {
     let mut c = pid(&PidGains::default()).unwrap();
-    assert_eq!(c.name(), "pid");
-    let f = hover_and_step(&mut c);
-    println!("pid hover-and-step: {f:?}");
-    assert_hover_and_step("pid", &f);
+    assert_hover_and_step(&mut c, "pid");
 }
 
 #[test]
@@ -31,42 +28,16 @@ fn invalid_gains_name_the_key() {
         ("thrust.min", &[1.5]),
         ("thrust.max", &[0.9]),
     ];
-    for (key, value) in cases {
-        let mut g = PidGains::default();
-        g.set(key, value).unwrap();
-        assert_eq!(g.validate().unwrap_err().parameter(), key);
-        assert_eq!(pid(&g).unwrap_err().parameter(), key);
-    }
-    let p = QuadrotorParams {
-        mass: -1.0,
-        ..QuadrotorParams::default()
-    };
-    assert_eq!(
-        Pid::new(&p, &PidGains::default()).unwrap_err().parameter(),
-        "mass"
-    );
+    assert_invalid_gains_name_the_key(&cases, PidGains::validate, Pid::new);
+    assert_bad_vehicle_is_named(|p| Pid::new(p, &PidGains::default()));
 }
 
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
-    let mut g = PidGains::default();
-    let mut out = [0.0; 3];
-    for &key in g.keys() {
-        let n = g.get(key, &mut out).expect(key);
-        let value = out;
-        g.set(key, &value[..n]).unwrap();
-    }
-    assert_eq!(g, PidGains::default());
-    g.set("rate.kp", &[10.0, 20.0, 5.0]).unwrap();
-    assert_eq!(g.get("rate.kp", &mut out), Some(3));
-    assert_eq!(out, [10.0, 20.0, 5.0]);
-    assert_eq!(
-        g.set("rate.kq", &[1.0]),
-        Err(Error::Unknown { name: "gain" })
-    );
-    assert_eq!(g.set("gamma", &[1.0]), Err(Error::Unknown { name: "gain" }));
-    assert_eq!(g.get("position.k1", &mut out), None);
-    assert!(g.set("max_tilt", &[Real::NAN]).is_err());
+    assert_keys_round_trip::<PidGains>();
+    assert_per_channel_key::<PidGains>("rate.kp");
+    assert_unknown_keys::<PidGains>(&["rate.kq", "gamma", "position.k1"]);
+    assert!(PidGains::default().set("max_tilt", &[Real::NAN]).is_err());
 }
 
 #[test]

@@ -4,7 +4,7 @@ mod baseline_common;
 
 use baseline_common::*;
 use nnftsmc_core::baselines::{Se3, Se3Gains};
-use nnftsmc_core::{Controller, Error, QuadrotorParams, Real, Tunable};
+use nnftsmc_core::{Error, QuadrotorParams, Real, Tunable};
 
 fn se3(gains: &Se3Gains) -> Result<Se3, Error> {
     Se3::new(&QuadrotorParams::default(), gains)
@@ -13,10 +13,7 @@ fn se3(gains: &Se3Gains) -> Result<Se3, Error> {
 #[test]
 fn hover_and_step_settles() {
     let mut c = se3(&Se3Gains::default()).unwrap();
-    assert_eq!(c.name(), "se3");
-    let f = hover_and_step(&mut c);
-    println!("se3 hover-and-step: {f:?}");
-    assert_hover_and_step("se3", &f);
+    assert_hover_and_step(&mut c, "se3");
 }
 
 #[test]
@@ -31,42 +28,16 @@ fn invalid_gains_name_the_key() {
         ("thrust.max", &[0.9]),
         ("angular_feedforward.r", &[0.0]),
     ];
-    for (key, value) in cases {
-        let mut g = Se3Gains::default();
-        g.set(key, value).unwrap();
-        assert_eq!(g.validate().unwrap_err().parameter(), key);
-        assert_eq!(se3(&g).unwrap_err().parameter(), key);
-    }
-    let p = QuadrotorParams {
-        mass: -1.0,
-        ..QuadrotorParams::default()
-    };
-    assert_eq!(
-        Se3::new(&p, &Se3Gains::default()).unwrap_err().parameter(),
-        "mass"
-    );
+    assert_invalid_gains_name_the_key(&cases, Se3Gains::validate, Se3::new);
+    assert_bad_vehicle_is_named(|p| Se3::new(p, &Se3Gains::default()));
 }
 
 #[test]
 fn keys_round_trip_and_unknown_keys_are_rejected() {
-    let mut g = Se3Gains::default();
-    let mut out = [0.0; 3];
-    for &key in g.keys() {
-        let n = g.get(key, &mut out).expect(key);
-        let value = out;
-        g.set(key, &value[..n]).unwrap();
-    }
-    assert_eq!(g, Se3Gains::default());
-    g.set("attitude.kr", &[10.0, 20.0, 5.0]).unwrap();
-    assert_eq!(g.get("attitude.kr", &mut out), Some(3));
-    assert_eq!(out, [10.0, 20.0, 5.0]);
-    assert_eq!(
-        g.set("attitude.kq", &[1.0]),
-        Err(Error::Unknown { name: "gain" })
-    );
-    assert_eq!(g.set("gamma", &[1.0]), Err(Error::Unknown { name: "gain" }));
-    assert_eq!(g.get("position.k1", &mut out), None);
-    assert!(g.set("max_tilt", &[Real::NAN]).is_err());
+    assert_keys_round_trip::<Se3Gains>();
+    assert_per_channel_key::<Se3Gains>("attitude.kr");
+    assert_unknown_keys::<Se3Gains>(&["attitude.kq", "gamma", "position.k1"]);
+    assert!(Se3Gains::default().set("max_tilt", &[Real::NAN]).is_err());
 }
 
 #[test]

@@ -300,11 +300,12 @@ impl Pid {
             mass: nominal.mass,
             inertia: nominal.inertia,
             gravity: nominal.gravity,
-            limits: ThrustLimits {
-                min: gains.thrust_min * nominal.gravity,
-                max: gains.thrust_max * nominal.gravity,
-                max_tilt: gains.max_tilt,
-            },
+            limits: ThrustLimits::of_weight(
+                gains.thrust_min,
+                gains.thrust_max,
+                gains.max_tilt,
+                nominal.gravity,
+            ),
             velocity: PidLoop::default(),
             rate: PidLoop::default(),
             last_t: None,
@@ -426,20 +427,13 @@ impl Controller for Pid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::baselines::test_support::assert_holds_hover;
 
     #[test]
     fn hover_needs_hover_thrust_and_no_torque() {
         let p = QuadrotorParams::default();
         let mut c = Pid::new(&p, &PidGains::default()).unwrap();
-        let hold = Reference::hold(Vec3::new(1.0, 2.0, 3.0), 0.4);
-        let s = State {
-            position: hold.position,
-            attitude: Vec3::new(0.0, 0.0, 0.4),
-            ..State::default()
-        };
-        let out = c.update(0.0, &s, &hold);
-        assert!((out.command.thrust - p.hover_thrust()).abs() < 1e-4);
-        assert!(out.command.torque.amax() < 1e-9);
+        assert_holds_hover(&mut c, &p, 1, 1e-9);
     }
 
     #[test]

@@ -191,11 +191,12 @@ impl Se3 {
             mass: nominal.mass,
             inertia: nominal.inertia,
             gravity: nominal.gravity,
-            limits: ThrustLimits {
-                min: gains.thrust_min * nominal.gravity,
-                max: gains.thrust_max * nominal.gravity,
-                max_tilt: gains.max_tilt,
-            },
+            limits: ThrustLimits::of_weight(
+                gains.thrust_min,
+                gains.thrust_max,
+                gains.max_tilt,
+                nominal.gravity,
+            ),
             position_integral: Vec3::zeros(),
             attitude_integral: Vec3::zeros(),
             omega_d_filter: TrackingDifferentiator::from_validated(
@@ -330,22 +331,13 @@ impl Controller for Se3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::baselines::test_support::assert_holds_hover;
 
     #[test]
     fn hover_needs_hover_thrust_and_no_torque() {
         let p = QuadrotorParams::default();
         let mut c = Se3::new(&p, &Se3Gains::default()).unwrap();
-        let hold = Reference::hold(Vec3::new(1.0, 2.0, 3.0), 0.4);
-        let s = State {
-            position: hold.position,
-            attitude: Vec3::new(0.0, 0.0, 0.4),
-            ..State::default()
-        };
-        for k in 0..3 {
-            let out = c.update(k as Real * 1e-3, &s, &hold);
-            assert!((out.command.thrust - p.hover_thrust()).abs() < 1e-4);
-            assert!(out.command.torque.amax() < 1e-6, "{:?}", out.command.torque);
-        }
+        assert_holds_hover(&mut c, &p, 3, 1e-6);
     }
 
     #[test]
