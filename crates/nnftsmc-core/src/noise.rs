@@ -152,6 +152,39 @@ impl Rng {
         r * c
     }
 
+    /// `K` standard normal samples, the same bits as `K` calls of [`Rng::gaussian`] (and the generator left
+    /// where they leave it), for an even `K`.
+    ///
+    /// Performance note: the Box–Muller pairs are independent once their uniforms are drawn, so their
+    /// logarithms, square roots and `sin_cos` are taken pass by pass over the pairs rather than pair by pair,
+    /// letting the processor overlap the chains; the arithmetic of each sample is that of
+    /// [`Rng::gaussian`]. With a spare sample pending (an odd number drawn before) it falls back to
+    /// [`Rng::gaussian`] one by one.
+    pub fn gaussians<const K: usize>(&mut self) -> [Real; K] {
+        let mut out = [0.0; K];
+        if K % 2 != 0 || self.spare.is_some() {
+            for o in out.iter_mut() {
+                *o = self.gaussian();
+            }
+            return out;
+        }
+        // the uniforms in the order the calls draw them: u1, u2 of the first pair, then of the second, …
+        for pair in out.chunks_exact_mut(2) {
+            pair[0] = 1.0 - self.uniform();
+            pair[1] = self.uniform();
+        }
+        for pair in out.chunks_exact_mut(2) {
+            pair[0] = math::sqrt(-2.0 * math::ln(pair[0]));
+        }
+        for pair in out.chunks_exact_mut(2) {
+            let (s, c) = math::sin_cos(2.0 * math::PI * pair[1]);
+            let r = pair[0];
+            pair[0] = r * c;
+            pair[1] = r * s;
+        }
+        out
+    }
+
     /// Three independent standard normal samples.
     pub fn gaussian3(&mut self) -> Vec3 {
         let x = self.gaussian();
@@ -495,11 +528,14 @@ impl Sensor {
             return *state;
         }
         let n = &self.noise;
+        // the twelve samples of four `gaussian3` calls, drawn side by side (bit for bit the same)
+        let g: [Real; 12] = self.rng.gaussians();
+        let v = |k: usize| Vec3::new(g[3 * k], g[3 * k + 1], g[3 * k + 2]);
         let mut out = State {
-            position: state.position + self.rng.gaussian3() * n.position,
-            velocity: state.velocity + self.rng.gaussian3() * n.velocity,
-            attitude: state.attitude + self.rng.gaussian3() * n.attitude,
-            attitude_rate: state.attitude_rate + self.rng.gaussian3() * n.attitude_rate,
+            position: state.position + v(0) * n.position,
+            velocity: state.velocity + v(1) * n.velocity,
+            attitude: state.attitude + v(2) * n.attitude,
+            attitude_rate: state.attitude_rate + v(3) * n.attitude_rate,
         };
         if !n.correlated.is_zero() {
             let channels = n.correlated.channels();
@@ -584,6 +620,28 @@ mod tests {
             assert!((-0.3..=0.3).contains(&v));
         }
         assert_eq!(r.uniform_in(2.0, 1.0), 2.0);
+    }
+
+    #[test]
+    fn gaussians_side_by_side_are_the_calls_bit_for_bit() {
+        for seed in [0, 1, 42, u64::MAX] {
+            let (mut a, mut b) = (Rng::new(seed), Rng::new(seed));
+            for round in 0..1000 {
+                let batch: [Real; 12] = a.gaussians();
+                for (k, x) in batch.iter().enumerate() {
+                    assert_eq!(x.to_bits(), b.gaussian().to_bits(), "seed {seed}, round {round}, sample {k}");
+                }
+                assert_eq!(a, b, "the generators end in the same state");
+            }
+            // a spare pending (an odd count drawn before), and an odd batch: the calls one by one
+            let _ = (a.gaussian(), b.gaussian());
+            let batch: [Real; 4] = a.gaussians();
+            let odd: [Real; 3] = a.gaussians();
+            for x in batch.iter().chain(odd.iter()) {
+                assert_eq!(x.to_bits(), b.gaussian().to_bits());
+            }
+            assert_eq!(a, b);
+        }
     }
 
     #[test]
