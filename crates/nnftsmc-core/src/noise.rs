@@ -629,7 +629,11 @@ mod tests {
             for round in 0..1000 {
                 let batch: [Real; 12] = a.gaussians();
                 for (k, x) in batch.iter().enumerate() {
-                    assert_eq!(x.to_bits(), b.gaussian().to_bits(), "seed {seed}, round {round}, sample {k}");
+                    assert_eq!(
+                        x.to_bits(),
+                        b.gaussian().to_bits(),
+                        "seed {seed}, round {round}, sample {k}"
+                    );
                 }
                 assert_eq!(a, b, "the generators end in the same state");
             }
