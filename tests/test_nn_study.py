@@ -213,3 +213,25 @@ def test_each_set_of_draws_flies_its_own_rotation_of_the_seeds():
     assert (stopped[0].steady, stopped[0].paired) == (first.steady, first.paired)
     assert (stopped[1].steady, stopped[1].paired) == (rotated.steady, rotated.paired)
     assert stopped[1].steady != nn_study.run(runs=10, noises=noises[1:], **kw).cells[0].steady
+
+
+def test_a_replay_of_the_kept_runs_is_the_sequential_study():
+    # benches/nn_study_replay.py judges other designs on the exhaustive study's runs: served from the kept runs,
+    # nn_study.run must give exactly the cells it gives flying them
+    from bench_loader import load_bench
+
+    replay = load_bench("nn_study_replay.py")
+    scope = dict(kinds=("payload",), scales=(1.0 / 32.0,), noises=("1 mm",), rates=(200,),
+                 plants=("paper",), rate_kinds=("payload",), designs=("Γ × 10",), design_kinds=("payload",),
+                 learning_rates=(40.0,), learning_scales=(1.0 / 32.0,), learning_kinds=("payload",), threads=2)
+    kept = replay.capture(runs=8, **scope)
+    flown = nn_study.run(runs=8, stages=(4, 8), **scope)
+    # 5 configurations (the design Γ × 10 is the learning-rate cell's, its Γ = 0 the grid's), 8 seeds each
+    assert len(kept) == flown.configurations == 5 and all(sorted(d) == list(range(8)) for d in kept.values())
+    served, cpu = replay.replay(kept, runs=8, stages=(4, 8), **scope)
+    assert [(c.coords, c.runs, c.steady, c.itae) for c in served.cells] == [(c.coords, c.runs, c.steady, c.itae) for c in flown.cells]
+    assert served.flown == flown.flown and cpu > 0
+    rows = replay.compare(kept, [("the same", 8, (4, 8), nn_study.DECIDE)], **scope)
+    assert rows[0]["flown"] == 5 * 8 and rows[1]["flown"] == flown.flown
+    # here only the cells stopped at 4 seeds differ from all 8: too few for an interval
+    assert all(got[0] == "too few runs" for _, _, got in rows[1]["differ"])
