@@ -154,8 +154,8 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-nn-study", action="store_true", help="skip the network's Monte Carlo study (the longest part)")
     rep.add_argument("--full", action="store_true",
                      help="the network's study exhaustive: every cell flies all 100 seeds instead of stopping once its "
-                     "verdicts are decided (22 700 runs instead of 12 860; the default reproduction is 1300 CPU s, at least "
-                     "11 min on two cores)")
+                     "verdicts are decided (22 700 runs instead of 13 080: the study 2000 CPU s instead of 1100, so about "
+                     "18 min on two idle cores instead of 11 for the whole reproduction)")
     rep.add_argument("--no-continuous", action="store_true", help="skip the continuous variant's section (nn-nftsmc-st)")
     rep.add_argument("--quick", action="store_true",
                      help="the network's study on a reduced grid with 8 seeds (seconds; for CI — the committed report is the full one)")

@@ -39,6 +39,10 @@ the probability that a stopped verdict differs from the 100-seed one is at most 
 case, a per-seed probability near 0.6 where the 100-seed verdict is itself close to a coin toss between seed
 sets) and at most 0.01 % when that probability is ≤ 0.3 or ≥ 0.8; a true median of 1 is called "helps" with
 probability 2.0 % (1.8 % for the 100-seed test). Cells whose effect is clear stop at 10 seeds.
+``benches/nn_study_replay.py`` judges other designs on the exhaustive study's runs, cell by cell, through this
+module's :func:`run` (docs/PERFORMANCE.md, *The network study's CPU by part*: replayed there, the report's
+design keeps all 141 cells' verdicts with 13 080 of the 22 700 runs; of the designs tried there, none that keeps them
+saves more than 10 %).
 """
 
 from __future__ import annotations
