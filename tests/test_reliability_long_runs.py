@@ -146,6 +146,9 @@ def test_ctrl_c_stops_a_long_batch_and_a_long_flight_and_the_interpreter_goes_on
         import json, os, signal, threading, time
         import nnftsmc
 
+        # Python's own Ctrl-C handling, whatever this process inherited (a background job of a non-interactive
+        # shell starts with SIGINT ignored, and Python then installs no handler)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         controller = nnftsmc.Controller("nn-nftsmc")  # objects the user holds through the interrupt
         scenario = nnftsmc.scenarios.paper(3)
 

@@ -220,6 +220,10 @@ def test_ctrl_c_stops_a_long_step_within_a_fifth_of_a_second() -> None:
         import numpy as np
         from nnftsmc.integrations.gym import TrackingVectorEnv
 
+        # Python's own Ctrl-C handling, whatever this process inherited (a background job of a non-interactive
+        # shell starts with SIGINT ignored, and Python then installs no handler)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
         # 4096 vehicles x 500 plant steps a step: seconds of work in one call
         env = TrackingVectorEnv(4096, mode="residual", plant="rigid-body", action_repeat=500, duration=10.0)
         env.reset(seed=0)
