@@ -36,6 +36,21 @@ use crate::Real;
 use core::fmt;
 use core::sync::atomic::{AtomicUsize, Ordering};
 
+/// The seed of run `index` of a batch, a study or a vector of environments seeded `seed`: `seed + index`,
+/// wrapping — the one rule by which every run of many draws its own noise and perturbation, reproducibly and
+/// whatever the thread count ([`run_config`], [`crate::montecarlo`], [`crate::vec_env::VecEnv::reset`]).
+pub fn run_seed(seed: u64, index: usize) -> u64 {
+    seed.wrapping_add(index as u64)
+}
+
+/// The configuration run `index` of a batch flies: `config` with its sensor noise seeded
+/// [`run_seed`]`(config.noise.seed, index)`.
+pub fn run_config(config: &SimConfig, index: usize) -> SimConfig {
+    let mut c = *config;
+    c.noise.seed = run_seed(config.noise.seed, index);
+    c
+}
+
 /// One run of a batch (see the module docs).
 #[derive(Debug, Clone, Copy)]
 pub struct Job<'a> {

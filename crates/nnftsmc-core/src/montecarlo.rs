@@ -202,10 +202,8 @@ fn perturb_signal(signal: &Signal, factor: Real, phase: Option<Real>) -> Result<
     Signal::new(&out[..segments.len()])
 }
 
-/// The seed of run `index` of a study seeded `study_seed`: `study_seed + index`, wrapping.
-pub fn run_seed(study_seed: u64, index: usize) -> u64 {
-    study_seed.wrapping_add(index as u64)
-}
+/// The seed of run `index` of a study seeded `study_seed` (the batches' one rule, [`crate::batch::run_seed`]).
+pub use crate::batch::run_seed;
 
 /// What one run of a study keeps.
 #[derive(Debug, Clone, Copy, PartialEq)]

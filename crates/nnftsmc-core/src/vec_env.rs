@@ -664,7 +664,7 @@ impl VecEnv {
     pub fn reset(&mut self, seed: Option<u64>, out: Outputs<'_>) {
         for (i, env) in self.envs.iter_mut().enumerate() {
             if let Some(s) = seed {
-                env.seed(s.wrapping_add(i as u64));
+                env.seed(crate::batch::run_seed(s, i));
             }
             env.reset();
         }

@@ -384,3 +384,25 @@ fn a_watched_parallel_batch_stops_when_cancelled_and_counts_what_finished() {
     batch::run_parallel_watched(&jobs, &mut blank(jobs.len()), None, 2, &watch).unwrap();
     assert_eq!(watch.done(), jobs.len());
 }
+
+#[test]
+fn run_i_of_a_batch_draws_its_noise_from_seed_plus_i_wrapping() {
+    let config = SimConfig::default();
+    for (seed, i, want) in [(7u64, 0usize, 7u64), (7, 5, 12), (u64::MAX, 2, 1)] {
+        let mut c = config;
+        c.noise.seed = seed;
+        let run = batch::run_config(&c, i);
+        assert_eq!(run.noise.seed, want, "seed {seed}, run {i}");
+        assert_eq!(batch::run_seed(seed, i), want);
+        // nothing else of the configuration changes
+        assert_eq!(
+            SimConfig {
+                noise: c.noise,
+                ..run
+            },
+            c
+        );
+    }
+    // the Monte Carlo study's rule is the same one
+    assert_eq!(nnftsmc_core::montecarlo::run_seed(u64::MAX, 2), 1);
+}

@@ -209,13 +209,9 @@ pub(crate) fn simulate_batch<'py>(
                 )
             })
     };
-    // run i draws its noise from seed + i: independent, reproducible draws across the batch
+    // run i draws its noise from the core's rule (`batch::run_config`)
     let configs: Vec<SimConfig> = (0..table.nrows())
-        .map(|r| {
-            let mut c = config;
-            c.noise.seed = config.noise.seed.wrapping_add(r as u64);
-            c
-        })
+        .map(|r| batch::run_config(&config, r))
         .collect();
     // The gains a job flies depend on its controller, and through the flight rule on its nominal vehicle and
     // plant (`controller::run_gains`): one set per distinct (controller, params, plant) triple.

@@ -250,7 +250,7 @@ impl PyVecEnv {
                 &g,
                 noise,
                 &config,
-                seed.wrapping_add(i as u64),
+                nnftsmc_core::batch::run_seed(seed, i),
             )
             .py()?;
             envs.push(env);
