@@ -150,7 +150,7 @@ def _stub_constant(name: str) -> ast.expr:
     return next(n.annotation for n in TREE.body if isinstance(n, ast.AnnAssign) and ast.unparse(n.target) == name)
 
 
-@pytest.mark.parametrize("name", ["RECORD", "TRAJECTORY_COLUMNS", "SCENARIO_LAYOUT", "SEGMENT_LAYOUT"])
+@pytest.mark.parametrize("name", ["RECORD", "TRAJECTORY_COLUMNS", "STATE_KEYS", "SCENARIO_LAYOUT", "SEGMENT_LAYOUT"])
 def test_the_record_constants_have_the_stubs_fields(name: str) -> None:
     assert _conforms(getattr(_nnftsmc, name), _stub_constant(name))
 
@@ -175,3 +175,13 @@ def test_the_batch_holds_the_records_columns() -> None:
     assert len(set(columns)) == len(columns)
     for name, width, _, _, held in _nnftsmc.RECORD:
         assert held == () or (len(held) == width and set(held) <= set(columns)), name
+
+
+def test_every_state_dict_has_the_cores_state_keys() -> None:
+    keys = _nnftsmc.STATE_KEYS
+    assert keys == ("position", "velocity", "attitude", "attitude_rate")
+    plant = _nnftsmc.Plant(_nnftsmc.QuadrotorParams.preset("A"))
+    assert tuple(plant.state) == keys
+    assert tuple(_nnftsmc.Sensor("ekf-mocap").measure(plant.state, 1e-3)) == keys
+    assert tuple(_nnftsmc.noise_model("ekf-mocap")) == keys
+    assert tuple(p[1] for p, _, _ in _nnftsmc.SCENARIO_LAYOUT if p[0] == "initial") == keys

@@ -8,6 +8,8 @@ import numpy.typing as npt
 __version__: str
 MAX_SEGMENTS: int
 TRAJECTORY_COLUMNS: Tuple[str, ...]
+# The keys of a state dict, in order (nnftsmc_core::State::KEYS): also a noise model's channels.
+STATE_KEYS: Tuple[str, ...]
 RECORD: Tuple[Tuple[str, int, str, str, Tuple[str, ...]], ...]
 # The core's layouts (nnftsmc_core::layout): (key path, shape, optional) for each value of a scenario's dict
 # and of a segment's.

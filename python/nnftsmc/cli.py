@@ -223,7 +223,7 @@ def _number(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
 
 
-_NOISE = ("position", "velocity", "attitude", "attitude_rate")
+_NOISE = _nnftsmc.STATE_KEYS  # a noise model's channels
 
 
 def _noise_entry(text: str) -> Any:

@@ -207,6 +207,26 @@ pub struct Correlated {
 }
 
 impl Correlated {
+    /// The keys of one channel written out in full (the binding's noise dict: `{white, markov,
+    /// correlation_time, bias}`): its white standard deviation, then [`sigma`](Self::sigma),
+    /// [`correlation_time`](Self::correlation_time) and [`bias`](Self::bias).
+    pub const CHANNEL_KEYS: [&'static str; 4] = ["white", "markov", "correlation_time", "bias"];
+
+    /// A channel's values in the order of [`CHANNEL_KEYS`](Self::CHANNEL_KEYS), with `white` its white part.
+    pub const fn channel(&self, white: Real) -> [Real; 4] {
+        [white, self.sigma, self.correlation_time, self.bias]
+    }
+
+    /// Those values, mutable: `white` and this part's.
+    pub fn channel_mut<'a>(&'a mut self, white: &'a mut Real) -> [&'a mut Real; 4] {
+        [
+            white,
+            &mut self.sigma,
+            &mut self.correlation_time,
+            &mut self.bias,
+        ]
+    }
+
     /// A Gauss–Markov part of `sigma` over `correlation_time` and a bias of `bias`.
     pub const fn new(sigma: Real, correlation_time: Real, bias: Real) -> Self {
         Self {
@@ -249,7 +269,7 @@ pub struct CorrelatedNoise {
 }
 
 impl CorrelatedNoise {
-    /// The four channels in the order position, velocity, attitude, attitude rate.
+    /// The four channels, in the order of [`State::KEYS`](crate::State::KEYS).
     pub fn channels(&self) -> [Correlated; 4] {
         [
             self.position,
@@ -321,6 +341,28 @@ impl SensorNoise {
     /// No noise.
     pub fn none() -> Self {
         Self::default()
+    }
+
+    /// The white standard deviations of the four channels, in the order of [`State::KEYS`](crate::State::KEYS).
+    pub const fn white(&self) -> [Real; 4] {
+        [
+            self.position,
+            self.velocity,
+            self.attitude,
+            self.attitude_rate,
+        ]
+    }
+
+    /// Each channel's white standard deviation and correlated part, mutable, in the order of
+    /// [`State::KEYS`](crate::State::KEYS).
+    pub fn channels_mut(&mut self) -> [(&mut Real, &mut Correlated); 4] {
+        let c = &mut self.correlated;
+        [
+            (&mut self.position, &mut c.position),
+            (&mut self.velocity, &mut c.velocity),
+            (&mut self.attitude, &mut c.attitude),
+            (&mut self.attitude_rate, &mut c.attitude_rate),
+        ]
     }
 
     /// The preset `name` of [`PRESETS`] (module docs), seed 0.

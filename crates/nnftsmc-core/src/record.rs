@@ -8,7 +8,7 @@
 //! line in each `match`.
 
 use crate::sim::Sample;
-use crate::Real;
+use crate::{Real, State};
 
 /// One quantity of a [`Sample`]: a scalar or a 3-vector, in the order of its axes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -123,10 +123,10 @@ impl Series {
     pub const fn name(self) -> &'static str {
         match self {
             Self::Time => "t",
-            Self::Position => "position",
-            Self::Velocity => "velocity",
-            Self::Attitude => "attitude",
-            Self::AttitudeRate => "attitude_rate",
+            Self::Position => State::KEYS[0],
+            Self::Velocity => State::KEYS[1],
+            Self::Attitude => State::KEYS[2],
+            Self::AttitudeRate => State::KEYS[3],
             Self::PositionRef => "position_ref",
             Self::AttitudeRef => "attitude_ref",
             Self::YawRef => "yaw_ref",

@@ -124,6 +124,7 @@ impl Scenario {
             setpoint,
             steady_state_window,
         } = self;
+        let [position, velocity, attitude, attitude_rate] = initial.vectors_mut();
         let (ground, loss, payload) = (
             &mut uncertainty.ground_effect,
             &mut uncertainty.rotor_loss,
@@ -145,33 +146,24 @@ impl Scenario {
             required(&["inertia_error"], Slot::Broadcast(inertia_error)),
             required(&["setpoint"], Slot::Flag(setpoint)),
             required(&["steady_state_window"], Slot::Number(steady_state_window)),
-            required(
-                &["initial", "position"],
-                Slot::Vector(&mut initial.position),
-            ),
-            required(
-                &["initial", "velocity"],
-                Slot::Vector(&mut initial.velocity),
-            ),
-            required(
-                &["initial", "attitude"],
-                Slot::Vector(&mut initial.attitude),
-            ),
-            required(
-                &["initial", "attitude_rate"],
-                Slot::Vector(&mut initial.attitude_rate),
-            ),
+            required(&["initial", State::KEYS[0]], Slot::Vector(position)),
+            required(&["initial", State::KEYS[1]], Slot::Vector(velocity)),
+            required(&["initial", State::KEYS[2]], Slot::Vector(attitude)),
+            required(&["initial", State::KEYS[3]], Slot::Vector(attitude_rate)),
             required(&["reference", "x"], Slot::Signal(&mut trajectory.x)),
             required(&["reference", "y"], Slot::Signal(&mut trajectory.y)),
             required(&["reference", "z"], Slot::Signal(&mut trajectory.z)),
             required(&["reference", "yaw"], Slot::Signal(&mut trajectory.yaw)),
-            required(&["disturbance", "kind"], Slot::Kind(&mut disturbance.kind)),
             required(
-                &["disturbance", "linear"],
+                &["disturbance", Disturbance::KEYS[0]],
+                Slot::Kind(&mut disturbance.kind),
+            ),
+            required(
+                &["disturbance", Disturbance::KEYS[1]],
                 Slot::Signals(&mut disturbance.linear),
             ),
             required(
-                &["disturbance", "angular"],
+                &["disturbance", Disturbance::KEYS[2]],
                 Slot::Signals(&mut disturbance.angular),
             ),
             optional(

@@ -18,27 +18,57 @@ pub struct State {
 }
 
 impl State {
+    /// The four vectors' names, in the struct's order: the keys of a state in the binding's dicts, of a
+    /// scenario's `initial` table, of `simulate`'s record and of the sensor-noise channels, and the names
+    /// [`validate`](Self::validate) gives.
+    pub const KEYS: [&'static str; 4] = ["position", "velocity", "attitude", "attitude_rate"];
+
+    /// The state from its four vectors, in the order of [`KEYS`](Self::KEYS).
+    pub const fn from_vectors([position, velocity, attitude, attitude_rate]: [Vec3; 4]) -> Self {
+        Self {
+            position,
+            velocity,
+            attitude,
+            attitude_rate,
+        }
+    }
+
+    /// The four vectors, in the order of [`KEYS`](Self::KEYS).
+    pub const fn vectors(&self) -> [&Vec3; 4] {
+        [
+            &self.position,
+            &self.velocity,
+            &self.attitude,
+            &self.attitude_rate,
+        ]
+    }
+
+    /// The four vectors, mutable, in the order of [`KEYS`](Self::KEYS).
+    pub fn vectors_mut(&mut self) -> [&mut Vec3; 4] {
+        [
+            &mut self.position,
+            &mut self.velocity,
+            &mut self.attitude,
+            &mut self.attitude_rate,
+        ]
+    }
+
     /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
-        [
-            self.position,
-            self.velocity,
-            self.attitude,
-            self.attitude_rate,
-        ]
-        .iter()
-        .all(|v| v.iter().all(|x| x.is_finite()))
+        self.vectors()
+            .iter()
+            .all(|v| v.iter().all(|x| x.is_finite()))
     }
 
     /// Checks every component is finite.
     ///
     /// # Errors
-    /// [`crate::Error::NotFinite`] naming `position`, `velocity`, `attitude` or `attitude_rate`.
+    /// [`crate::Error::NotFinite`] naming the vector (one of [`KEYS`](Self::KEYS)).
     pub fn validate(&self) -> crate::Result<()> {
-        crate::error::finite3("position", &self.position)?;
-        crate::error::finite3("velocity", &self.velocity)?;
-        crate::error::finite3("attitude", &self.attitude)?;
-        crate::error::finite3("attitude_rate", &self.attitude_rate)
+        Self::KEYS
+            .iter()
+            .zip(self.vectors())
+            .try_for_each(|(&name, v)| crate::error::finite3(name, v))
     }
 }
 
@@ -76,6 +106,16 @@ pub struct Reference {
 }
 
 impl Reference {
+    /// The fields' names, in the struct's order: the keys of a reference in the binding's dicts.
+    pub const KEYS: [&'static str; 6] = [
+        "position",
+        "velocity",
+        "acceleration",
+        "yaw",
+        "yaw_rate",
+        "yaw_acceleration",
+    ];
+
     /// A set-point: position and yaw with zero derivatives.
     pub fn hold(position: Vec3, yaw: Real) -> Self {
         Self {
@@ -141,6 +181,10 @@ pub struct Disturbance {
 }
 
 impl Disturbance {
+    /// The fields' names, in the struct's order: the keys of a disturbance in the binding's dicts and of a
+    /// scenario's `disturbance` table.
+    pub const KEYS: [&'static str; 3] = ["kind", "linear", "angular"];
+
     /// No disturbance.
     pub fn none() -> Self {
         Self::default()
@@ -166,5 +210,20 @@ mod tests {
             assert_eq!(DisturbanceKind::from_name(kind.name()), Some(kind));
         }
         assert_eq!(DisturbanceKind::from_name("wind"), None);
+    }
+
+    #[test]
+    fn a_states_vectors_are_its_keys_in_order() {
+        let v = |k: Real| Vec3::new(k, k + 0.5, k + 0.25);
+        let s = State::from_vectors([v(1.0), v(2.0), v(3.0), v(4.0)]);
+        assert_eq!(s.position, v(1.0));
+        assert_eq!(s.attitude_rate, v(4.0));
+        assert_eq!(s.vectors().map(|x| *x), [v(1.0), v(2.0), v(3.0), v(4.0)]);
+        for (i, name) in State::KEYS.into_iter().enumerate() {
+            let mut bad = s;
+            bad.vectors_mut()[i].y = Real::NAN;
+            assert!(!bad.is_finite());
+            assert_eq!(bad.validate().unwrap_err().parameter(), name);
+        }
     }
 }

@@ -5,8 +5,8 @@ use crate::errors::invalid;
 use nnftsmc_core::state::{Disturbance, DisturbanceKind, Reference, State};
 use nnftsmc_core::{Real, Vec3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use pyo3::intern;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
 
 /// `Ok` for `None` or a callable, else a `ParameterError` naming `name`.
@@ -195,72 +195,91 @@ fn lookup<'py>(
     Ok((value.filter(|v| !v.is_none()), present))
 }
 
-/// A state from a dict or an object with `position`, `velocity`, `attitude`, `attitude_rate` (each three
-/// numbers; all required, so a typo cannot silently zero a field).
-pub(crate) fn state(obj: &Bound<'_, PyAny>) -> PyResult<State> {
-    let py = obj.py();
-    let v = |key: &Bound<'_, PyString>, path: &str| -> PyResult<Vec3> {
-        match lookup(obj, key)?.0 {
-            Some(value) => vec3(&value, path),
-            None => Err(invalid(path, format_args!("{path}: missing"))),
-        }
-    };
-    Ok(State {
-        position: v(intern!(py, "position"), "state.position")?,
-        velocity: v(intern!(py, "velocity"), "state.velocity")?,
-        attitude: v(intern!(py, "attitude"), "state.attitude")?,
-        attitude_rate: v(intern!(py, "attitude_rate"), "state.attitude_rate")?,
-    })
+/// Interned Python strings of a core key list ([`State::KEYS`], [`Reference::KEYS`]), made on first use, so
+/// that a per-step conversion builds no string.
+fn interned<const N: usize>(
+    py: Python<'_>,
+    cell: &'static PyOnceLock<[Py<PyString>; N]>,
+    keys: [&str; N],
+) -> &'static [Py<PyString>; N] {
+    cell.get_or_init(py, || keys.map(|k| PyString::intern(py, k).unbind()))
 }
 
-/// The keys of a reference dict.
-pub(crate) const REFERENCE_KEYS: [&str; 6] = [
-    "position",
-    "velocity",
-    "acceleration",
-    "yaw",
-    "yaw_rate",
-    "yaw_acceleration",
-];
+/// [`vec3`] of the value of `what.key`, its path built only for an error.
+fn vec3_at(obj: &Bound<'_, PyAny>, what: &str, key: &str) -> PyResult<Vec3> {
+    vec3_fast(obj).map_or_else(|| vec3(obj, &format!("{what}.{key}")), Ok)
+}
 
-/// A reference from a dict (or object): `position` required, the derivatives and yaw default to zero.
-pub(crate) fn reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference> {
+/// [`real`] of the value of `what.key`, its path built only for an error.
+fn real_at(obj: &Bound<'_, PyAny>, what: &str, key: &str) -> PyResult<Real> {
+    if obj.is_instance_of::<PyString>() {
+        return real(obj, &format!("{what}.{key}"));
+    }
+    obj.extract::<Real>()
+        .or_else(|_| real(obj, &format!("{what}.{key}")))
+}
+
+/// A state from a dict or an object with the vectors of [`State::KEYS`] (each three numbers; all required,
+/// so a typo cannot silently zero a field).
+pub(crate) fn state(obj: &Bound<'_, PyAny>) -> PyResult<State> {
+    static KEYS: PyOnceLock<[Py<PyString>; 4]> = PyOnceLock::new();
     let py = obj.py();
-    let keys = [
-        intern!(py, "position"),
-        intern!(py, "velocity"),
-        intern!(py, "acceleration"),
-        intern!(py, "yaw"),
-        intern!(py, "yaw_rate"),
-        intern!(py, "yaw_acceleration"),
-    ];
+    let mut vectors = [Vec3::zeros(); 4];
+    for ((v, key), name) in vectors
+        .iter_mut()
+        .zip(interned(py, &KEYS, State::KEYS))
+        .zip(State::KEYS)
+    {
+        *v = match lookup(obj, key.bind(py))?.0 {
+            Some(value) => vec3_at(&value, "state", name)?,
+            None => {
+                let path = format!("state.{name}");
+                return Err(invalid(&path, format_args!("{path}: missing")));
+            }
+        };
+    }
+    Ok(State::from_vectors(vectors))
+}
+
+/// A reference from a dict (or object) with the keys of [`Reference::KEYS`]: `position` required, the
+/// derivatives and yaw default to zero.
+pub(crate) fn reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference> {
+    static KEYS: PyOnceLock<[Py<PyString>; 6]> = PyOnceLock::new();
+    let py = obj.py();
     let mut values: [Option<Bound<'_, PyAny>>; 6] = Default::default();
     let mut present = 0;
-    for (value, key) in values.iter_mut().zip(keys) {
-        let (v, here) = lookup(obj, key)?;
+    for (value, key) in values.iter_mut().zip(interned(py, &KEYS, Reference::KEYS)) {
+        let (v, here) = lookup(obj, key.bind(py))?;
         *value = v;
         present += usize::from(here);
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         if d.len() != present {
             // a key that is not a reference key: the full check names it
-            dict(obj, "reference", &REFERENCE_KEYS)?;
+            dict(obj, "reference", &Reference::KEYS)?;
         }
     }
     let [position, velocity, acceleration, yaw, yaw_rate, yaw_acceleration] = values;
-    let v3 =
-        |v: Option<Bound<'_, PyAny>>, path: &str| v.map_or(Ok(Vec3::zeros()), |v| vec3(&v, path));
-    let r = |v: Option<Bound<'_, PyAny>>, path: &str| v.map_or(Ok(0.0), |v| real(&v, path));
+    let [_, k_velocity, k_acceleration, k_yaw, k_yaw_rate, k_yaw_acceleration] = Reference::KEYS;
+    let v3 = |v: Option<Bound<'_, PyAny>>, key: &str| {
+        v.map_or(Ok(Vec3::zeros()), |v| vec3_at(&v, "reference", key))
+    };
+    let r = |v: Option<Bound<'_, PyAny>>, key: &str| {
+        v.map_or(Ok(0.0), |v| real_at(&v, "reference", key))
+    };
     Ok(Reference {
         position: match position {
-            Some(p) => vec3(&p, "reference.position")?,
-            None => return Err(invalid("reference.position", "reference.position: missing")),
+            Some(p) => vec3_at(&p, "reference", Reference::KEYS[0])?,
+            None => {
+                let path = format!("reference.{}", Reference::KEYS[0]);
+                return Err(invalid(&path, format_args!("{path}: missing")));
+            }
         },
-        velocity: v3(velocity, "reference.velocity")?,
-        acceleration: v3(acceleration, "reference.acceleration")?,
-        yaw: r(yaw, "reference.yaw")?,
-        yaw_rate: r(yaw_rate, "reference.yaw_rate")?,
-        yaw_acceleration: r(yaw_acceleration, "reference.yaw_acceleration")?,
+        velocity: v3(velocity, k_velocity)?,
+        acceleration: v3(acceleration, k_acceleration)?,
+        yaw: r(yaw, k_yaw)?,
+        yaw_rate: r(yaw_rate, k_yaw_rate)?,
+        yaw_acceleration: r(yaw_acceleration, k_yaw_acceleration)?,
     })
 }
 
@@ -280,17 +299,18 @@ pub(crate) fn disturbance_kind(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<D
 }
 
 /// A disturbance from `{"kind": "force" | "acceleration", "linear": 3 numbers, "angular": 3 numbers}`
-/// (`kind` defaults to `"force"`, the vectors to zero).
+/// ([`Disturbance::KEYS`]; `kind` defaults to `"force"`, the vectors to zero).
 pub(crate) fn disturbance(obj: &Bound<'_, PyAny>) -> PyResult<Disturbance> {
-    dict(obj, "disturbance", &["kind", "linear", "angular"])?;
-    let kind = field(obj, "kind")?
+    let [k_kind, k_linear, k_angular] = Disturbance::KEYS;
+    dict(obj, "disturbance", &Disturbance::KEYS)?;
+    let kind = field(obj, k_kind)?
         .map(|k| disturbance_kind(&k, "disturbance.kind"))
         .transpose()?
         .unwrap_or_default();
     Ok(Disturbance {
         kind,
-        linear: vec3_or_zero(obj, "linear", "disturbance")?,
-        angular: vec3_or_zero(obj, "angular", "disturbance")?,
+        linear: vec3_or_zero(obj, k_linear, "disturbance")?,
+        angular: vec3_or_zero(obj, k_angular, "disturbance")?,
     })
 }
 

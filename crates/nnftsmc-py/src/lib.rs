@@ -36,6 +36,10 @@ fn _nnftsmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "TRAJECTORY_COLUMNS",
         PyTuple::new(m.py(), nnftsmc_core::batch::COLUMNS)?,
     )?;
+    m.add(
+        "STATE_KEYS",
+        PyTuple::new(m.py(), nnftsmc_core::State::KEYS)?,
+    )?;
     m.add("RECORD", simulate::record_layout(m.py())?)?;
     m.add("SCENARIO_LAYOUT", scenario::scenario_layout(m.py())?)?;
     m.add("SEGMENT_LAYOUT", scenario::segment_layout(m.py())?)?;

@@ -143,13 +143,12 @@ impl PyPlant {
     }
 }
 
-/// A state as a dict of `(3,)` arrays.
+/// A state as a dict of `(3,)` arrays, keyed by [`State::KEYS`].
 pub(crate) fn state_dict<'py>(py: Python<'py>, s: &State) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("position", array3(py, &s.position))?;
-    d.set_item("velocity", array3(py, &s.velocity))?;
-    d.set_item("attitude", array3(py, &s.attitude))?;
-    d.set_item("attitude_rate", array3(py, &s.attitude_rate))?;
+    for (key, v) in State::KEYS.into_iter().zip(s.vectors()) {
+        d.set_item(key, array3(py, v))?;
+    }
     Ok(d)
 }
 

@@ -1,7 +1,7 @@
 //! `Sensor`: the core's state-estimate model (`nnftsmc_core::noise`) for loops that run outside `simulate`
 //! (the gym environment, the RotorPy adapter, a user's own simulator).
 
-use crate::convert::{self, array3};
+use crate::convert;
 use crate::errors::invalid;
 use crate::simulate;
 use nnftsmc_core::noise::Sensor;
@@ -40,12 +40,7 @@ impl PySensor {
         let dt = error::non_negative("dt", dt).map_err(|e| invalid("dt", e))?;
         let state = convert::state(state)?;
         let m = self.inner.measure(&state, dt);
-        let d = PyDict::new(py);
-        d.set_item("position", array3(py, &m.position))?;
-        d.set_item("velocity", array3(py, &m.velocity))?;
-        d.set_item("attitude", array3(py, &m.attitude))?;
-        d.set_item("attitude_rate", array3(py, &m.attitude_rate))?;
-        Ok(d)
+        crate::plant::state_dict(py, &m)
     }
 
     /// Restarts the generators at the start of the seed's streams.

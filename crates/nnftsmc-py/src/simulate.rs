@@ -19,7 +19,7 @@ use nnftsmc_core::record::{self, EachSeries, Series, RECORD};
 use nnftsmc_core::registry::AnyController;
 use nnftsmc_core::scenario::Scenario;
 use nnftsmc_core::sim::{self, Envelope, Sample, SimConfig, Status, Summary};
-use nnftsmc_core::{error, Real, Vec3};
+use nnftsmc_core::{error, Real, State, Vec3};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -427,14 +427,8 @@ pub(crate) fn noise(obj: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
         if let Ok(name) = obj.extract::<String>() {
             n = preset(&name)?;
         } else {
-            let keys = [
-                "preset",
-                "position",
-                "velocity",
-                "attitude",
-                "attitude_rate",
-                "seed",
-            ];
+            let [p, v, a, r] = State::KEYS;
+            let keys = ["preset", p, v, a, r, "seed"];
             let d = dict(obj, "noise", &keys)?;
             if let Some(p) = d.get_item("preset")? {
                 let name: String = p.extract().map_err(|_| {
@@ -460,13 +454,13 @@ pub(crate) fn noise(obj: Option<&Bound<'_, PyAny>>) -> PyResult<SensorNoise> {
                         })?;
                     }
                     _ => {
-                        let (white, correlated) = match key.as_str() {
-                            "position" => (&mut n.position, &mut n.correlated.position),
-                            "velocity" => (&mut n.velocity, &mut n.correlated.velocity),
-                            "attitude" => (&mut n.attitude, &mut n.correlated.attitude),
-                            _ => (&mut n.attitude_rate, &mut n.correlated.attitude_rate),
-                        };
-                        channel(&value, &key, white, correlated)?;
+                        // `dict` checked the key: one of the channels
+                        let slots = State::KEYS.iter().zip(n.channels_mut());
+                        if let Some((_, (white, correlated))) =
+                            slots.into_iter().find(|(k, _)| **k == key)
+                        {
+                            channel(&value, &key, white, correlated)?;
+                        }
                     }
                 }
             }
@@ -502,19 +496,14 @@ fn channel(
         *white = convert::real(value, &what)?;
         return Ok(());
     }
-    let d = dict(
-        value,
-        &what,
-        &["white", "markov", "correlation_time", "bias"],
-    )?;
+    let d = dict(value, &what, &Correlated::CHANNEL_KEYS)?;
+    let slots = correlated.channel_mut(white);
     for (k, v) in d.iter() {
         let k: String = k.extract()?;
         let x = convert::real(&v, &format!("{what}.{k}"))?;
-        match k.as_str() {
-            "white" => *white = x,
-            "markov" => correlated.sigma = x,
-            "correlation_time" => correlated.correlation_time = x,
-            _ => correlated.bias = x,
+        // `dict` checked the key: one of the channel's
+        if let Some(i) = Correlated::CHANNEL_KEYS.iter().position(|c| *c == k) {
+            *slots[i] = x;
         }
     }
     Ok(())
@@ -524,17 +513,18 @@ fn channel(
 /// `{white, markov, correlation_time, bias}` where a correlated part is on.
 pub(crate) fn noise_dict<'py>(py: Python<'py>, n: &SensorNoise) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let white = [n.position, n.velocity, n.attitude, n.attitude_rate];
-    let names = ["position", "velocity", "attitude", "attitude_rate"];
-    for ((name, w), c) in names.iter().zip(white).zip(n.correlated.channels()) {
+    for ((name, w), c) in State::KEYS
+        .iter()
+        .zip(n.white())
+        .zip(n.correlated.channels())
+    {
         if c.is_zero() {
             d.set_item(*name, w)?;
         } else {
             let cd = PyDict::new(py);
-            cd.set_item("white", w)?;
-            cd.set_item("markov", c.sigma)?;
-            cd.set_item("correlation_time", c.correlation_time)?;
-            cd.set_item("bias", c.bias)?;
+            for (key, x) in Correlated::CHANNEL_KEYS.iter().zip(c.channel(w)) {
+                cd.set_item(*key, x)?;
+            }
             d.set_item(*name, cd)?;
         }
     }
