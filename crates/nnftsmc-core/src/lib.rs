@@ -90,6 +90,7 @@ pub mod rbf;
 pub mod record;
 pub mod registry;
 pub mod rk4;
+pub mod rng;
 pub mod scenario;
 pub mod sim;
 pub mod state;
