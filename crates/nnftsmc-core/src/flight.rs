@@ -1,6 +1,11 @@
 //! Flight gains: the design rule that builds a cascade's gains from the vehicle's parameters and the control
 //! rate (SPEC §2.7, beyond the paper), for NN-NFTSMC ([`NnNftsmcGains::for_vehicle`]), its known-bound
-//! ablation ([`NftsmcGains::for_vehicle`]) and GFTSMC ([`GftsmcGains::for_vehicle`]).
+//! ablation ([`NftsmcGains::for_vehicle`]) and GFTSMC ([`GftsmcGains::for_vehicle`]); each law's
+//! [`FlightRule`] is implemented beside the law, on this module's shared design.
+//!
+//! [`NnNftsmcGains::for_vehicle`]: crate::nn_nftsmc::NnNftsmcGains::for_vehicle
+//! [`NftsmcGains::for_vehicle`]: crate::nftsmc::NftsmcGains::for_vehicle
+//! [`GftsmcGains::for_vehicle`]: crate::baselines::GftsmcGains::for_vehicle
 //!
 //! The paper's tuned gains (`NnNftsmcGains::default`) assume a plant with no actuator limits flown at 1 kHz;
 //! on a vehicle with bounded rotors, motor lag and a 100 Hz loop they ask for torques the rotors do not have
@@ -221,16 +226,12 @@
 //! loop with motor lag turns into a limit cycle; `γ2 = 5/4` keeps the nonsingular terminal structure with a
 //! gain that grows only as `|ė|^(−1/4)`.
 
-use crate::baselines::{GftsmcGains, GftsmcLoopGains, IndiGains, Px4Gains};
 use crate::cascade::CascadeGains;
 use crate::error::{self, Error, Result};
 use crate::mixer::Authority;
-use crate::nftsmc::{NftsmcGains, NftsmcLoopGains};
-use crate::nn_nftsmc::{NetworkInput, NnLoopGains, NnNftsmcGains};
 use crate::noise::{SensorNoise, DEFAULT_PRESET};
 use crate::observer::TanhGains;
 use crate::params::QuadrotorParams;
-use crate::rbf::{EtaGains, RbfGains};
 use crate::surface::SurfaceGains;
 use crate::{math, Real, Vec3};
 
@@ -249,7 +250,7 @@ const REFERENCE_LEAD: Real = 0.5;
 /// Largest motor-lag lead (module docs).
 const MAX_LEAD: Real = 3.0;
 /// `η̂0` as a share of its bound (module docs).
-const ETA_START: Real = 0.5;
+pub(crate) const ETA_START: Real = 0.5;
 /// Observer bandwidths as multiples of the attitude bandwidth (module docs).
 const POSITION_OBSERVER: Real = 4.0;
 const ATTITUDE_OBSERVER: Real = 4.0;
@@ -279,9 +280,9 @@ const TANH_DAMPING: Real = core::f64::consts::FRAC_1_SQRT_2 as Real;
 
 /// A law's flight rule: its gains designed from the nominal vehicle, the control rate and the expected state
 /// estimate, where its defaults (the paper's, or a peer's own) are tuned for another vehicle and rate.
-/// Implemented here for the cascades that share [`FlightDesign`] (NN-NFTSMC, NFTSMC, GFTSMC) and for PX4's
-/// and INDI's own rules; the registry's table of laws names each kind's rule in its `flight` column, the
-/// one list of the kinds that have one ([`crate::registry::FLIGHT_RULED`]).
+/// Implemented beside each law: for the cascades that share [`FlightDesign`] (NN-NFTSMC, NFTSMC, GFTSMC)
+/// and for PX4's and INDI's own rules; the registry's table of laws names each kind's rule in its `flight`
+/// column, the one list of the kinds that have one ([`crate::registry::FLIGHT_RULED`]).
 pub trait FlightRule: Sized {
     /// Flight gains for the vehicle `params` at the control rate `rate_hz` [Hz] with the expected state
     /// estimate `sensing` (a rule that does not use it still checks it).
@@ -495,7 +496,7 @@ impl FlightDesign {
     }
 
     /// Surface, `K1` and boundary layer of the loop `l`.
-    fn surface(&self, l: &LoopDesign) -> (SurfaceGains, Real, Real) {
+    pub(crate) fn surface(&self, l: &LoopDesign) -> (SurfaceGains, Real, Real) {
         let beta = 1.0 / l.bandwidth;
         let k1 = l.bandwidth * l.bandwidth / GAMMA2;
         let value_noise = l.noise[0].max(self.sensing[l.channel]);
@@ -515,7 +516,7 @@ impl FlightDesign {
     }
 
     /// The position and the attitude loop.
-    fn loops(&self, gravity: Real) -> [LoopDesign; 2] {
+    pub(crate) fn loops(&self, gravity: Real) -> [LoopDesign; 2] {
         let a = self.angular_acceleration;
         [
             LoopDesign {
@@ -567,146 +568,19 @@ fn observer_noise_bound(sigma: Real, own: Real, dt: Real) -> Real {
     )
 }
 
-/// What the rule sets for one loop.
+/// What the rule sets for one loop (the laws' rules beside their laws read it).
 #[derive(Debug, Clone, Copy)]
-struct LoopDesign {
+pub(crate) struct LoopDesign {
     /// Loop bandwidth [rad/s].
-    bandwidth: Real,
+    pub(crate) bandwidth: Real,
     /// Its disturbance observer.
-    observer: TanhGains,
+    pub(crate) observer: TanhGains,
     /// Index of its value channel in [`FlightDesign::sensing`] (the rate channel follows).
     channel: usize,
     /// Bound of `η̂` [loop unit / s²].
-    eta_max: Real,
+    pub(crate) eta_max: Real,
     /// Projection bound of each weight column.
-    weight_bound: Real,
+    pub(crate) weight_bound: Real,
     /// Sensor noise `(value, rate)` the boundary layer must stay above.
     noise: [Real; 2],
 }
-
-impl FlightRule for NnNftsmcGains {
-    /// Flight gains for the vehicle `params` at `rate_hz` with the expected state estimate `sensing`
-    /// ([`FlightDesign::with_sensing`], module docs).
-    ///
-    /// # Errors
-    /// See [`FlightDesign::with_sensing`].
-    fn for_vehicle_sensing(
-        params: &QuadrotorParams,
-        rate_hz: Real,
-        sensing: &SensorNoise,
-    ) -> Result<Self> {
-        let design = FlightDesign::with_sensing(params, rate_hz, sensing)?;
-        let defaults = NnNftsmcGains::default();
-        let build = |l: &LoopDesign, spans: &RbfGains| {
-            let (surface, k1, layer) = design.surface(l);
-            NnLoopGains {
-                surface,
-                k1: Vec3::repeat(k1),
-                boundary_layer: Vec3::repeat(layer),
-                observer: l.observer,
-                rbf: RbfGains {
-                    learning_rate: 1.0,
-                    leakage: 0.1,
-                    weight_bound: l.weight_bound,
-                    ..*spans
-                },
-                eta: EtaGains {
-                    rate: 0.01,
-                    initial: ETA_START * l.eta_max,
-                    leakage: 0.1,
-                    bound: l.eta_max,
-                    per_channel: true,
-                },
-                freeze_when_saturated: true,
-                twisting_rate: Vec3::zeros(),
-                network_input: NetworkInput::Error,
-            }
-        };
-        let [position, attitude] = design.loops(params.gravity);
-        let gains = Self {
-            position: build(&position, &defaults.position.rbf),
-            attitude: build(&attitude, &defaults.attitude.rbf),
-            cascade: design.cascade(),
-        };
-        gains.validate()?;
-        Ok(gains)
-    }
-}
-
-impl FlightRule for NftsmcGains {
-    /// Flight gains for the known-bound ablation: NN-NFTSMC's flight surfaces, `K1`, boundary layers and
-    /// cascade, with `K2` at NN-NFTSMC's `η̂` bound (module docs).
-    ///
-    /// # Errors
-    /// See [`FlightDesign::with_sensing`].
-    fn for_vehicle_sensing(
-        params: &QuadrotorParams,
-        rate_hz: Real,
-        sensing: &SensorNoise,
-    ) -> Result<Self> {
-        let nn = NnNftsmcGains::for_vehicle_sensing(params, rate_hz, sensing)?;
-        let with_k2 = |l: &NnLoopGains| NftsmcLoopGains {
-            surface: l.surface,
-            k1: l.k1,
-            k2: Vec3::repeat(l.eta.bound),
-            boundary_layer: l.boundary_layer,
-        };
-        let gains = Self {
-            position: with_k2(&nn.position),
-            attitude: with_k2(&nn.attitude),
-            cascade: nn.cascade,
-        };
-        gains.validate()?;
-        Ok(gains)
-    }
-}
-
-impl FlightRule for GftsmcGains {
-    /// Flight gains for GFTSMC: the linear surface slope `a` and reaching rate `φ` at the loop's bandwidth
-    /// (poles `−a`, `−φ`), the terminal weight `b = a/4`, the terminal reaching gain `γ` at NN-NFTSMC's `η̂`
-    /// bound, the singularity guard at 1 cm (10 mrad), the flight cascade (module docs).
-    ///
-    /// # Errors
-    /// See [`FlightDesign::with_sensing`].
-    fn for_vehicle_sensing(
-        params: &QuadrotorParams,
-        rate_hz: Real,
-        sensing: &SensorNoise,
-    ) -> Result<Self> {
-        let design = FlightDesign::with_sensing(params, rate_hz, sensing)?;
-        let defaults = GftsmcGains::default();
-        let [position, attitude] = design.loops(params.gravity).map(|l| GftsmcLoopGains {
-            a: Vec3::repeat(l.bandwidth),
-            b: Vec3::repeat(0.25 * l.bandwidth),
-            phi: Vec3::repeat(l.bandwidth),
-            gamma: Vec3::repeat(l.eta_max),
-            singularity_threshold: Vec3::repeat(1e-2),
-            ..defaults.position
-        });
-        let gains = Self {
-            position,
-            attitude,
-            cascade: design.cascade(),
-        };
-        gains.validate()?;
-        Ok(gains)
-    }
-}
-
-/// The rules that design without the expected sensing ([`Px4Gains::for_vehicle`], [`IndiGains::for_vehicle`],
-/// beside their laws): the sensing is checked, then the law's own rule (its inherent `for_vehicle`).
-macro_rules! sensing_free_rule {
-    ($($gains:ty),+) => {$(
-        impl FlightRule for $gains {
-            fn for_vehicle_sensing(
-                params: &QuadrotorParams,
-                rate_hz: Real,
-                sensing: &SensorNoise,
-            ) -> Result<Self> {
-                sensing.validate()?;
-                <$gains>::for_vehicle(params, rate_hz)
-            }
-        }
-    )+};
-}
-sensing_free_rule!(Px4Gains, IndiGains);

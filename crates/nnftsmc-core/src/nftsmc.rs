@@ -14,8 +14,10 @@
 use crate::cascade::{cascade_gains, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
+use crate::flight::FlightRule;
 use crate::gains::{self, GainTable};
 use crate::nn_nftsmc::{NnLoopGains, NnNftsmcGains};
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
 use crate::surface::{self, Surface, SurfaceGains};
 use crate::{Real, Vec3};
@@ -162,6 +164,34 @@ cascade_gains! {
     NftsmcGains,
     NftsmcLoopGains,
     NFTSMC_KEYS
+}
+
+impl FlightRule for NftsmcGains {
+    /// Flight gains for the known-bound ablation: NN-NFTSMC's flight surfaces, `K1`, boundary layers and
+    /// cascade, with `K2` at NN-NFTSMC's `η̂` bound (the module docs of [`crate::flight`]).
+    ///
+    /// # Errors
+    /// See [`FlightDesign::with_sensing`](crate::flight::FlightDesign::with_sensing).
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        let nn = NnNftsmcGains::for_vehicle_sensing(params, rate_hz, sensing)?;
+        let with_k2 = |l: &NnLoopGains| NftsmcLoopGains {
+            surface: l.surface,
+            k1: l.k1,
+            k2: Vec3::repeat(l.eta.bound),
+            boundary_layer: l.boundary_layer,
+        };
+        let gains = Self {
+            position: with_k2(&nn.position),
+            attitude: with_k2(&nn.attitude),
+            cascade: nn.cascade,
+        };
+        gains.validate()?;
+        Ok(gains)
+    }
 }
 
 /// The known-bound NFTSMC cascade (controller name `"nftsmc"`).

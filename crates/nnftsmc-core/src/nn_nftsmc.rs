@@ -21,7 +21,9 @@
 use crate::cascade::{cascade_gains, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Result};
+use crate::flight::{FlightDesign, FlightRule, LoopDesign, ETA_START};
 use crate::gains::{self, Gain, GainTable};
+use crate::noise::SensorNoise;
 use crate::observer::{DisturbanceObserver, TanhGains};
 use crate::params::QuadrotorParams;
 use crate::rbf::{AdaptiveGain, EtaGains, RbfGains, RbfNetwork, DEFAULT_NEURONS};
@@ -404,6 +406,55 @@ cascade_gains! {
     NnNftsmcGains,
     NnLoopGains,
     NN_NFTSMC_KEYS
+}
+
+impl FlightRule for NnNftsmcGains {
+    /// Flight gains for the vehicle `params` at `rate_hz` with the expected state estimate `sensing`
+    /// ([`FlightDesign::with_sensing`], the module docs of [`crate::flight`]).
+    ///
+    /// # Errors
+    /// See [`FlightDesign::with_sensing`].
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        let design = FlightDesign::with_sensing(params, rate_hz, sensing)?;
+        let defaults = NnNftsmcGains::default();
+        let build = |l: &LoopDesign, spans: &RbfGains| {
+            let (surface, k1, layer) = design.surface(l);
+            NnLoopGains {
+                surface,
+                k1: Vec3::repeat(k1),
+                boundary_layer: Vec3::repeat(layer),
+                observer: l.observer,
+                rbf: RbfGains {
+                    learning_rate: 1.0,
+                    leakage: 0.1,
+                    weight_bound: l.weight_bound,
+                    ..*spans
+                },
+                eta: EtaGains {
+                    rate: 0.01,
+                    initial: ETA_START * l.eta_max,
+                    leakage: 0.1,
+                    bound: l.eta_max,
+                    per_channel: true,
+                },
+                freeze_when_saturated: true,
+                twisting_rate: Vec3::zeros(),
+                network_input: NetworkInput::Error,
+            }
+        };
+        let [position, attitude] = design.loops(params.gravity);
+        let gains = Self {
+            position: build(&position, &defaults.position.rbf),
+            attitude: build(&attitude, &defaults.attitude.rbf),
+            cascade: design.cascade(),
+        };
+        gains.validate()?;
+        Ok(gains)
+    }
 }
 
 /// The NN-NFTSMC cascade with `N` neurons per channel.

@@ -30,7 +30,9 @@
 use crate::cascade::{cascade_gains, Cascade, CascadeGains, LoopInput, LoopLaw};
 use crate::controller::LoopDiagnostics;
 use crate::error::{self, Error, Result};
+use crate::flight::{FlightDesign, FlightRule};
 use crate::gains::{self, GainTable};
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
 use crate::{math, Real, Vec3};
 
@@ -183,6 +185,39 @@ cascade_gains! {
     GftsmcGains,
     GftsmcLoopGains,
     GFTSMC_KEYS
+}
+
+impl FlightRule for GftsmcGains {
+    /// Flight gains for GFTSMC: the linear surface slope `a` and reaching rate `φ` at the loop's bandwidth
+    /// (poles `−a`, `−φ`), the terminal weight `b = a/4`, the terminal reaching gain `γ` at NN-NFTSMC's `η̂`
+    /// bound, the singularity guard at 1 cm (10 mrad), the flight cascade (the module docs of
+    /// [`crate::flight`]).
+    ///
+    /// # Errors
+    /// See [`FlightDesign::with_sensing`].
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        let design = FlightDesign::with_sensing(params, rate_hz, sensing)?;
+        let defaults = GftsmcGains::default();
+        let [position, attitude] = design.loops(params.gravity).map(|l| GftsmcLoopGains {
+            a: Vec3::repeat(l.bandwidth),
+            b: Vec3::repeat(0.25 * l.bandwidth),
+            phi: Vec3::repeat(l.bandwidth),
+            gamma: Vec3::repeat(l.eta_max),
+            singularity_threshold: Vec3::repeat(1e-2),
+            ..defaults.position
+        });
+        let gains = Self {
+            position,
+            attitude,
+            cascade: design.cascade(),
+        };
+        gains.validate()?;
+        Ok(gains)
+    }
 }
 
 /// The GFTSMC law of one loop: stateless apart from the singularity-guard counters.

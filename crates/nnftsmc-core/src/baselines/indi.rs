@@ -37,9 +37,11 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
+use crate::flight::FlightRule;
 use crate::gains;
 use crate::mixer::{Authority, Mixer};
 use crate::motor_lag::MotorLag;
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
 use crate::plant::rigid_body::{body_rate_from_euler_rate, quaternion_from_euler};
 use crate::state::{Command, Reference, State};
@@ -213,6 +215,22 @@ gains::tunable! {
         "thrust.max" => thrust_max,
         "actuator_limits" => actuator_limits,
         "motor_lag" => motor_lag,
+    }
+}
+
+impl FlightRule for IndiGains {
+    /// INDI's rule designs without the expected sensing: `sensing` is checked, then the law's own rule (the
+    /// inherent [`IndiGains::for_vehicle`]).
+    ///
+    /// # Errors
+    /// A noise parameter of [`SensorNoise::validate`], or as [`IndiGains::for_vehicle`].
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        sensing.validate()?;
+        IndiGains::for_vehicle(params, rate_hz)
     }
 }
 

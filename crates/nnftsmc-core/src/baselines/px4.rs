@@ -41,8 +41,10 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
+use crate::flight::FlightRule;
 use crate::gains;
 use crate::mixer::{Authority, Mixer};
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
 use crate::plant::rigid_body::{body_rate_from_euler_rate, quaternion_from_euler};
 use crate::state::{Command, Reference, State};
@@ -266,6 +268,22 @@ gains::tunable! {
         "rate.integral_limit" => rate_integral_limit,
         "rate.derivative_cutoff" => rate_derivative_cutoff,
         "actuator_limits" => actuator_limits,
+    }
+}
+
+impl FlightRule for Px4Gains {
+    /// PX4's rule designs without the expected sensing: `sensing` is checked, then the law's own rule (the
+    /// inherent [`Px4Gains::for_vehicle`]).
+    ///
+    /// # Errors
+    /// A noise parameter of [`SensorNoise::validate`], or as [`Px4Gains::for_vehicle`].
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        sensing.validate()?;
+        Px4Gains::for_vehicle(params, rate_hz)
     }
 }
 
