@@ -9,13 +9,13 @@ use nnftsmc_core::{Controller, Plant, QuadrotorParams, Real};
 
 pub mod ffi;
 
-/// Control period of every benchmark [s] (the simulations' 1 kHz).
+/// Control period of every benchmark \[s\] (the simulations' 1 kHz).
 pub const DT: Real = 1e-3;
 
 /// One step of a recorded closed loop: what the controller was given and what the plant was given.
 #[derive(Debug, Clone, Copy)]
 pub struct Step {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Real,
     /// Measured state at `t`.
     pub state: State,
@@ -40,7 +40,7 @@ pub struct Window {
     pub steps: Vec<Step>,
 }
 
-/// Flies the seed's sim `sim` (a trajectory scenario: 2 or 3) with `kind` on `model` from 0 to `start` [s]
+/// Flies the seed's sim `sim` (a trajectory scenario: 2 or 3) with `kind` on `model` from 0 to `start` \[s\]
 /// and records the next `len` steps (the loop of `sim::run` without metrics and envelope).
 ///
 /// # Panics

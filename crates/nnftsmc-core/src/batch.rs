@@ -116,9 +116,9 @@ impl Job<'_> {
 }
 
 /// The columns of a kept sample, in order (`WIDTH` of them): each series of [`record::BATCH`] in turn —
-/// time [s], state (position [m], velocity [m/s], Euler angles [rad], their rates [rad/s]), the scenario's
-/// reference (position [m], yaw [rad]), the command (thrust [N], torques [N m]), the commanded attitude
-/// (eq. 10, [rad]) and 1 where the actuators saturated (else 0).
+/// time \[s\], state (position \[m\], velocity [m/s], Euler angles \[rad\], their rates [rad/s]), the scenario's
+/// reference (position \[m\], yaw \[rad\]), the command (thrust \[N\], torques [N m]), the commanded attitude
+/// (eq. 10, \[rad\]) and 1 where the actuators saturated (else 0).
 pub const COLUMNS: [&str; WIDTH] = record::columns(&BATCH);
 
 /// Values per kept sample.

@@ -32,7 +32,7 @@ pub struct Diagnostics {
     pub position: LoopDiagnostics,
     /// Attitude loop.
     pub attitude: LoopDiagnostics,
-    /// Commanded attitude `(φ_d, θ_d, ψ_d)` [rad] (eq. 10).
+    /// Commanded attitude `(φ_d, θ_d, ψ_d)` \[rad\] (eq. 10).
     pub attitude_command: Vec3,
     /// Virtual control `v = (vx, vy, vz)` [m/s²] (eq. 7).
     pub virtual_control: Vec3,
@@ -55,7 +55,7 @@ pub struct ControlOutput {
 pub trait Controller {
     /// A short stable name (`"nn-nftsmc"`, `"pid"`, …).
     fn name(&self) -> &'static str;
-    /// One control step at time `t` [s] from the measured `state` and the `reference`.
+    /// One control step at time `t` \[s\] from the measured `state` and the `reference`.
     fn update(&mut self, t: Real, state: &State, reference: &Reference) -> ControlOutput;
     /// Forgets every internal state (adapted weights, observer states, integrators).
     fn reset(&mut self);

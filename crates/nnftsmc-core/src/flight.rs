@@ -148,7 +148,7 @@
 //! observer `R = 21.2` (its noise budget alone: 11.6, see the floor below), attitude observer 29.4,
 //! differentiator 10.6.
 //!
-//! | sims 2 / 3, rigid body, steady RMS [mm] (`tests/flight_gains.rs`) | noise ×0 | ×1 | ×2 | ×3 | ×4 | perfect-state design at ×1 |
+//! | sims 2 / 3, rigid body, steady RMS \[mm\] (`tests/flight_gains.rs`) | noise ×0 | ×1 | ×2 | ×3 | ×4 | perfect-state design at ×1 |
 //! |---|---|---|---|---|---|---|
 //! | sim 2, 100 Hz | 1.6 | 5.3 | 9.3 | 13.7 | 18.8 | 157 |
 //! | sim 3, 100 Hz | 1.9 | 5.3 | 10.2 | 15.1 | 20.6 | 25.7 |
@@ -284,7 +284,7 @@ const TANH_DAMPING: Real = core::f64::consts::FRAC_1_SQRT_2 as Real;
 /// and for PX4's and INDI's own rules; the registry's table of laws names each kind's rule in its `flight`
 /// column, the one list of the kinds that have one ([`crate::registry::FLIGHT_RULED`]).
 pub trait FlightRule: Sized {
-    /// Flight gains for the vehicle `params` at the control rate `rate_hz` [Hz] with the expected state
+    /// Flight gains for the vehicle `params` at the control rate `rate_hz` \[Hz\] with the expected state
     /// estimate `sensing` (a rule that does not use it still checks it).
     ///
     /// # Errors
@@ -308,7 +308,7 @@ pub trait FlightRule: Sized {
 /// What the rule derives from the vehicle and the rate, before it becomes gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightDesign {
-    /// Control rate [Hz].
+    /// Control rate \[Hz\].
     pub rate: Real,
     /// The nominal vehicle's authority.
     pub authority: Authority,
@@ -318,15 +318,15 @@ pub struct FlightDesign {
     pub attitude_bandwidth: Real,
     /// Position loop bandwidth `ω_p` [rad/s].
     pub position_bandwidth: Real,
-    /// Largest tilt of the error-driven demand [rad].
+    /// Largest tilt of the error-driven demand \[rad\].
     pub max_tilt: Real,
-    /// Largest tilt with the trajectory's own acceleration on top [rad]
+    /// Largest tilt with the trajectory's own acceleration on top \[rad\]
     /// ([`CascadeGains::reference_tilt`]).
     pub reference_tilt: Real,
     /// The motor-lag lead `g` ([`CascadeGains::motor_lead`]).
     pub motor_lead: Real,
-    /// The expected sensing the design is for: total standard deviation per sample of position [m],
-    /// velocity [m/s], attitude [rad] and attitude rate [rad/s] ([`SensorNoise::total`]).
+    /// The expected sensing the design is for: total standard deviation per sample of position \[m\],
+    /// velocity [m/s], attitude \[rad\] and attitude rate [rad/s] ([`SensorNoise::total`]).
     pub sensing: [Real; 4],
     /// Position observer bandwidth [rad/s] (`√2 R`, before `R dt ≤ 0.3`).
     pub position_observer: Real,
@@ -339,7 +339,7 @@ pub struct FlightDesign {
 }
 
 impl FlightDesign {
-    /// The design for `params` (the nominal vehicle) flown at `rate` [Hz] with the default expected sensing
+    /// The design for `params` (the nominal vehicle) flown at `rate` \[Hz\] with the default expected sensing
     /// ([`DEFAULT_PRESET`], an EKF fusing motion capture with the IMU; see [`FlightDesign::with_sensing`]).
     ///
     /// # Errors
@@ -349,7 +349,7 @@ impl FlightDesign {
         Self::with_sensing(params, rate, &default_sensing())
     }
 
-    /// The design for `params` flown at `rate` [Hz] with the state estimate `sensing` (its standard
+    /// The design for `params` flown at `rate` \[Hz\] with the state estimate `sensing` (its standard
     /// deviations; the seed is not used): the observers and the commanded-angle differentiator within the
     /// noise budgets of the module docs. [`SensorNoise::none`] gives the design for a perfect state.
     ///

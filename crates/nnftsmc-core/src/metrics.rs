@@ -11,11 +11,11 @@ pub type Channels = [Real; 4];
 /// The finished metrics of one run.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Metrics {
-    /// Time covered [s].
+    /// Time covered \[s\].
     pub duration: Real,
-    /// Position RMSE per axis [m].
+    /// Position RMSE per axis \[m\].
     pub rmse: Vec3,
-    /// Position RMSE of the error norm, `√(mean ‖e‖²)` [m].
+    /// Position RMSE of the error norm, `√(mean ‖e‖²)` \[m\].
     pub rmse_norm: Real,
     /// `∫|e| dt` per axis [m s].
     pub iae: Vec3,
@@ -23,19 +23,19 @@ pub struct Metrics {
     pub ise: Vec3,
     /// `∫t |e| dt` per axis [m s²].
     pub itae: Vec3,
-    /// Largest `|e|` per axis [m].
+    /// Largest `|e|` per axis \[m\].
     pub max_error: Vec3,
-    /// RMS position error per axis over the final window [m].
+    /// RMS position error per axis over the final window \[m\].
     pub steady_state_rms: Vec3,
-    /// RMS of `‖e‖` over the final window [m].
+    /// RMS of `‖e‖` over the final window \[m\].
     pub steady_state_rms_norm: Real,
-    /// Start of the final window [s].
+    /// Start of the final window \[s\].
     pub steady_state_start: Real,
-    /// Attitude RMSE per axis against the commanded attitude [rad].
+    /// Attitude RMSE per axis against the commanded attitude \[rad\].
     pub attitude_rmse: Vec3,
-    /// Last time `‖e‖` was outside the settling band [s] (0 if never; the run's end if it never settled).
+    /// Last time `‖e‖` was outside the settling band \[s\] (0 if never; the run's end if it never settled).
     pub settling_time: Real,
-    /// The settling band [m].
+    /// The settling band \[m\].
     pub settling_band: Real,
     /// Control effort `∫u_i² dt` per channel `[U, τφ, τθ, τψ]`.
     pub effort: Channels,
@@ -71,7 +71,7 @@ pub struct MetricsAccumulator {
 }
 
 impl MetricsAccumulator {
-    /// Steady-state statistics from `steady_state_start` [s] on; settling against `settling_band` [m].
+    /// Steady-state statistics from `steady_state_start` \[s\] on; settling against `settling_band` \[m\].
     pub fn new(steady_state_start: Real, settling_band: Real) -> Self {
         Self {
             steady_state_start,

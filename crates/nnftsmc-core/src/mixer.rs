@@ -115,9 +115,9 @@ pub struct Allocation {
 /// about each axis alone at the hover thrust (each at the cost of the others and of the thrust range).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Authority {
-    /// Lowest collective thrust `4 b ω_min²` [N].
+    /// Lowest collective thrust `4 b ω_min²` \[N\].
     pub thrust_min: Real,
-    /// Highest collective thrust `4 b ω_max²` [N].
+    /// Highest collective thrust `4 b ω_max²` \[N\].
     pub thrust_max: Real,
     /// Largest `(τφ, τθ, τψ)` [N m] about each axis alone with the collective thrust at the hover thrust `m g`:
     /// every rotor's square can move by `Δ = min(ω_h² − ω_min², ω_max² − ω_h²)`, giving `2 l b Δ` (plus) or
@@ -180,7 +180,7 @@ impl Mixer {
         self.frame
     }
 
-    /// Total thrust `U` [N] and torques `(τφ, τθ, τψ)` [N m] produced by rotor speeds `(ω1, ω2, ω3, ω4)`
+    /// Total thrust `U` \[N\] and torques `(τφ, τθ, τψ)` [N m] produced by rotor speeds `(ω1, ω2, ω3, ω4)`
     /// [rad/s] (forward map, module docs).
     #[inline]
     pub fn forward(&self, speeds: &[Real; 4]) -> Command {
@@ -394,7 +394,7 @@ impl Mixer {
         (squares, saturated)
     }
 
-    /// What these rotors give at the collective thrust `thrust` [N] (see [`Authority`]).
+    /// What these rotors give at the collective thrust `thrust` \[N\] (see [`Authority`]).
     ///
     /// # Errors
     /// Naming `rotor_speed_max` (or `rotor_speed_min`) when `thrust` is not strictly inside the thrust range.

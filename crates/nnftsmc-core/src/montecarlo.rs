@@ -229,7 +229,7 @@ impl RunResult {
         }
     }
 
-    /// Completed, and the steady-state RMS of `‖e‖` below `threshold` [m].
+    /// Completed, and the steady-state RMS of `‖e‖` below `threshold` \[m\].
     pub fn converged(&self, threshold: Real) -> bool {
         self.status == Status::Completed && self.metrics.steady_state_rms_norm < threshold
     }
@@ -317,13 +317,13 @@ pub struct StudySummary {
     pub completed: usize,
     /// Runs that converged (see [`RunResult::converged`]).
     pub converged: usize,
-    /// The convergence threshold on the steady-state RMS [m].
+    /// The convergence threshold on the steady-state RMS \[m\].
     pub threshold: Real,
     /// Diverged runs per reason, in the order of [`Divergence::ALL`].
     pub diverged: [usize; Divergence::ALL.len()],
-    /// Percentiles of the RMSE of `‖e‖` over the completed runs [m].
+    /// Percentiles of the RMSE of `‖e‖` over the completed runs \[m\].
     pub rmse: Option<Percentiles>,
-    /// Percentiles of the steady-state RMS of `‖e‖` over the completed runs [m].
+    /// Percentiles of the steady-state RMS of `‖e‖` over the completed runs \[m\].
     pub steady_state_rms: Option<Percentiles>,
 }
 
@@ -338,7 +338,7 @@ impl StudySummary {
     }
 }
 
-/// Summarises `results` against the convergence `threshold` [m], using `scratch` (at least
+/// Summarises `results` against the convergence `threshold` \[m\], using `scratch` (at least
 /// `results.len()` long) to sort.
 ///
 /// # Errors

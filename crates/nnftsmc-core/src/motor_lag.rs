@@ -29,7 +29,7 @@ pub struct MotorLag {
 }
 
 impl MotorLag {
-    /// Rotors with the time constant `time_constant` [s] (`None`: no lag). The caller validated it (> 0).
+    /// Rotors with the time constant `time_constant` \[s\] (`None`: no lag). The caller validated it (> 0).
     pub fn new(time_constant: Option<Real>) -> Self {
         Self {
             time_constant,
@@ -51,7 +51,7 @@ impl MotorLag {
         self.lagged
     }
 
-    /// The command the rotors delivered over the `dt` [s] just ended (the mean of `x` over the step), whose
+    /// The command the rotors delivered over the `dt` \[s\] just ended (the mean of `x` over the step), whose
     /// state it advances; without the lag, the command sent.
     #[inline]
     pub fn delivered(&mut self, dt: Real) -> Command {

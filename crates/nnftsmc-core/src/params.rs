@@ -11,7 +11,7 @@ pub const GRAVITY: Real = 9.81;
 /// The named parameter sets of SPEC §1.4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Preset {
-    /// Derafa/Bouabdallah set (the default; the seed's own Ref. [24] values could not be obtained).
+    /// Derafa/Bouabdallah set (the default; the seed's own Ref. \[24\] values could not be obtained).
     A,
     /// Labbadi 2020.
     B,
@@ -57,11 +57,11 @@ impl Frame {
 /// consumes parameters (plants, controllers) calls [`QuadrotorParams::validate`] once.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadrotorParams {
-    /// Mass `m` [kg].
+    /// Mass `m` \[kg\].
     pub mass: Real,
     /// Principal moments of inertia `(Ix, Iy, Iz)` [kg m²].
     pub inertia: Vec3,
-    /// Arm length `l` (rotor to centre) [m].
+    /// Arm length `l` (rotor to centre) \[m\].
     pub arm_length: Real,
     /// Rotor layout (plus by default; the mixer and the allocation follow it).
     pub frame: Frame,
@@ -79,7 +79,7 @@ pub struct QuadrotorParams {
     pub translational_drag: Vec3,
     /// Gravity `g` [m/s²].
     pub gravity: Real,
-    /// Motor time constant `τ_m` [s] (rigid-body plant only).
+    /// Motor time constant `τ_m` \[s\] (rigid-body plant only).
     pub motor_time_constant: Real,
     /// Lowest rotor speed [rad/s] (rigid-body plant only).
     pub rotor_speed_min: Real,
@@ -155,7 +155,7 @@ impl QuadrotorParams {
         math::sqrt(self.mass * self.gravity / (4.0 * self.thrust_coefficient))
     }
 
-    /// Hover thrust `m g` [N].
+    /// Hover thrust `m g` \[N\].
     pub fn hover_thrust(&self) -> Real {
         self.mass * self.gravity
     }

@@ -248,7 +248,7 @@ impl<const N: usize> RbfNetwork<N> {
         }
     }
 
-    /// Integrates the weight law (eq. 36) over `dt` [s] with `drive_i = γ2 β_i |ė_i|^(γ2−1) s_i`, using the
+    /// Integrates the weight law (eq. 36) over `dt` \[s\] with `drive_i = γ2 β_i |ė_i|^(γ2−1) s_i`, using the
     /// basis of the last [`set_input`](Self::set_input): `Ŵ_i += dt (Γ h(r_i) drive_i − σ Ŵ_i)`, then the
     /// projection if a bound is set.
     pub fn adapt(&mut self, drive: &Vec3, dt: Real) {
@@ -377,7 +377,7 @@ impl AdaptiveGain {
         self.eta
     }
 
-    /// Integrates the law over `dt` [s] with `drive_i = β_i |s_i| |ė_i|^(γ2−1)`, keeping `0 ≤ η̂ ≤ bound`.
+    /// Integrates the law over `dt` \[s\] with `drive_i = β_i |s_i| |ė_i|^(γ2−1)`, keeping `0 ≤ η̂ ≤ bound`.
     pub fn adapt(&mut self, drive: &Vec3, dt: Real) {
         let g = &self.gains;
         let growth = if g.per_channel {

@@ -191,7 +191,7 @@ registry! {
 }
 
 impl AnyGains {
-    /// Flight gains of `kind` for the vehicle `params` at `rate_hz` [Hz] with the expected state estimate
+    /// Flight gains of `kind` for the vehicle `params` at `rate_hz` \[Hz\] with the expected state estimate
     /// `sensing`: the rule its row names ([`FlightRule`], the module docs of [`crate::flight`]); a rule that
     /// does not take the sensing (PX4's, INDI's) still checks it.
     ///
@@ -280,7 +280,7 @@ impl GainSet {
 
 impl AnyGains {
     /// The gains a run of `kind` on `plant` starts from under `set` ([`GainSet`]), for the nominal vehicle
-    /// `nominal` at the control rate `rate_hz` [Hz] with the expected state estimate `sensing`, and the
+    /// `nominal` at the control rate `rate_hz` \[Hz\] with the expected state estimate `sensing`, and the
     /// set that decided them (never [`GainSet::Auto`]).
     ///
     /// # Errors

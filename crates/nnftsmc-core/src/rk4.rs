@@ -15,7 +15,7 @@
 use crate::Real;
 use nalgebra::SVector;
 
-/// One classical RK4 step of `ẋ = f(x)` from `x` over `dt` [s]. Allocation-free: `N` is a compile-time size.
+/// One classical RK4 step of `ẋ = f(x)` from `x` over `dt` \[s\]. Allocation-free: `N` is a compile-time size.
 #[inline]
 pub fn rk4_step<const N: usize, F: Fn(&SVector<Real, N>) -> SVector<Real, N>>(
     x: &SVector<Real, N>,

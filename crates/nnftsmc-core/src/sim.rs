@@ -30,13 +30,13 @@ use crate::{math, Real, Vec3};
 /// Limits beyond which a run counts as diverged.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Envelope {
-    /// Largest tilt `acos(cos φ cos θ)` [rad].
+    /// Largest tilt `acos(cos φ cos θ)` \[rad\].
     pub max_tilt: Real,
     /// Largest speed [m/s].
     pub max_speed: Real,
-    /// Largest distance from the reference [m].
+    /// Largest distance from the reference \[m\].
     pub max_tracking_error: Real,
-    /// Longest uninterrupted actuator saturation [s].
+    /// Longest uninterrupted actuator saturation \[s\].
     pub max_saturation_time: Real,
 }
 
@@ -65,15 +65,15 @@ impl Envelope {
 /// How to run a scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimConfig {
-    /// Control and integration period [s].
+    /// Control and integration period \[s\].
     pub dt: Real,
-    /// Overrides the scenario's duration when set [s].
+    /// Overrides the scenario's duration when set \[s\].
     pub duration: Option<Real>,
     /// Divergence limits.
     pub envelope: Envelope,
     /// Gains of the set-point smoother (used when the scenario is a set-point sequence).
     pub setpoint_filter: TanhGains,
-    /// Settling band for the settling-time metric [m].
+    /// Settling band for the settling-time metric \[m\].
     pub settling_band: Real,
     /// Measurement noise the controller sees (zero: exact measurements).
     pub noise: SensorNoise,
@@ -143,14 +143,14 @@ impl Divergence {
 pub enum Status {
     /// Ran the whole duration.
     Completed,
-    /// Left the envelope at time `t` [s].
+    /// Left the envelope at time `t` \[s\].
     Diverged {
         /// When.
         t: Real,
         /// What.
         reason: Divergence,
     },
-    /// Stopped before the step at time `t` [s] because its [`Cancel`] flag was set
+    /// Stopped before the step at time `t` \[s\] because its [`Cancel`] flag was set
     /// ([`run_cancellable`]): the run is incomplete, not finished.
     Cancelled {
         /// The time of the first step not run.
@@ -161,7 +161,7 @@ pub enum Status {
 /// One step of the closed loop, handed to the caller's closure.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Real,
     /// True state at `t`.
     pub state: State,

@@ -15,7 +15,7 @@ pub const MAX_SEGMENTS: usize = 16;
 /// `f(t) = c0 + c1 t + c2 t² + A sin(ω t + φ) + B exp(k t + c)` from `start` on.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Segment {
-    /// Time [s] from which this segment applies (until the next segment's start).
+    /// Time \[s\] from which this segment applies (until the next segment's start).
     pub start: Real,
     /// Polynomial coefficients `[c0, c1, c2]`.
     pub poly: [Real; 3],
@@ -23,7 +23,7 @@ pub struct Segment {
     pub sin_amplitude: Real,
     /// Sine angular frequency `ω` [rad/s].
     pub sin_frequency: Real,
-    /// Sine phase `φ` [rad] (a cosine is `φ = π/2`).
+    /// Sine phase `φ` \[rad\] (a cosine is `φ = π/2`).
     pub sin_phase: Real,
     /// Exponential amplitude `B`.
     pub exp_amplitude: Real,
@@ -77,7 +77,7 @@ impl Segment {
         s
     }
 
-    /// The segment's layout ([`crate::layout`]), in its order: `start` [s] (required), then the coefficient
+    /// The segment's layout ([`crate::layout`]), in its order: `start` \[s\] (required), then the coefficient
     /// triples `poly` `[c0, c1, c2]`, `sin` `[A, ω, φ]` and `exp` `[B, k, c]` (each optional: absent is 0).
     pub fn layout(&mut self) -> [Field<'_>; 4] {
         let [c0, c1, c2] = &mut self.poly;
@@ -226,13 +226,13 @@ impl Signal {
 /// A reference trajectory: position and yaw signals.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Trajectory {
-    /// `x_d(t)` [m].
+    /// `x_d(t)` \[m\].
     pub x: Signal,
-    /// `y_d(t)` [m].
+    /// `y_d(t)` \[m\].
     pub y: Signal,
-    /// `z_d(t)` [m].
+    /// `z_d(t)` \[m\].
     pub z: Signal,
-    /// `ψ_d(t)` [rad].
+    /// `ψ_d(t)` \[rad\].
     pub yaw: Signal,
 }
 

@@ -11,7 +11,7 @@
 //! # The effects
 //!
 //! World frame `z` up with the ground at `z = 0`; `v` the world-frame velocity [m/s], `R` the body-to-world
-//! rotation, `m` the true mass, `T` the collective thrust [N].
+//! rotation, `m` the true mass, `T` the collective thrust \[N\].
 //!
 //! ```text
 //! quadratic drag   f_q = −c_q ∘ |v| ∘ v                                  world frame [N], c_q [N/(m/s)²]
@@ -53,7 +53,7 @@ use nalgebra::Matrix3;
 pub struct GroundEffect {
     /// `k`, the relative thrust gain at the ground (`0` = off).
     pub gain: Real,
-    /// `h` [m], the height over which the gain decays by `e`.
+    /// `h` \[m\], the height over which the gain decays by `e`.
     pub height: Real,
 }
 
@@ -68,7 +68,7 @@ impl Default for GroundEffect {
 }
 
 impl GroundEffect {
-    /// The thrust factor `1 + k exp(−max(z, 0) / h)` at altitude `z` [m].
+    /// The thrust factor `1 + k exp(−max(z, 0) / h)` at altitude `z` \[m\].
     #[inline]
     pub fn thrust_gain(&self, z: Real) -> Real {
         1.0 + self.gain * math::exp(-z.max(0.0) / self.height)
@@ -78,7 +78,7 @@ impl GroundEffect {
 /// From `time` on, rotor `rotor` delivers `1 − fraction` of its thrust and of its reaction torque.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RotorLoss {
-    /// When the loss starts [s] (plant time).
+    /// When the loss starts \[s\] (plant time).
     pub time: Real,
     /// Which rotor, `0..4` (rotor 1…4 of [`crate::mixer`]'s numbering).
     pub rotor: usize,
@@ -89,7 +89,7 @@ pub struct RotorLoss {
 /// From `time` on, the true mass is `m (1 + mass_fraction)` (inertia unchanged).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Payload {
-    /// When the payload is picked up [s] (plant time).
+    /// When the payload is picked up \[s\] (plant time).
     pub time: Real,
     /// The payload's mass relative to the vehicle's, `> −1` (`0` = off, negative = dropped).
     pub mass_fraction: Real,
@@ -164,7 +164,7 @@ impl Uncertainty {
         self.quadratic_drag != Vec3::zeros() || self.parasitic_drag != Vec3::zeros()
     }
 
-    /// The world-frame drag force `f_q + f_p` [N] at world velocity `v` [m/s]; `body_to_world` gives `R`,
+    /// The world-frame drag force `f_q + f_p` \[N\] at world velocity `v` [m/s]; `body_to_world` gives `R`,
     /// called only when the parasitic drag is on.
     #[inline]
     pub fn drag_force(&self, v: &Vec3, body_to_world: impl FnOnce() -> Matrix3<Real>) -> Vec3 {
@@ -185,14 +185,14 @@ impl Uncertainty {
     }
 
     /// The lost rotor and the part of its thrust it keeps, `(i, 1 − fraction)`, for a step starting at `t`
-    /// [s]; `None` before the loss or with `fraction = 0`.
+    /// \[s\]; `None` before the loss or with `fraction = 0`.
     #[inline]
     pub fn lost_rotor(&self, t: Real) -> Option<(usize, Real)> {
         let loss = &self.rotor_loss;
         (loss.fraction != 0.0 && t >= loss.time).then_some((loss.rotor, 1.0 - loss.fraction))
     }
 
-    /// Whether a step starting at `t` [s] flies with the payload.
+    /// Whether a step starting at `t` \[s\] flies with the payload.
     #[inline]
     pub fn loaded(&self, t: Real) -> bool {
         self.payload.mass_fraction != 0.0 && t >= self.payload.time

@@ -82,27 +82,27 @@ impl Mode {
 pub struct TaskConfig {
     /// Direct or residual.
     pub mode: Mode,
-    /// Plant (and base law) period [s].
+    /// Plant (and base law) period \[s\].
     pub dt: Real,
     /// Plant steps per environment step.
     pub action_repeat: usize,
-    /// Overrides the scenario's duration when set [s].
+    /// Overrides the scenario's duration when set \[s\].
     pub duration: Option<Real>,
     /// Scale of the residual action.
     pub residual_scale: Real,
-    /// Half-width of the uniform initial position offset per axis [m].
+    /// Half-width of the uniform initial position offset per axis \[m\].
     pub initial_position_noise: Real,
-    /// `σ` of the reward [m].
+    /// `σ` of the reward \[m\].
     pub reward_position_scale: Real,
     /// `w_u` of the reward.
     pub reward_action_weight: Real,
-    /// Envelope and observation bound of the position error [m].
+    /// Envelope and observation bound of the position error \[m\].
     pub max_position_error: Real,
     /// Observation bound of the velocity error [m/s].
     pub max_velocity_error: Real,
     /// Observation bound of the reference acceleration [m/s²].
     pub max_acceleration: Real,
-    /// Envelope of roll and pitch [rad].
+    /// Envelope of roll and pitch \[rad\].
     pub max_tilt: Real,
     /// Envelope and observation bound of the Euler rates [rad/s].
     pub max_rate: Real,
@@ -225,7 +225,7 @@ pub struct StepOutcome {
     pub truncated: bool,
     /// The actuators saturated during the step.
     pub saturated: bool,
-    /// The true position error's norm at the end of the step [m] (∞ when not finite).
+    /// The true position error's norm at the end of the step \[m\] (∞ when not finite).
     pub position_error: Real,
     /// The [`Cancel`] flag stopped the step before its end.
     pub cancelled: bool,
@@ -453,7 +453,7 @@ impl Tracking {
         None
     }
 
-    /// The true position error's norm now [m] (∞ when not finite).
+    /// The true position error's norm now \[m\] (∞ when not finite).
     pub fn position_error(&self) -> Real {
         let e = math::norm3(&(self.plant.state().position - self.reference.position));
         if e.is_finite() {
@@ -498,7 +498,7 @@ impl Tracking {
         self.plant.state()
     }
 
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub fn time(&self) -> Real {
         self.k as Real * self.config.dt
     }
@@ -537,12 +537,12 @@ pub struct Outputs<'a> {
     pub reasons: &'a mut [u8],
     /// `N` saturated flags.
     pub saturated: &'a mut [bool],
-    /// `N` position errors at the end of the step [m].
+    /// `N` position errors at the end of the step \[m\].
     pub position_errors: &'a mut [Real],
     /// `N × 12` true states at the end of the step (before an automatic reset): position, velocity,
     /// attitude, attitude rate.
     pub states: &'a mut [Real],
-    /// `N` simulated times at the end of the step (before an automatic reset) [s].
+    /// `N` simulated times at the end of the step (before an automatic reset) \[s\].
     pub times: &'a mut [Real],
 }
 

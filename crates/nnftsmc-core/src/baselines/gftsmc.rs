@@ -1,6 +1,6 @@
 //! Global fast terminal sliding mode control (GFTSMC) after J.-J. Xiong, G.-B. Zhang, "Global fast dynamic
 //! terminal sliding mode control for a quadrotor UAV", ISA Transactions 66 (2017) 233–240 — the seed's
-//! Ref. [31] and its baseline in sim 1, as SPEC §4 reconstructs it (the seed gives neither its equations nor
+//! Ref. \[31\] and its baseline in sim 1, as SPEC §4 reconstructs it (the seed gives neither its equations nor
 //! its gains).
 //!
 //! Per channel of each loop of the [`Cascade`] (position `x, y, z` and attitude `φ, θ, ψ`), in the loop's

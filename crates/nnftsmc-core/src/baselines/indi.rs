@@ -66,15 +66,15 @@ pub struct IndiGains {
     pub attitude_kd: Vec3,
     /// Share of the yaw error asked for at once, in `(0, 1]` (roll and pitch first).
     pub yaw_weight: Real,
-    /// Cut-off of the gyro and torque filters and of the jerk [Hz].
+    /// Cut-off of the gyro and torque filters and of the jerk \[Hz\].
     pub angular_cutoff: Real,
-    /// Cut-off of the velocity and specific-thrust filters [Hz].
+    /// Cut-off of the velocity and specific-thrust filters \[Hz\].
     pub linear_cutoff: Real,
     /// Use the linear-acceleration increment in the outer loop.
     pub linear_increment: bool,
     /// Use the body-rate feedforward from the reference jerk.
     pub feedforward: bool,
-    /// Largest tilt of the thrust vector [rad], in `(0, π/2)`.
+    /// Largest tilt of the thrust vector \[rad\], in `(0, π/2)`.
     pub max_tilt: Real,
     /// Least vertical specific thrust, a multiple of `g` (`0 < thrust.min < 1`).
     pub thrust_min: Real,

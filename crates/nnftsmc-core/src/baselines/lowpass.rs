@@ -29,7 +29,7 @@ pub struct LowPass2 {
 }
 
 impl LowPass2 {
-    /// A filter with cut-off `cutoff_hz` [Hz], named `name` in errors.
+    /// A filter with cut-off `cutoff_hz` \[Hz\], named `name` in errors.
     ///
     /// # Errors
     /// [`crate::Error`] naming `name` unless `cutoff_hz` is positive and finite.
@@ -49,7 +49,7 @@ impl LowPass2 {
         }
     }
 
-    /// Feeds the sample `u` taken `dt` [s] after the previous one and returns `(y, ẏ)`. The first sample
+    /// Feeds the sample `u` taken `dt` \[s\] after the previous one and returns `(y, ẏ)`. The first sample
     /// after construction or [`LowPass2::reset`] sets `y = u, ẏ = 0`; `dt ≤ 0` changes nothing.
     #[inline]
     pub fn step(&mut self, u: &Vec3, dt: Real) -> (Vec3, Vec3) {

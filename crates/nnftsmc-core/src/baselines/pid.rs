@@ -15,7 +15,7 @@
 //!
 //! - **Derivative on measurement**: the D terms act on the filtered derivative of the measured velocity
 //!   (`v̇_f`) and body rate (`ω̇_f`), not of the error, so set-point steps cause no derivative kick. The
-//!   filter is first order with cut-off `derivative_cutoff` [Hz] (PX4's `MC_DTERM_CUTOFF`, `MPC` velocity
+//!   filter is first order with cut-off `derivative_cutoff` \[Hz\] (PX4's `MC_DTERM_CUTOFF`, `MPC` velocity
 //!   derivative filter).
 //! - **Anti-windup**: each integrator term `I = ki ∫e` is clamped to `±integral_limit` (in output units), is
 //!   not integrated on an axis whose output is limited while its error pushes further into the limit
@@ -55,7 +55,7 @@ pub struct PidLoopGains {
     pub integral_limit: Vec3,
     /// Bound on the loop's output (m/s² or rad/s²).
     pub output_limit: Vec3,
-    /// Cut-off of the first-order filter on the measured derivative [Hz].
+    /// Cut-off of the first-order filter on the measured derivative \[Hz\].
     pub derivative_cutoff: Real,
 }
 
@@ -76,7 +76,7 @@ pub struct PidGains {
     pub rate_limit: Vec3,
     /// Body-rate PID, output an angular acceleration [rad/s²].
     pub rate: PidLoopGains,
-    /// Largest commanded tilt [rad], in `(0, π/2)`.
+    /// Largest commanded tilt \[rad\], in `(0, π/2)`.
     pub max_tilt: Real,
     /// Least vertical thrust, a multiple of the nominal hover thrust `m0 g` (`> 0`).
     pub thrust_min: Real,

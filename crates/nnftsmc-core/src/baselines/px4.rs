@@ -67,11 +67,11 @@ pub struct Px4Gains {
     pub velocity_ki: Vec3,
     /// `MPC_XY_VEL_D_ACC`, `MPC_Z_VEL_D_ACC` [–].
     pub velocity_kd: Vec3,
-    /// `MPC_VELD_LP` [Hz].
+    /// `MPC_VELD_LP` \[Hz\].
     pub velocity_derivative_cutoff: Real,
     /// `(MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN)` [m/s].
     pub velocity_limit: Vec3,
-    /// `MPC_TILTMAX_AIR` [rad], in `(0, π/2)`.
+    /// `MPC_TILTMAX_AIR` \[rad\], in `(0, π/2)`.
     pub max_tilt: Real,
     /// `MPC_THR_MIN`, of the full collective thrust, in `(0, 1)`.
     pub thrust_min: Real,
@@ -95,7 +95,7 @@ pub struct Px4Gains {
     pub rate_ff: Vec3,
     /// `MC_RR_INT_LIM, MC_PR_INT_LIM, MC_YR_INT_LIM` [normalised torque].
     pub rate_integral_limit: Vec3,
-    /// `IMU_DGYRO_CUTOFF` [Hz].
+    /// `IMU_DGYRO_CUTOFF` \[Hz\].
     pub rate_derivative_cutoff: Real,
     /// Send the command through the nominal vehicle's allocation (PX4's control allocator) and freeze the
     /// rate integral on its saturation; off (the default, as every law's paper gains) assumes any torque.

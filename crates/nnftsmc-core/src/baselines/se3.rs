@@ -68,7 +68,7 @@ pub struct Se3Gains {
     pub attitude_ki: Vec3,
     /// Bound on the attitude integral term [rad/s²].
     pub attitude_integral_limit: Vec3,
-    /// Largest commanded tilt [rad], in `(0, π/2)`.
+    /// Largest commanded tilt \[rad\], in `(0, π/2)`.
     pub max_tilt: Real,
     /// Least vertical thrust, a multiple of `m0 g` (`0 < thrust.min < 1`).
     pub thrust_min: Real,

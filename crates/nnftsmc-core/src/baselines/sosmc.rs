@@ -1,6 +1,6 @@
 //! Second-order (super-twisting) sliding mode control (SOSMC) after E.-H. Zheng, J.-J. Xiong, J.-L. Luo,
 //! "Second order sliding mode control for a quadrotor UAV", ISA Transactions 53 (2014) 1350–1356 — the
-//! seed's Ref. [32] and its baseline in sims 2 and 3, as SPEC §4 reconstructs it (the seed gives neither its
+//! seed's Ref. \[32\] and its baseline in sims 2 and 3, as SPEC §4 reconstructs it (the seed gives neither its
 //! equations nor its gains).
 //!
 //! The quadrotor splits into a fully actuated part (`z` through `U`, `ψ` through `τψ`) and two
@@ -85,7 +85,7 @@ pub struct SosmcGains {
     pub horizontal_lambda: [Real; 4],
     /// Reaching law of both underactuated surfaces.
     pub horizontal: SuperTwistingGains,
-    /// Largest feed-forward tilt [rad], in `(0, π/2)`; also the floor `cos(max_tilt)` on `cφ cθ`.
+    /// Largest feed-forward tilt \[rad\], in `(0, π/2)`; also the floor `cos(max_tilt)` on `cφ cθ`.
     pub max_tilt: Real,
     /// Floor on the commanded lift as a fraction of `g`, in `(0, 1]`.
     pub min_lift: Real,

@@ -11,7 +11,7 @@ use crate::{math, Real};
 /// awareness of SPEC §2.7. Every cascade controller's gains hold one (`NnNftsmcGains::cascade`, …).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeGains {
-    /// Largest tilt of the commanded thrust vector [rad], in `(0, π/2)`.
+    /// Largest tilt of the commanded thrust vector \[rad\], in `(0, π/2)`.
     pub max_tilt: Real,
     /// Floor on `vz + g` as a fraction of `g`, in `(0, 1]` (keeps the thrust up and eq. 10 defined).
     pub min_lift: Real,
@@ -41,7 +41,7 @@ pub struct CascadeGains {
     /// transition with continuous acceleration, decaying with the triple pole `−p`, while a smooth reference
     /// passes unchanged.
     pub reference_smoothing: Real,
-    /// The largest tilt [rad] the reference's own horizontal acceleration may add to (0 = none, the paper's
+    /// The largest tilt \[rad\] the reference's own horizontal acceleration may add to (0 = none, the paper's
     /// cascade, `[0, π/2)`): with it, the horizontal demand is capped at `lift tan(max_tilt) + |a_d,xy|`
     /// (the error-driven part keeps the `max_tilt` cone, the trajectory's feedforward comes on top), and at
     /// `lift tan(reference_tilt)` — so an agile trajectory gets the vehicle's authority while a large error

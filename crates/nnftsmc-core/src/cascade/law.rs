@@ -27,7 +27,7 @@ pub struct LoopInput {
 /// for (so the commanded total acceleration is `F + G u`); the cascade turns it into thrust and attitude or
 /// into torque. Laws that have no such term leave a diagnostic field zero.
 pub trait LoopLaw {
-    /// One step; `dt` [s] is the time since the previous step (0 on the first call).
+    /// One step; `dt` \[s\] is the time since the previous step (0 on the first call).
     fn step(&mut self, input: &LoopInput, dt: Real) -> LoopDiagnostics;
     /// Forgets every internal state.
     fn reset(&mut self);

@@ -1,7 +1,7 @@
 //! The "paper" plant: the seed's Euler-angle quadrotor model (its eq. 4/6, written out in SPEC §1.1).
 //!
-//! State `x = [ξ, ξ̇, η, η̇]` (12 entries): position `ξ = (x, y, z)` [m] and velocity [m/s] in the world frame
-//! (z up), ZYX Euler angles `η = (φ, θ, ψ)` [rad] and their rates `η̇` [rad/s]. With the command `(U, τ)` held
+//! State `x = [ξ, ξ̇, η, η̇]` (12 entries): position `ξ = (x, y, z)` \[m\] and velocity [m/s] in the world frame
+//! (z up), ZYX Euler angles `η = (φ, θ, ψ)` \[rad\] and their rates `η̇` [rad/s]. With the command `(U, τ)` held
 //! over the step,
 //!
 //! ```text

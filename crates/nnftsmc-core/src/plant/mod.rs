@@ -81,13 +81,13 @@ pub struct StepInfo {
 pub trait Plant {
     /// The true parameters the plant flies with (nominal × uncertainty).
     fn params(&self) -> &QuadrotorParams;
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     fn time(&self) -> Real;
     /// The measured state (Euler angles and Euler-angle rates, whatever the plant's internal representation).
     fn state(&self) -> State;
     /// Puts the plant at `initial` with time 0 (rotors, where modelled, at hover speed).
     fn reset(&mut self, initial: &State);
-    /// Advances by `dt` [s] with `command` and `disturbance` held over the step.
+    /// Advances by `dt` \[s\] with `command` and `disturbance` held over the step.
     ///
     /// `dt` must be positive and finite (checked in debug builds; the simulation loop validates it once).
     fn step(&mut self, command: &Command, disturbance: &Disturbance, dt: Real) -> StepInfo;

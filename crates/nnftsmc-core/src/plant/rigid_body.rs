@@ -1,7 +1,7 @@
 //! The "rigid-body" plant: a full 6-DOF quadrotor with quaternion attitude, rotor lag and rotor saturation
 //! (SPEC §1.2, beyond the paper).
 //!
-//! State (17 entries): position `p` [m] and velocity `v` [m/s] in the world frame (z up), the unit quaternion
+//! State (17 entries): position `p` \[m\] and velocity `v` [m/s] in the world frame (z up), the unit quaternion
 //! `q = (w, x, y, z)` rotating body vectors into the world frame, the body angular rate `ω` [rad/s] (FLU body
 //! axes, see [`crate::mixer`]) and the rotor speeds `ω1…ω4` [rad/s]:
 //!
@@ -28,7 +28,7 @@
 //!   rotor's speed enters the forward map scaled by `√(1 − fraction)` (its thrust and reaction torque by
 //!   `1 − fraction`) from the step's start time on, its true speed the gyroscopic term; the payload's mass
 //!   from the step's start time on.
-//! - Disturbance: [`DisturbanceKind::Force`] is a world-frame force [N] and a body-frame moment [N m];
+//! - Disturbance: [`DisturbanceKind::Force`] is a world-frame force \[N\] and a body-frame moment [N m];
 //!   [`DisturbanceKind::Acceleration`] is multiplied by the true `m` and `J` (per axis) first.
 //!
 //! Integration is classical RK4 on all 17 entries with the rotor command held over the step; the quaternion
@@ -401,7 +401,7 @@ pub fn quaternion_from_euler(attitude: &Vec3) -> UnitQuaternion<Real> {
     ))
 }
 
-/// ZYX Euler angles `(φ, θ, ψ)` [rad] of a unit quaternion: `φ, ψ ∈ (−π, π]`, `θ ∈ [−π/2, π/2]`.
+/// ZYX Euler angles `(φ, θ, ψ)` \[rad\] of a unit quaternion: `φ, ψ ∈ (−π, π]`, `θ ∈ [−π/2, π/2]`.
 pub fn euler_from_quaternion(q: &UnitQuaternion<Real>) -> Vec3 {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     Vec3::new(
