@@ -160,9 +160,9 @@ impl PidGains {
     /// Checks every gain once.
     ///
     /// # Errors
-    /// [`Error`] naming the key (e.g. `"velocity.kp"`): proportional gains, limits and cut-offs must be
-    /// positive, integral and derivative gains and integral limits non-negative, `0 < max_tilt < π/2`,
-    /// `0 < thrust.min < 1 < thrust.max` (hover must be reachable).
+    /// [`Error`](crate::Error) naming the key (e.g. `"velocity.kp"`): proportional gains, limits and
+    /// cut-offs must be positive, integral and derivative gains and integral limits non-negative,
+    /// `0 < max_tilt < π/2`, `0 < thrust.min < 1 < thrust.max` (hover must be reachable).
     pub fn validate(&self) -> Result<()> {
         error::positive3("position.kp", &self.position_kp)?;
         error::positive3("position.velocity_limit", &self.velocity_limit)?;
@@ -290,8 +290,8 @@ impl Pid {
     /// A cascaded PID for a quadrotor with the `nominal` parameters.
     ///
     /// # Errors
-    /// [`Error`] naming the first invalid nominal parameter ([`QuadrotorParams::validate`]) or gain
-    /// ([`PidGains::validate`]).
+    /// [`Error`](crate::Error) naming the first invalid nominal parameter ([`QuadrotorParams::validate`])
+    /// or gain ([`PidGains::validate`]).
     pub fn new(nominal: &QuadrotorParams, gains: &PidGains) -> Result<Self> {
         nominal.validate()?;
         gains.validate()?;

@@ -120,9 +120,9 @@ impl Se3Gains {
     /// Checks every gain once.
     ///
     /// # Errors
-    /// [`Error`] naming the key: `position.kx`, `position.kv`, `attitude.kr`, `attitude.kw` positive,
-    /// integral gains and limits non-negative, `0 < max_tilt < π/2`, `0 < thrust.min < 1 < thrust.max`,
-    /// the filter gains positive (`angular_feedforward.r`, …).
+    /// [`Error`](crate::Error) naming the key: `position.kx`, `position.kv`, `attitude.kr`, `attitude.kw`
+    /// positive, integral gains and limits non-negative, `0 < max_tilt < π/2`,
+    /// `0 < thrust.min < 1 < thrust.max`, the filter gains positive (`angular_feedforward.r`, …).
     pub fn validate(&self) -> Result<()> {
         error::positive3("position.kx", &self.kx)?;
         error::positive3("position.kv", &self.kv)?;
@@ -181,8 +181,8 @@ impl Se3 {
     /// A geometric SE(3) controller for a quadrotor with the `nominal` parameters.
     ///
     /// # Errors
-    /// [`Error`] naming the first invalid nominal parameter ([`QuadrotorParams::validate`]) or gain
-    /// ([`Se3Gains::validate`]).
+    /// [`Error`](crate::Error) naming the first invalid nominal parameter ([`QuadrotorParams::validate`])
+    /// or gain ([`Se3Gains::validate`]).
     pub fn new(nominal: &QuadrotorParams, gains: &Se3Gains) -> Result<Self> {
         nominal.validate()?;
         gains.validate()?;
