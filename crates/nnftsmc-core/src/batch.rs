@@ -1,5 +1,5 @@
 //! Many closed-loop runs at once — Monte Carlo studies, gain sweeps, controller comparisons — into outputs the
-//! caller allocated, on one thread ([`run`], always there, `no_std` included) or on many ([`run_parallel`],
+//! caller allocated, on one thread ([`run`], always there, `no_std` included) or on many (`run_parallel`,
 //! feature `parallel`: `rayon` across jobs).
 //!
 //! A [`Job`] is what [`sim::run`] needs: the nominal parameters (the controller's model), the plant model,
@@ -18,7 +18,7 @@
 //! A job that fails validation leaves its slots untouched; every other job still runs, and the call returns
 //! the failure with the lowest index ([`BatchError::Job`]).
 //!
-//! **Watching a long batch.** [`run_watched`] and [`run_parallel_watched`] take a [`Watch`] another thread
+//! **Watching a long batch.** [`run_watched`] and `run_parallel_watched` take a [`Watch`] another thread
 //! holds too: it reads [`Watch::done`] for a progress bar and sets [`Watch::cancel`] to stop the batch.
 //! Workers poll the flag before every step of every run (through [`sim::run_cancellable`]) and before each
 //! job, so a batch stops within one step of any run; the call then returns [`BatchError::Cancelled`] — a
@@ -38,7 +38,7 @@ use core::sync::atomic::{AtomicUsize, Ordering};
 
 /// The seed of run `index` of a batch, a study or a vector of environments seeded `seed`: `seed + index`,
 /// wrapping — the one rule by which every run of many draws its own noise and perturbation, reproducibly and
-/// whatever the thread count ([`run_config`], [`crate::montecarlo`], [`crate::vec_env::VecEnv::reset`]).
+/// whatever the thread count ([`run_config`], [`crate::montecarlo`], `crate::vec_env::VecEnv::reset`).
 pub fn run_seed(seed: u64, index: usize) -> u64 {
     seed.wrapping_add(index as u64)
 }

@@ -1,5 +1,5 @@
 //! A tracking task for learning, one vehicle per [`Tracking`], and many of them stepped at once across
-//! threads ([`VecEnv`], with the `parallel` feature): the core of the Python vector environment
+//! threads (`VecEnv`, with the `parallel` feature): the core of the Python vector environment
 //! (`nnftsmc.integrations.gym.TrackingVectorEnv`).
 //!
 //! One environment flies a scenario's plant ([`Scenario::plant`], exactly as [`sim::run`] builds it) along the
@@ -27,7 +27,7 @@
 //! reset offsets the initial position by a uniform draw in `±initial_position_noise` per axis and draws the
 //! sensor's seed from it. A seed fixes an environment's whole history, whichever thread steps it.
 //!
-//! Allocation: none after construction ([`Tracking`] is plain data; [`VecEnv::step`] writes into the
+//! Allocation: none after construction ([`Tracking`] is plain data; `VecEnv::step` writes into the
 //! caller's slices).
 
 use crate::cancel::Cancel;
@@ -519,7 +519,7 @@ impl Tracking {
     }
 }
 
-/// The per-environment outputs of [`VecEnv::step`] and [`VecEnv::reset`], each slice `N` (or `N ×` width)
+/// The per-environment outputs of `VecEnv::step` and `VecEnv::reset`, each slice `N` (or `N ×` width)
 /// long, row-major.
 #[derive(Debug)]
 pub struct Outputs<'a> {
