@@ -1,9 +1,9 @@
 //! Python binding of `nnftsmc-core`: the private module `nnftsmc._nnftsmc`.
 //!
 //! A shell: it converts Python values to core types (checking shapes and keys), turns every core
-//! [`nnftsmc_core::Error`] into `ParameterError` (a `ValueError`) in [`errors`], runs long loops on a worker
-//! thread with the GIL released and Ctrl-C honoured ([`watch`]), and checks what a run will record against a
-//! memory limit before allocating it ([`memory`]). No control logic lives here; the Python package `nnftsmc`
+//! [`nnftsmc_core::Error`] into `ParameterError` (a `ValueError`) in `errors`, runs long loops on a worker
+//! thread with the GIL released and Ctrl-C honoured (`watch`), and checks what a run will record against a
+//! memory limit before allocating it (`memory`). No control logic lives here; the Python package `nnftsmc`
 //! builds scenarios, plots and the CLI on it.
 
 mod batch;
