@@ -37,9 +37,11 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
+use crate::flight::FlightRule;
 use crate::gains;
 use crate::mixer::{Authority, Mixer};
 use crate::motor_lag::MotorLag;
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
 use crate::plant::rigid_body::{body_rate_from_euler_rate, quaternion_from_euler};
 use crate::state::{Command, Reference, State};
@@ -64,15 +66,15 @@ pub struct IndiGains {
     pub attitude_kd: Vec3,
     /// Share of the yaw error asked for at once, in `(0, 1]` (roll and pitch first).
     pub yaw_weight: Real,
-    /// Cut-off of the gyro and torque filters and of the jerk [Hz].
+    /// Cut-off of the gyro and torque filters and of the jerk \[Hz\].
     pub angular_cutoff: Real,
-    /// Cut-off of the velocity and specific-thrust filters [Hz].
+    /// Cut-off of the velocity and specific-thrust filters \[Hz\].
     pub linear_cutoff: Real,
     /// Use the linear-acceleration increment in the outer loop.
     pub linear_increment: bool,
     /// Use the body-rate feedforward from the reference jerk.
     pub feedforward: bool,
-    /// Largest tilt of the thrust vector [rad], in `(0, π/2)`.
+    /// Largest tilt of the thrust vector \[rad\], in `(0, π/2)`.
     pub max_tilt: Real,
     /// Least vertical specific thrust, a multiple of `g` (`0 < thrust.min < 1`).
     pub thrust_min: Real,
@@ -213,6 +215,22 @@ gains::tunable! {
         "thrust.max" => thrust_max,
         "actuator_limits" => actuator_limits,
         "motor_lag" => motor_lag,
+    }
+}
+
+impl FlightRule for IndiGains {
+    /// INDI's rule designs without the expected sensing: `sensing` is checked, then the law's own rule (the
+    /// inherent [`IndiGains::for_vehicle`]).
+    ///
+    /// # Errors
+    /// A noise parameter of [`SensorNoise::validate`], or as [`IndiGains::for_vehicle`].
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        sensing.validate()?;
+        IndiGains::for_vehicle(params, rate_hz)
     }
 }
 

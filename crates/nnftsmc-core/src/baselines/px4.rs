@@ -41,8 +41,10 @@
 
 use crate::controller::{ControlOutput, Controller, Diagnostics, LoopDiagnostics};
 use crate::error::{self, Error, Result};
+use crate::flight::FlightRule;
 use crate::gains;
 use crate::mixer::{Authority, Mixer};
+use crate::noise::SensorNoise;
 use crate::params::QuadrotorParams;
 use crate::plant::rigid_body::{body_rate_from_euler_rate, quaternion_from_euler};
 use crate::state::{Command, Reference, State};
@@ -65,11 +67,11 @@ pub struct Px4Gains {
     pub velocity_ki: Vec3,
     /// `MPC_XY_VEL_D_ACC`, `MPC_Z_VEL_D_ACC` [–].
     pub velocity_kd: Vec3,
-    /// `MPC_VELD_LP` [Hz].
+    /// `MPC_VELD_LP` \[Hz\].
     pub velocity_derivative_cutoff: Real,
     /// `(MPC_XY_VEL_MAX, MPC_Z_VEL_MAX_UP, MPC_Z_VEL_MAX_DN)` [m/s].
     pub velocity_limit: Vec3,
-    /// `MPC_TILTMAX_AIR` [rad], in `(0, π/2)`.
+    /// `MPC_TILTMAX_AIR` \[rad\], in `(0, π/2)`.
     pub max_tilt: Real,
     /// `MPC_THR_MIN`, of the full collective thrust, in `(0, 1)`.
     pub thrust_min: Real,
@@ -93,7 +95,7 @@ pub struct Px4Gains {
     pub rate_ff: Vec3,
     /// `MC_RR_INT_LIM, MC_PR_INT_LIM, MC_YR_INT_LIM` [normalised torque].
     pub rate_integral_limit: Vec3,
-    /// `IMU_DGYRO_CUTOFF` [Hz].
+    /// `IMU_DGYRO_CUTOFF` \[Hz\].
     pub rate_derivative_cutoff: Real,
     /// Send the command through the nominal vehicle's allocation (PX4's control allocator) and freeze the
     /// rate integral on its saturation; off (the default, as every law's paper gains) assumes any torque.
@@ -266,6 +268,22 @@ gains::tunable! {
         "rate.integral_limit" => rate_integral_limit,
         "rate.derivative_cutoff" => rate_derivative_cutoff,
         "actuator_limits" => actuator_limits,
+    }
+}
+
+impl FlightRule for Px4Gains {
+    /// PX4's rule designs without the expected sensing: `sensing` is checked, then the law's own rule (the
+    /// inherent [`Px4Gains::for_vehicle`]).
+    ///
+    /// # Errors
+    /// A noise parameter of [`SensorNoise::validate`], or as [`Px4Gains::for_vehicle`].
+    fn for_vehicle_sensing(
+        params: &QuadrotorParams,
+        rate_hz: Real,
+        sensing: &SensorNoise,
+    ) -> Result<Self> {
+        sensing.validate()?;
+        Px4Gains::for_vehicle(params, rate_hz)
     }
 }
 
