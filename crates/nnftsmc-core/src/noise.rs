@@ -83,7 +83,7 @@ pub use crate::rng::{splitmix64, Rng};
 pub struct Correlated {
     /// Stationary standard deviation `σ_m` of the Gauss–Markov part [channel unit].
     pub sigma: Real,
-    /// Its correlation time `τ` [s] (must be positive where `sigma > 0`).
+    /// Its correlation time `τ` \[s\] (must be positive where `sigma > 0`).
     pub correlation_time: Real,
     /// Standard deviation `σ_b` of the bias, drawn once per run [channel unit].
     pub bias: Real,
@@ -141,11 +141,11 @@ impl Correlated {
 /// The correlated parts of the four channels.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CorrelatedNoise {
-    /// On each position component [m].
+    /// On each position component \[m\].
     pub position: Correlated,
     /// On each velocity component [m/s].
     pub velocity: Correlated,
-    /// On each Euler angle [rad].
+    /// On each Euler angle \[rad\].
     pub attitude: Correlated,
     /// On each Euler-angle rate [rad/s].
     pub attitude_rate: Correlated,
@@ -206,11 +206,11 @@ const DEG: Real = math::PI / 180.0;
 /// adds the correlated ones (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SensorNoise {
-    /// On each position component [m].
+    /// On each position component \[m\].
     pub position: Real,
     /// On each velocity component [m/s].
     pub velocity: Real,
-    /// On each Euler angle [rad].
+    /// On each Euler angle \[rad\].
     pub attitude: Real,
     /// On each Euler-angle rate [rad/s].
     pub attitude_rate: Real,
@@ -443,7 +443,7 @@ impl Sensor {
         }
     }
 
-    /// The measurement of `state` at the sample period `dt` [s]: `state` itself, bit for bit, when the
+    /// The measurement of `state` at the sample period `dt` \[s\]: `state` itself, bit for bit, when the
     /// noise is zero (no sample is drawn); otherwise each component plus its own white `N(0, σ²)` sample,
     /// always twelve samples in the order position, velocity, attitude, attitude rate (so that changing one
     /// standard deviation leaves the others' samples unchanged), plus the correlated parts when any is

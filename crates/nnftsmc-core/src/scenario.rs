@@ -47,7 +47,7 @@ impl DisturbanceProfile {
 /// validate), at rest at the origin, a zero reference, no disturbance, error or uncertainty.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Scenario {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration: Real,
     /// Relative mass error `Δm / m0` of the true plant.
     pub mass_error: Real,
@@ -66,7 +66,7 @@ pub struct Scenario {
     /// differentiator before the controller sees it (the same for every controller); metrics are taken
     /// against the raw set-points.
     pub setpoint: bool,
-    /// Length of the final window over which steady-state errors are measured [s].
+    /// Length of the final window over which steady-state errors are measured \[s\].
     pub steady_state_window: Real,
 }
 

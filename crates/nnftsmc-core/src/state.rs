@@ -1,17 +1,17 @@
 //! The quantities that cross between plant, controller and simulation: measured state, command, reference,
-//! disturbance. Public arrays are in the orders given here: position `(x, y, z)` [m] in the world frame
-//! (z up), attitude `(φ, θ, ψ)` [rad] (ZYX Euler angles: roll, pitch, yaw).
+//! disturbance. Public arrays are in the orders given here: position `(x, y, z)` \[m\] in the world frame
+//! (z up), attitude `(φ, θ, ψ)` \[rad\] (ZYX Euler angles: roll, pitch, yaw).
 
 use crate::{Real, Vec3};
 
 /// What a controller measures.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct State {
-    /// Position `(x, y, z)` [m], world frame, z up.
+    /// Position `(x, y, z)` \[m\], world frame, z up.
     pub position: Vec3,
     /// Velocity `(ẋ, ẏ, ż)` [m/s], world frame.
     pub velocity: Vec3,
-    /// Attitude `(φ, θ, ψ)` [rad], ZYX Euler angles.
+    /// Attitude `(φ, θ, ψ)` \[rad\], ZYX Euler angles.
     pub attitude: Vec3,
     /// Euler-angle rates `(φ̇, θ̇, ψ̇)` [rad/s] (not body rates: the seed's model is written in `η̇`).
     pub attitude_rate: Vec3,
@@ -75,7 +75,7 @@ impl State {
 /// The command every controller sends: total thrust and body torques (the seed's `u, τφ, τθ, τψ`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Command {
-    /// Total thrust `U` [N] along the body z axis.
+    /// Total thrust `U` \[N\] along the body z axis.
     pub thrust: Real,
     /// Torques `(τφ, τθ, τψ)` [N m].
     pub torque: Vec3,
@@ -91,13 +91,13 @@ impl Command {
 /// The desired trajectory at one instant, with the derivatives a tracking law needs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Reference {
-    /// Desired position `(x_d, y_d, z_d)` [m].
+    /// Desired position `(x_d, y_d, z_d)` \[m\].
     pub position: Vec3,
     /// Its first derivative [m/s].
     pub velocity: Vec3,
     /// Its second derivative [m/s²].
     pub acceleration: Vec3,
-    /// Desired yaw `ψ_d` [rad].
+    /// Desired yaw `ψ_d` \[rad\].
     pub yaw: Real,
     /// `ψ̇_d` [rad/s].
     pub yaw_rate: Real,
