@@ -31,9 +31,10 @@
 //!   angular-acceleration reference; the attitude loop tracks its filtered angles with half their ramp lag
 //!   taken out while the demand is within the limits ([`CascadeGains::attitude_reference_lead`] `= 1/2`);
 //! - **the trajectory's tilt apart** ([`CascadeGains::feedforward_filter`] `= min(0.3 rate, 30)`): the tilt
-//!   the reference's own acceleration asks (eq. 9–10 with `v = ẍ_d`) goes through a differentiator of its
-//!   own at the rate's fastest, and the commanded-angle differentiator above filters only the rest, the
-//!   feedback's share, which carries the estimate's noise. Only the measured heading's noise reaches the
+//!   the reference's own acceleration asks (eq. 9–10 with `v = ẍ_d`) enters the attitude reference as it is,
+//!   a differentiator of its own at the rate's fastest giving its rate and acceleration, and the
+//!   commanded-angle differentiator above filters only the rest, the feedback's share, which carries the
+//!   estimate's noise. Only the measured heading's noise reaches the
 //!   trajectory's share (times the reference's tilt: none at hover). With one differentiator for both, the
 //!   noise budget's `R` (15 on RotorPy's Hummingbird for `ekf-mocap` at 100 Hz, against 30 for a perfect
 //!   state) lagged the thrust vector behind every agile turn: measured on RotorPy 3.0 (100 Hz, gains and
@@ -91,18 +92,20 @@
 //!   stack does: the attitude loop tracks Euler angles (a body-frame reduced-attitude variant, tried, flew
 //!   1.55 g at 1.1 m and was dropped), so past ≈ 50° of tilt the roll/pitch coupling is left to the observer;
 //!   `docs/FLIGHT.md` (*Agile flight*) has the whole sweep and where the law loses.
-//!   Where the Hummingbird's 1.5 g circle is lost to INDI (`docs/FLIGHT_STUDY.md`) the error is mostly a
-//!   steady outward radial offset (perfect state, 100 Hz: 29 mm radial, 11 mm along the path, 3 mm low; INDI
-//!   26 / 14 / 0.4 mm), the same without RotorPy's aerodynamics and, at 500 Hz, larger for ours (36 mm) where
-//!   INDI's falls to 4 mm. It does not move with either observer's bandwidth (position `R` 15 … 60: 30 … 30 mm)
-//!   nor with the network; it moves with the position loop's stiffness at the circle's frequency (3.8 rad/s
-//!   against `ω_p` = 5.3 rad/s): `β` halved 31 → 19 mm, `K1` doubled 31 → 21 mm. A separation `ω_p = ω_a / 3`
-//!   (tried, 2026-12-22) wins all three lost cells of the study (1.5 g circle 38.6 → 25.8 mm under `ekf-mocap`,
-//!   33.7 → 22.5 mm designed for it with a perfect state; step 3.20 → 3.15 mm) and 24 of its 33 cells, but
-//!   costs the Hummingbird its noise tolerance (slow circle at ×3 / ×4 the `ekf-mocap` errors, gains for
-//!   `ekf-mocap`: 10.9 / 20.6 → 17.8 / 32.4 mm, INDI 9.8 / 14.1) and the PX4 SIH quad 1–2 mm on its slow
-//!   circle and step; it was not kept. A separation chosen by the noise budget, or a stiffer loop only where
-//!   the trajectory asks for it, is the open lead.
+//!   The Hummingbird's 1.5 g circle was lost to INDI (38.6 against 30.4 mm under `ekf-mocap`) with a steady
+//!   outward radial offset (perfect state, 100 Hz: 29 mm radial, 11 mm along the path; at 500 Hz 36 mm) that
+//!   moved with the position loop's stiffness but not with the observers' bandwidths. Its cause was the
+//!   trajectory's share of the tilt passing through its differentiator's *angle*: a critically damped
+//!   filter with a ramp lag `T = a2 b2 / (a1 b1 R)` (33 ms at `R = 30`), half of it taken out by the lead, so
+//!   the thrust direction ran ≈ 17 ms, 3.6° of the 3.8 rad/s turn, late — about 0.9 m/s² of the 14.7 m/s²
+//!   centripetal demand in the wrong direction, which the position loop near its bandwidth could only answer
+//!   with the radial offset. That share is computed from the clean reference, so it now goes in unfiltered
+//!   (its differentiator kept for its rate and acceleration, there being no jerk in a [`Reference`](crate::Reference)): the
+//!   1.5 g circle 38.6 → 10.9 mm under `ekf-mocap`, 31.3 → 10.6 mm with a perfect state, 44.8 → 8.9 and
+//!   37.7 → 7.8 mm at 500 Hz (INDI 30.4, 30.0, 18.5 at 500 Hz with a perfect state), and every agile cell
+//!   of the study a little or much better (`docs/FLIGHT_STUDY.md`). A stiffer separation `ω_p = ω_a / 3`,
+//!   tried before this was found, bought part of that (25.8 mm) at the cost of the noise tolerance and was not
+//!   kept.
 //!
 //! **Sensing** ([`FlightDesign::with_sensing`]; [`FlightDesign::new`] and every `for_vehicle` design for
 //! [`DEFAULT_PRESET`], an EKF fusing motion capture with the IMU, see [`crate::noise`]; `SensorNoise::none()`

@@ -57,8 +57,9 @@ pub struct CascadeGains {
     /// `v = ẍ_d`; 0 = none, the paper's cascade). With it [`CascadeGains::attitude_filter`] filters only the
     /// rest of the commanded tilt — the feedback's share, which carries the estimate's noise and may have to be
     /// slow — and this one the trajectory's share, which carries none and can be differentiated as fast as the
-    /// rate allows; the attitude reference, its rate and its acceleration are the two filters' sums (each with
-    /// its own reference lead).
+    /// rate allows. The attitude reference is the feedback share's filtered angle (with its reference lead)
+    /// plus the trajectory's share as it is — unfiltered, since filtering it only delayed it —, its rate and
+    /// its acceleration the two differentiators' sums.
     pub feedforward_filter: Real,
 }
 

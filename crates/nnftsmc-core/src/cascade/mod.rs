@@ -108,8 +108,8 @@ pub struct Cascade<P, A> {
     /// `tan(reference_tilt)` (0 = off).
     tan_reference_tilt: Real,
     filter: TrackingDifferentiator,
-    /// [`CascadeGains::feedforward_filter`]'s differentiator and its reference lead `c T` [s], when on.
-    feedforward: Option<(TrackingDifferentiator, Real)>,
+    /// [`CascadeGains::feedforward_filter`]'s differentiator, when on.
+    feedforward: Option<TrackingDifferentiator>,
     /// [`CascadeGains::reference_smoothing`]'s smoother, when on.
     smoother: Option<ReferenceSmoother>,
     /// `c T` of [`CascadeGains::attitude_reference_lead`] [s].
@@ -196,12 +196,10 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             tan_reference_tilt: math::tan(gains.reference_tilt),
             filter: TrackingDifferentiator::from_validated(gains.attitude_filter),
             feedforward: (gains.feedforward_filter > 0.0).then(|| {
-                let f = TanhGains {
+                TrackingDifferentiator::from_validated(TanhGains {
                     r: gains.feedforward_filter,
                     ..gains.attitude_filter
-                };
-                let lead = gains.attitude_reference_lead * f.a2 * f.b2 / (f.a1 * f.b1 * f.r);
-                (TrackingDifferentiator::from_validated(f), lead)
+                })
             }),
             smoother: (gains.reference_smoothing > 0.0)
                 .then(|| ReferenceSmoother::from_validated(gains.reference_smoothing)),
@@ -315,7 +313,7 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
             let (c, s) = (cos_yaw * c0 + sin_yaw * s0, sin_yaw * c0 - cos_yaw * s0);
             if s != 0.0 {
                 self.filter.turn_xy(c, s);
-                if let Some((f, _)) = &mut self.feedforward {
+                if let Some(f) = &mut self.feedforward {
                     f.turn_xy(c, s);
                 }
             }
@@ -337,8 +335,8 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
     }
 
     /// The attitude loop's reference: the commanded tilt through the differentiator (with the reference
-    /// lead, off while the demand is `cut`; with [`CascadeGains::feedforward_filter`] the trajectory's share
-    /// through its own), and the reference's yaw.
+    /// lead, off while the demand is `cut`; with [`CascadeGains::feedforward_filter`] the feedback's share
+    /// only, the trajectory's share added as it is and differentiated by its own), and the reference's yaw.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     fn attitude_reference(
@@ -366,11 +364,16 @@ impl<P: LoopLaw, A: LoopLaw> Cascade<P, A> {
         let w = self.lead_weight;
         let (angle, rate, acceleration, mut desired) = match &mut self.feedforward {
             // the feedback's share filtered as its noise asks, the trajectory's as fast as the rate allows
-            Some((f, lead)) => {
+            Some(f) => {
                 let (a1, r1, c1) = self.filter.step_xy(&(commanded - share), dt);
-                let (a2, r2, c2) = f.step_xy(&share, dt);
-                let angle = a1 + a2;
-                let desired = angle + r1 * (self.reference_lead_time * w) + r2 * (*lead * w);
+                // The trajectory's share is clean (the reference's own acceleration): its angle goes in as it
+                // is, and its differentiator gives only its rate and acceleration (there is no jerk or snap in
+                // a `Reference`). Filtered, its angle lagged the trajectory by the filter's ramp lag (half of
+                // it with the lead): on a fast circle a thrust direction late in phase, which the position loop
+                // could only answer with a steady radial offset (module docs of `flight`).
+                let (_, r2, c2) = f.step_xy(&share, dt);
+                let angle = a1 + share;
+                let desired = angle + r1 * (self.reference_lead_time * w);
                 (angle, r1 + r2, c1 + c2, desired)
             }
             None => {
@@ -505,7 +508,7 @@ impl<P: LoopLaw, A: LoopLaw> Controller for Cascade<P, A> {
         self.position.reset();
         self.attitude.reset();
         self.filter.reset();
-        if let Some((f, _)) = &mut self.feedforward {
+        if let Some(f) = &mut self.feedforward {
             f.reset();
         }
         if let Some(smoother) = &mut self.smoother {
