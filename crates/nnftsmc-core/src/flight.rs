@@ -87,8 +87,8 @@
 //!   envelope that was not the vehicle's and, at the edge of the authority, sent commands that asked a RotorPy
 //!   rotor for negative thrust (239 of 1000 steps at 1.55 g still touch a rotor limit, now as real
 //!   saturation). With both: 1.55 g **128 mm** (SE3Control 197 mm; with the heading's turn and the sensing
-//!   margin 27.5 mm at 1.0 g and 100.5 mm at 1.55 g; today, with the trajectory's tilt apart, 10.4 and
-//!   41.5 mm — INDI 20.5 and 31.0 mm: `docs/FLIGHT_AGILITY.md`). What is still not the best a flight
+//!   margin 27.5 mm at 1.0 g and 100.5 mm at 1.55 g; with the trajectory's tilt apart 10.4 and 41.5 mm;
+//!   today, that tilt unfiltered (below), 5.7 and 11.7 mm — INDI 20.5 and 31.0 mm: `docs/FLIGHT_AGILITY.md`). What is still not the best a flight
 //!   stack does: the attitude loop tracks Euler angles (a body-frame reduced-attitude variant, tried, flew
 //!   1.55 g at 1.1 m and was dropped), so past ≈ 50° of tilt the roll/pitch coupling is left to the observer;
 //!   `docs/FLIGHT.md` (*Agile flight*) has the whole sweep and where the law loses.

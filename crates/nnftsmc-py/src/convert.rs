@@ -149,14 +149,7 @@ pub(crate) fn field<'py>(
     obj: &Bound<'py, PyAny>,
     key: &str,
 ) -> PyResult<Option<Bound<'py, PyAny>>> {
-    let value = if let Ok(d) = obj.cast::<PyDict>() {
-        d.get_item(key)?
-    } else if obj.hasattr(key)? {
-        Some(obj.getattr(key)?)
-    } else {
-        None
-    };
-    Ok(value.filter(|v| !v.is_none()))
+    Ok(lookup(obj, &PyString::new(obj.py(), key))?.0)
 }
 
 /// A required field, see [`field`].
@@ -178,8 +171,9 @@ fn vec3_or_zero(obj: &Bound<'_, PyAny>, key: &str, what: &str) -> PyResult<Vec3>
         .map(|v| v.unwrap_or_else(Vec3::zeros))
 }
 
-/// A field looked up by an interned name (no string is built per call): a dict's item or an object's
-/// attribute, `None` when absent or `None`; also whether a dict holds the key at all (even as `None`).
+/// A field looked up by a Python string (interned by the per-step conversions, so that they build none): a
+/// dict's item or an object's attribute, `None` when absent or `None`; also whether a dict holds the key at
+/// all (even as `None`).
 fn lookup<'py>(
     obj: &Bound<'py, PyAny>,
     key: &Bound<'py, PyString>,
