@@ -25,7 +25,7 @@
 #define NNFTSMC_CONTROLLER_SIZE 2304
 #endif
 
-// Alignment a controller buffer needs [bytes].
+// Alignment a controller buffer needs (bytes).
 #define NNFTSMC_CONTROLLER_ALIGN 8
 
 #if !defined(NNFTSMC_F32)
@@ -38,7 +38,7 @@
 #define NNFTSMC_PLANT_SIZE 512
 #endif
 
-// Alignment a plant buffer needs [bytes].
+// Alignment a plant buffer needs (bytes).
 #define NNFTSMC_PLANT_ALIGN 8
 
 // Parameter set A (Derafa/Bouabdallah, the default) for [`nnftsmc_vehicle_preset`].
@@ -111,11 +111,11 @@ typedef float NnftsmcReal;
 
 // Physical parameters of the vehicle (the core's `QuadrotorParams`, SI units).
 typedef struct NnftsmcVehicle {
-  // Mass [kg].
+  // Mass (kg).
   NnftsmcReal mass;
   // Principal moments of inertia `(Ix, Iy, Iz)` [kg m²].
   NnftsmcReal inertia[3];
-  // Rotor to centre [m].
+  // Rotor to centre (m).
   NnftsmcReal arm_length;
   // `NNFTSMC_FRAME_PLUS` or `NNFTSMC_FRAME_X`.
   uint32_t frame;
@@ -133,7 +133,7 @@ typedef struct NnftsmcVehicle {
   NnftsmcReal translational_drag[3];
   // Gravity [m/s²].
   NnftsmcReal gravity;
-  // Motor time constant [s].
+  // Motor time constant (s).
   NnftsmcReal motor_time_constant;
   // Lowest rotor speed [rad/s].
   NnftsmcReal rotor_speed_min;
@@ -151,11 +151,11 @@ typedef struct NnftsmcError {
 
 // The measured state: world frame, z up; ZYX Euler angles and their rates (not body rates).
 typedef struct NnftsmcState {
-  // `(x, y, z)` [m].
+  // `(x, y, z)` (m).
   NnftsmcReal position[3];
   // `(ẋ, ẏ, ż)` [m/s].
   NnftsmcReal velocity[3];
-  // `(φ, θ, ψ)` [rad].
+  // `(φ, θ, ψ)` (rad).
   NnftsmcReal attitude[3];
   // `(φ̇, θ̇, ψ̇)` [rad/s].
   NnftsmcReal attitude_rate[3];
@@ -163,13 +163,13 @@ typedef struct NnftsmcState {
 
 // The reference at one instant.
 typedef struct NnftsmcReference {
-  // `(x_d, y_d, z_d)` [m].
+  // `(x_d, y_d, z_d)` (m).
   NnftsmcReal position[3];
   // Its derivative [m/s].
   NnftsmcReal velocity[3];
   // Its second derivative [m/s²].
   NnftsmcReal acceleration[3];
-  // `ψ_d` [rad].
+  // `ψ_d` (rad).
   NnftsmcReal yaw;
   // `ψ̇_d` [rad/s].
   NnftsmcReal yaw_rate;
@@ -179,7 +179,7 @@ typedef struct NnftsmcReference {
 
 // Total thrust and body torques.
 typedef struct NnftsmcCommand {
-  // Total thrust along body z [N].
+  // Total thrust along body z (N).
   NnftsmcReal thrust;
   // `(τφ, τθ, τψ)` [N m].
   NnftsmcReal torque[3];
@@ -219,7 +219,7 @@ typedef struct NnftsmcDiagnostics {
   struct NnftsmcLoopDiagnostics position;
   // Attitude loop.
   struct NnftsmcLoopDiagnostics attitude;
-  // Commanded attitude [rad].
+  // Commanded attitude (rad).
   NnftsmcReal attitude_command[3];
   // Virtual control [m/s²].
   NnftsmcReal virtual_control[3];
@@ -297,7 +297,7 @@ NnftsmcStatus nnftsmc_controller_get_gain(const struct NnftsmcController *contro
                                           size_t *count,
                                           struct NnftsmcError *err);
 
-// One control step at time `t` [s] (non-decreasing between steps; the first step after init or reset
+// One control step at time `t` (s) (non-decreasing between steps; the first step after init or reset
 // integrates nothing): the measured `state` and the `reference` in, thrust and torques out. With this form
 // the caller's mixer tells the law about saturation ([`nnftsmc_controller_set_saturated`]).
 //
@@ -365,7 +365,7 @@ NnftsmcStatus nnftsmc_plant_reset(struct NnftsmcPlant *plant,
                                   const struct NnftsmcState *state,
                                   struct NnftsmcError *err);
 
-// Advances the plant by `dt` [s] with `command` held, no disturbance; `*saturated` (when not null) says
+// Advances the plant by `dt` (s) with `command` held, no disturbance; `*saturated` (when not null) says
 // whether the rotors could not realise it.
 //
 // # Safety

@@ -61,7 +61,7 @@ pub const NNFTSMC_CONTROLLER_SIZE: usize = 4608;
 /// Bytes a controller buffer needs, on every supported target (`float` build).
 #[cfg(feature = "f32")]
 pub const NNFTSMC_CONTROLLER_SIZE: usize = 2304;
-/// Alignment a controller buffer needs \[bytes\].
+/// Alignment a controller buffer needs (bytes).
 pub const NNFTSMC_CONTROLLER_ALIGN: usize = 8;
 /// Bytes a plant buffer needs, on every supported target (`double` build).
 #[cfg(not(feature = "f32"))]
@@ -69,7 +69,7 @@ pub const NNFTSMC_PLANT_SIZE: usize = 1024;
 /// Bytes a plant buffer needs, on every supported target (`float` build).
 #[cfg(feature = "f32")]
 pub const NNFTSMC_PLANT_SIZE: usize = 512;
-/// Alignment a plant buffer needs \[bytes\].
+/// Alignment a plant buffer needs (bytes).
 pub const NNFTSMC_PLANT_ALIGN: usize = 8;
 
 /// Parameter set A (Derafa/Bouabdallah, the default) for [`nnftsmc_vehicle_preset`].
@@ -125,11 +125,11 @@ pub struct NnftsmcError {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NnftsmcVehicle {
-    /// Mass \[kg\].
+    /// Mass (kg).
     pub mass: NnftsmcReal,
     /// Principal moments of inertia `(Ix, Iy, Iz)` [kg m²].
     pub inertia: [NnftsmcReal; 3],
-    /// Rotor to centre \[m\].
+    /// Rotor to centre (m).
     pub arm_length: NnftsmcReal,
     /// `NNFTSMC_FRAME_PLUS` or `NNFTSMC_FRAME_X`.
     pub frame: u32,
@@ -147,7 +147,7 @@ pub struct NnftsmcVehicle {
     pub translational_drag: [NnftsmcReal; 3],
     /// Gravity [m/s²].
     pub gravity: NnftsmcReal,
-    /// Motor time constant \[s\].
+    /// Motor time constant (s).
     pub motor_time_constant: NnftsmcReal,
     /// Lowest rotor speed [rad/s].
     pub rotor_speed_min: NnftsmcReal,
@@ -159,11 +159,11 @@ pub struct NnftsmcVehicle {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NnftsmcState {
-    /// `(x, y, z)` \[m\].
+    /// `(x, y, z)` (m).
     pub position: [NnftsmcReal; 3],
     /// `(ẋ, ẏ, ż)` [m/s].
     pub velocity: [NnftsmcReal; 3],
-    /// `(φ, θ, ψ)` \[rad\].
+    /// `(φ, θ, ψ)` (rad).
     pub attitude: [NnftsmcReal; 3],
     /// `(φ̇, θ̇, ψ̇)` [rad/s].
     pub attitude_rate: [NnftsmcReal; 3],
@@ -173,13 +173,13 @@ pub struct NnftsmcState {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NnftsmcReference {
-    /// `(x_d, y_d, z_d)` \[m\].
+    /// `(x_d, y_d, z_d)` (m).
     pub position: [NnftsmcReal; 3],
     /// Its derivative [m/s].
     pub velocity: [NnftsmcReal; 3],
     /// Its second derivative [m/s²].
     pub acceleration: [NnftsmcReal; 3],
-    /// `ψ_d` \[rad\].
+    /// `ψ_d` (rad).
     pub yaw: NnftsmcReal,
     /// `ψ̇_d` [rad/s].
     pub yaw_rate: NnftsmcReal,
@@ -191,7 +191,7 @@ pub struct NnftsmcReference {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NnftsmcCommand {
-    /// Total thrust along body z \[N\].
+    /// Total thrust along body z (N).
     pub thrust: NnftsmcReal,
     /// `(τφ, τθ, τψ)` [N m].
     pub torque: [NnftsmcReal; 3],
@@ -237,7 +237,7 @@ pub struct NnftsmcDiagnostics {
     pub position: NnftsmcLoopDiagnostics,
     /// Attitude loop.
     pub attitude: NnftsmcLoopDiagnostics,
-    /// Commanded attitude \[rad\].
+    /// Commanded attitude (rad).
     pub attitude_command: [NnftsmcReal; 3],
     /// Virtual control [m/s²].
     pub virtual_control: [NnftsmcReal; 3],
@@ -850,7 +850,7 @@ pub unsafe extern "C" fn nnftsmc_controller_get_gain(
     }
 }
 
-/// One control step at time `t` \[s\] (non-decreasing between steps; the first step after init or reset
+/// One control step at time `t` (s) (non-decreasing between steps; the first step after init or reset
 /// integrates nothing): the measured `state` and the `reference` in, thrust and torques out. With this form
 /// the caller's mixer tells the law about saturation ([`nnftsmc_controller_set_saturated`]).
 ///
@@ -1084,7 +1084,7 @@ pub unsafe extern "C" fn nnftsmc_plant_reset(
     }
 }
 
-/// Advances the plant by `dt` \[s\] with `command` held, no disturbance; `*saturated` (when not null) says
+/// Advances the plant by `dt` (s) with `command` held, no disturbance; `*saturated` (when not null) says
 /// whether the rotors could not realise it.
 ///
 /// # Safety
