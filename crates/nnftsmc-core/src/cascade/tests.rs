@@ -278,3 +278,46 @@ fn the_plants_saturation_reaches_both_laws_before_their_next_step_limits_on_or_o
         assert!(!seen(&c));
     }
 }
+
+#[test]
+fn the_trajectorys_tilt_share_reaches_the_attitude_loop_without_lag() {
+    // The position law asks exactly for the reference's acceleration, turning as on a fast circle: the
+    // commanded tilt is then all the trajectory's share, and with `feedforward_filter` the attitude loop's
+    // reference is that tilt itself at every step; one differentiator for both lags it.
+    let largest_lag = |feedforward_filter: Real| {
+        let gains = CascadeGains {
+            attitude_filter: TanhGains {
+                r: 15.0,
+                ..CascadeGains::default().attitude_filter
+            },
+            attitude_reference_lead: 0.5,
+            feedforward_filter,
+            ..CascadeGains::default()
+        };
+        let mut c = idle(&gains).unwrap();
+        let dt = 1e-2;
+        let mut worst: Real = 0.0;
+        for k in 0..400 {
+            let t = k as Real * dt;
+            let (s, co) = math::sin_cos(3.8 * t);
+            let reference = Reference {
+                acceleration: Vec3::new(-5.0 * co, -5.0 * s, 0.0),
+                ..Reference::default()
+            };
+            c.position.output = reference.acceleration;
+            let out = c.update(t, &State::default(), &reference);
+            let desired = -c.attitude_law().last.error;
+            let commanded = out.diagnostics.attitude_command;
+            worst = worst
+                .max((desired.x - commanded.x).abs())
+                .max((desired.y - commanded.y).abs());
+        }
+        worst
+    };
+    let (apart, together) = (largest_lag(30.0), largest_lag(0.0));
+    assert!(apart < tol(), "{apart}");
+    assert!(
+        together > 1e-2,
+        "one differentiator lags the turning tilt: {together}"
+    );
+}
