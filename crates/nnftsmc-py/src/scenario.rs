@@ -26,7 +26,7 @@ use crate::errors::{invalid, IntoPyResult};
 use nnftsmc_core::layout::{Field, Slot};
 use nnftsmc_core::scenario::{self, Scenario};
 use nnftsmc_core::trajectory::{Segment, Signal, MAX_SEGMENTS};
-use nnftsmc_core::{Real, Vec3};
+use nnftsmc_core::{Disturbance, Real, Reference, Vec3};
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -355,13 +355,15 @@ pub(crate) fn reference<'py>(
         yaw_rate.push(r.yaw_rate);
         yaw_acc.push(r.yaw_acceleration);
     }
+    let [k_position, k_velocity, k_acceleration, k_yaw, k_yaw_rate, k_yaw_acceleration] =
+        Reference::KEYS;
     let d = PyDict::new(py);
-    d.set_item("position", convert::rows3(py, p)?)?;
-    d.set_item("velocity", convert::rows3(py, v)?)?;
-    d.set_item("acceleration", convert::rows3(py, a)?)?;
-    d.set_item("yaw", PyArray1::from_vec(py, yaw))?;
-    d.set_item("yaw_rate", PyArray1::from_vec(py, yaw_rate))?;
-    d.set_item("yaw_acceleration", PyArray1::from_vec(py, yaw_acc))?;
+    d.set_item(k_position, convert::rows3(py, p)?)?;
+    d.set_item(k_velocity, convert::rows3(py, v)?)?;
+    d.set_item(k_acceleration, convert::rows3(py, a)?)?;
+    d.set_item(k_yaw, PyArray1::from_vec(py, yaw))?;
+    d.set_item(k_yaw_rate, PyArray1::from_vec(py, yaw_rate))?;
+    d.set_item(k_yaw_acceleration, PyArray1::from_vec(py, yaw_acc))?;
     Ok(d)
 }
 
@@ -380,10 +382,11 @@ pub(crate) fn disturbance<'py>(
         linear.extend_from_slice(d.linear.as_slice());
         angular.extend_from_slice(d.angular.as_slice());
     }
+    let [k_kind, k_linear, k_angular] = Disturbance::KEYS;
     let d = PyDict::new(py);
-    d.set_item("kind", s.disturbance.kind.name())?;
-    d.set_item("linear", convert::rows3(py, linear)?)?;
-    d.set_item("angular", convert::rows3(py, angular)?)?;
+    d.set_item(k_kind, s.disturbance.kind.name())?;
+    d.set_item(k_linear, convert::rows3(py, linear)?)?;
+    d.set_item(k_angular, convert::rows3(py, angular)?)?;
     Ok(d)
 }
 
