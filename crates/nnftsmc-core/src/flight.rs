@@ -47,7 +47,7 @@
 //! - **surface and reaching law** per loop of bandwidth `ω`: `β = 1/ω` and `K1 = ω²/γ2`, so that around unit
 //!   rates the surface's pole and the reaching rate `βγ2 K1 |ė|^(γ2−1)` are both `ω` (a critically damped
 //!   loop); `α = 0.25` (the fast term adds a quarter of the stiffness at an error of 1 m or 1 rad);
-//!   exponents `γ1 = 2`, `γ2 = 5/4`;
+//!   exponents `γ1 = 2`, `γ2 = 1.1` (position) and `5/4` (attitude): see *the exponents* below;
 //! - **switching term**: a boundary layer `tanh(s/ε)` with `ε = η̂0 / K1` (inside it the switching term
 //!   starts with `K1`'s own gain), at least three times the surface's noise for 1 mm / 1 cm/s (1 mrad /
 //!   10 mrad/s) sensors; `η̂` per channel from `η̂0` = half its bound `η̂_max` = 0.5 m/s² (position) and 10 %
@@ -227,7 +227,20 @@
 //! The exponents are the recorded choice with the largest effect on low rates: with the paper's
 //! `γ2 = 5/3` the equivalent control's `sig^(1/3)(ė)` has an unbounded gain at `ė = 0`, which a 100 Hz
 //! loop with motor lag turns into a limit cycle; `γ2 = 5/4` keeps the nonsingular terminal structure with a
-//! gain that grows only as `|ė|^(−1/4)`.
+//! gain that grows only as `|ė|^(−1/4)`. In the position loop that growth was still the slowest mode of the
+//! law (issue 18): every term of `ṡ` carries `|ė|^(γ2−1)`, so once a large error has been flown out and the
+//! vehicle approaches slowly (`s ≈ e`, `ė` of millimetres per second) the reaching rate falls to
+//! `ω |ė|^(1/4)` — 0.18 ω at 1 mm/s — while the equivalent control's damping `(βγ2)⁻¹ |ė|^(−1/4)` grows by
+//! as much, an overdamped crawl whose slow pole `≈ K1 βγ2 |ė|^(1/4)` keeps slowing as it closes. Logged on
+//! RotorPy's Hummingbird after a raw 1 m step (100 Hz, the default design flown with a perfect state): the
+//! error 1.64, 0.47, 0.20, 0.11 mm at 2, 3, 4, 5 s (RMS after 2 s 0.60 mm against INDI's 0.08 mm, in every
+//! step cell of the full grid's Hummingbird). With `γ2 = 1.1` the rate's factor is `|ė|^(1/10)` (0.50 at
+//! 1 mm/s, 0.40 at 0.1 mm/s): the step's tail is gone by 3 s (0.40, 0.004 mm at 2, 3 s; 0.081 mm after 2
+//! s), the position loop's own noise `σ^(2−γ2)` is lower for the estimates' σ < 1 m/s, and the surface keeps
+//! `1 < γ2 < γ1`. What it costs: the terminal stiffness at millimetre errors is lower, so slow circles with
+//! a perfect state and turbulence are 10–45 % higher (still a third or less of the best peer's: the study
+//! pages). The attitude loop's tail is short at its bandwidth and keeps `5/4` (`1.1` there too lowered the
+//! slow circles but raised every fast one by 2–20 %).
 
 use crate::cascade::CascadeGains;
 use crate::error::{self, Error, Result};
@@ -245,9 +258,10 @@ const MAX_TILT: Real = 35.0 * math::PI / 180.0;
 /// Largest tilt a trajectory's own acceleration may take the vehicle to [rad] (70°: 20° of margin to the
 /// Euler angles' singularity at 90°); below it the vehicle's thrust decides (module docs).
 const MAX_REFERENCE_TILT: Real = 70.0 * math::PI / 180.0;
-/// `γ1`, `γ2` of the flight surfaces.
+/// `γ1` of the flight surfaces, and `γ2` of the position and the attitude surface (module docs).
 const GAMMA1: Real = 2.0;
-const GAMMA2: Real = 1.25;
+const POSITION_GAMMA2: Real = 1.1;
+const ATTITUDE_GAMMA2: Real = 1.25;
 /// Share of the commanded-angle differentiator's ramp lag taken out of the attitude reference (module docs).
 const REFERENCE_LEAD: Real = 0.5;
 /// Largest motor-lag lead (module docs).
@@ -390,10 +404,11 @@ impl FlightDesign {
         let dt = 1.0 / rate;
         let noise = sensing.total().map(|sigma| SENSING_MARGIN * sigma);
         // The loops' own (equivalent-control) noise from the rate channel: (βγ2)⁻¹ σ^(2−γ2), β = 1/ω.
-        let own =
-            |bandwidth: Real, sigma: Real| bandwidth / GAMMA2 * math::powf(sigma, 2.0 - GAMMA2);
-        let position_own = own(position_bandwidth, noise[1]);
-        let attitude_own = own(attitude_bandwidth, noise[3]);
+        let own = |bandwidth: Real, sigma: Real, gamma2: Real| {
+            bandwidth / gamma2 * math::powf(sigma, 2.0 - gamma2)
+        };
+        let position_own = own(position_bandwidth, noise[1], POSITION_GAMMA2);
+        let attitude_own = own(attitude_bandwidth, noise[3], ATTITUDE_GAMMA2);
         let attitude_observer = (ATTITUDE_OBSERVER * attitude_bandwidth).min(observer_noise_bound(
             noise[3],
             attitude_own,
@@ -403,8 +418,8 @@ impl FlightDesign {
         // K1 on the position noise) is commanded-tilt noise σ_u / g, which the differentiator's ż2 passes
         // with the gain 2 R² and the attitude loop with its K1: the differentiator's R and the attitude
         // loop's noise-driven angular-acceleration demand (module docs, *Sensing*).
-        let position_k1 = position_bandwidth * position_bandwidth / GAMMA2;
-        let attitude_k1 = attitude_bandwidth * attitude_bandwidth / GAMMA2;
+        let position_k1 = position_bandwidth * position_bandwidth / POSITION_GAMMA2;
+        let attitude_k1 = attitude_bandwidth * attitude_bandwidth / ATTITUDE_GAMMA2;
         // Never slower than the attitude loop it feeds (bandwidth √2 R ≥ ω_a): its lag adds to the loop's.
         let fastest = (0.3 * rate).min(30.0);
         let through = |bw: Real| {
@@ -501,17 +516,17 @@ impl FlightDesign {
     /// Surface, `K1` and boundary layer of the loop `l`.
     pub(crate) fn surface(&self, l: &LoopDesign) -> (SurfaceGains, Real, Real) {
         let beta = 1.0 / l.bandwidth;
-        let k1 = l.bandwidth * l.bandwidth / GAMMA2;
+        let k1 = l.bandwidth * l.bandwidth / l.gamma2;
         let value_noise = l.noise[0].max(self.sensing[l.channel]);
         let rate_noise = l.noise[1].max(self.sensing[l.channel + 1]);
-        let surface_noise = value_noise + beta * math::powf(rate_noise, GAMMA2);
+        let surface_noise = value_noise + beta * math::powf(rate_noise, l.gamma2);
         let layer = (ETA_START * l.eta_max / k1).max(3.0 * surface_noise);
         (
             SurfaceGains {
                 alpha: Vec3::repeat(0.25),
                 beta: Vec3::repeat(beta),
                 gamma1: GAMMA1,
-                gamma2: GAMMA2,
+                gamma2: l.gamma2,
             },
             k1,
             layer,
@@ -524,6 +539,7 @@ impl FlightDesign {
         [
             LoopDesign {
                 bandwidth: self.position_bandwidth,
+                gamma2: POSITION_GAMMA2,
                 observer: self.observer(self.position_observer),
                 channel: 0,
                 eta_max: 0.5,
@@ -532,6 +548,7 @@ impl FlightDesign {
             },
             LoopDesign {
                 bandwidth: self.attitude_bandwidth,
+                gamma2: ATTITUDE_GAMMA2,
                 observer: self.observer(self.attitude_observer),
                 channel: 2,
                 eta_max: 0.1 * a,
@@ -576,6 +593,8 @@ fn observer_noise_bound(sigma: Real, own: Real, dt: Real) -> Real {
 pub(crate) struct LoopDesign {
     /// Loop bandwidth [rad/s].
     pub(crate) bandwidth: Real,
+    /// `γ2` of its surface.
+    pub(crate) gamma2: Real,
     /// Its disturbance observer.
     pub(crate) observer: TanhGains,
     /// Index of its value channel in [`FlightDesign::sensing`] (the rate channel follows).

@@ -37,8 +37,8 @@
 //! (the NN-NFTSMC cascade, [`NnNftsmcSt`] = [`NnNftsmc`]) are NN-NFTSMC's; what makes it the variant is the
 //! values, which the registry's row `nn-nftsmc-st` takes from here. Defaults ([`defaults`]): the paper's
 //! tuned gains with `γ2 = 1.2`, `ε = 0.01` (m, rad), `ω = 2 /s`, the smoothing above and
-//! `freeze_when_saturated`. Flight gains ([`for_vehicle_sensing`]): NN-NFTSMC's (their `γ2 = 1.25` and
-//! boundary layer are continuous already) with the reference smoothing; the super-twisting term is off
+//! `freeze_when_saturated`. Flight gains ([`for_vehicle_sensing`]): NN-NFTSMC's (their `γ2` of 1.1 and 1.25
+//! and boundary layer are continuous already) with the reference smoothing; the super-twisting term is off
 //! there, measured: with the flight rule's larger `η̂` its `sig^½` (unbounded slope at `s = 0`) raised the
 //! rigid-body torque TV of sims 2–3 from 0.35–0.7 to 3.6–6.8 N m/s at 1 kHz and 100 Hz for a 1.5–2× smaller
 //! steady error.

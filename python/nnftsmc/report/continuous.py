@@ -180,7 +180,7 @@ def section(rep: "Reproduction", page: Path) -> str:
             "| sim | rate | " + " | ".join(f"`{n}`" for n in COMPARED) + " |\n|---|---|--:|--:|--:|\n" + "\n".join(rows) + "\n"
         )
     parts.append(
-        "On the rigid-body plant the variant flies NN-NFTSMC's flight gains (their `γ2 = 1.25` and boundary layer "
+        "On the rigid-body plant the variant flies NN-NFTSMC's flight gains (their `γ2` of 1.1 and 1.25 and boundary layer "
         "are continuous already) with the reference smoothing; its super-twisting term is off there: with the "
         "flight rule's larger `η̂` the `sig^½` term (unbounded slope at `s = 0`) raised the rigid-body torque TV "
         "of sims 2–3 from 0.35–0.7 to 3.6–6.8 N m/s at 1 kHz and 100 Hz for a 1.5–2× smaller steady error "
