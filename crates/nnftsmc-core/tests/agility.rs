@@ -344,3 +344,46 @@ fn the_trajectory_s_own_tilt_is_differentiated_apart_from_the_noisy_feedback() {
         "split {e_split} vs {e_whole}"
     );
 }
+
+/// A raw 1 m step within the authority, the adapter's default design (for `ekf-mocap`) flown with a perfect
+/// state: once the error is flown out the last millimetre must close at the loop's bandwidth, not crawl. With
+/// the position surface's `γ2 = 5/4` every term of `ṡ` carries `|ė|^(1/4)`, which at millimetres per second
+/// left a slow mode (τ ≈ 1 s: on RotorPy's Hummingbird 0.47 mm at 3 s, 0.11 mm at 5 s); the flight rule's
+/// `γ2 = 1.1` (`nnftsmc_core::flight`, *the exponents*) closes it. Both are flown, so the bound discriminates:
+/// the error after 3 s at most a tenth of what the `5/4` surface (same bandwidth) leaves.
+#[test]
+fn a_large_steps_last_millimetre_closes_at_the_loops_bandwidth() {
+    let p = vehicle();
+    let gains = NnNftsmcGains::for_vehicle(&p, RATE).unwrap();
+    let target = Vec3::new(2.0, 2.0, 2.0) / 3.0 + Vec3::new(0.0, 0.0, 1.0);
+    let start = State {
+        position: Vec3::new(0.0, 0.0, 1.0),
+        ..State::default()
+    };
+    let hold = |_t: Real| Reference {
+        position: target,
+        ..Reference::default()
+    };
+    let duration = 6.0;
+    let from = (3.0 * RATE) as usize;
+    let f = fly(&p, &gains, start, hold, duration);
+    let tail = rms(&f.error[from..]);
+    // the same design with the surface of before: γ2 = 5/4, K1 = ω²/γ2 for the same bandwidth ω = 1/β
+    let mut before = gains;
+    let omega = 1.0 / before.position.surface.beta.x;
+    before.position.surface.gamma2 = 1.25;
+    before.position.k1 = Vec3::repeat(omega * omega / 1.25);
+    let g = fly(&p, &before, start, hold, duration);
+    let tail_before = rms(&g.error[from..]);
+    show("step tail RMS after 3 s [m]", tail);
+    show("step tail RMS after 3 s, gamma2 = 5/4 [m]", tail_before);
+    assert!(
+        max(&f.error[from..]) < 1e-3,
+        "the step has not arrived by 3 s: {}",
+        max(&f.error[from..])
+    );
+    assert!(
+        tail < 0.1 * tail_before,
+        "the step's tail crawls: {tail} m after 3 s ({tail_before} m with γ2 = 5/4)"
+    );
+}
