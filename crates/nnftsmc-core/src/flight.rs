@@ -88,7 +88,8 @@
 //!   rotor for negative thrust (239 of 1000 steps at 1.55 g still touch a rotor limit, now as real
 //!   saturation). With both: 1.55 g **128 mm** (SE3Control 197 mm; with the heading's turn and the sensing
 //!   margin 27.5 mm at 1.0 g and 100.5 mm at 1.55 g; with the trajectory's tilt apart 10.4 and 41.5 mm;
-//!   today, that tilt unfiltered (below), 5.7 and 11.7 mm — INDI 20.5 and 31.0 mm: `docs/FLIGHT_AGILITY.md`). What is still not the best a flight
+//!   that tilt unfiltered (below), 5.7 and 11.7 mm; today, with the position surface's `γ2 = 1.1`, 6.4 and 13.1 mm —
+//!   INDI 20.5 and 31.0 mm: `docs/FLIGHT_AGILITY.md`). What is still not the best a flight
 //!   stack does: the attitude loop tracks Euler angles (a body-frame reduced-attitude variant, tried, flew
 //!   1.55 g at 1.1 m and was dropped), so past ≈ 50° of tilt the roll/pitch coupling is left to the observer;
 //!   `docs/FLIGHT.md` (*Agile flight*) has the whole sweep and where the law loses.
@@ -238,8 +239,10 @@
 //! 1 mm/s, 0.40 at 0.1 mm/s): the step's tail is gone by 3 s (0.40, 0.004 mm at 2, 3 s; 0.081 mm after 2
 //! s), the position loop's own noise `σ^(2−γ2)` is lower for the estimates' σ < 1 m/s, and the surface keeps
 //! `1 < γ2 < γ1`. What it costs: the terminal stiffness at millimetre errors is lower, so slow circles with
-//! a perfect state and turbulence are 10–45 % higher (still a third or less of the best peer's: the study
-//! pages). The attitude loop's tail is short at its bandwidth and keeps `5/4` (`1.1` there too lowered the
+//! a perfect state, turbulence and the agility sweep's flights are 10–45 % higher (the 1.55 g circle 11.7 →
+//! 13.1 mm, INDI 31.0; min-snap at 3 m/s 12.7 → 15.0 mm, INDI 28.5; `docs/FLIGHT_STUDY.md` and
+//! `docs/FLIGHT_AGILITY.md`), and the rigid-body Monte Carlo under `ekf-mocap` at 100 Hz converges 999 of
+//! 1000 draws, not 1000 (`docs/RELIABILITY.md`); the rigid body's torque total variation fell 2–9× (`docs/FLIGHT_RIGID.md`). The attitude loop's tail is short at its bandwidth and keeps `5/4` (`1.1` there too lowered the
 //! slow circles but raised every fast one by 2–20 %).
 
 use crate::cascade::CascadeGains;
