@@ -228,22 +228,23 @@
 //! The exponents are the recorded choice with the largest effect on low rates: with the paper's
 //! `γ2 = 5/3` the equivalent control's `sig^(1/3)(ė)` has an unbounded gain at `ė = 0`, which a 100 Hz
 //! loop with motor lag turns into a limit cycle; `γ2 = 5/4` keeps the nonsingular terminal structure with a
-//! gain that grows only as `|ė|^(−1/4)`. In the position loop that growth was still the slowest mode of the
-//! law (issue 18): every term of `ṡ` carries `|ė|^(γ2−1)`, so once a large error has been flown out and the
-//! vehicle approaches slowly (`s ≈ e`, `ė` of millimetres per second) the reaching rate falls to
-//! `ω |ė|^(1/4)` — 0.18 ω at 1 mm/s — while the equivalent control's damping `(βγ2)⁻¹ |ė|^(−1/4)` grows by
-//! as much, an overdamped crawl whose slow pole `≈ K1 βγ2 |ė|^(1/4)` keeps slowing as it closes. Logged on
-//! RotorPy's Hummingbird after a raw 1 m step (100 Hz, the default design flown with a perfect state): the
-//! error 1.64, 0.47, 0.20, 0.11 mm at 2, 3, 4, 5 s (RMS after 2 s 0.60 mm against INDI's 0.08 mm, in every
-//! step cell of the full grid's Hummingbird). With `γ2 = 1.1` the rate's factor is `|ė|^(1/10)` (0.50 at
-//! 1 mm/s, 0.40 at 0.1 mm/s): the step's tail is gone by 3 s (0.40, 0.004 mm at 2, 3 s; 0.081 mm after 2
-//! s), the position loop's own noise `σ^(2−γ2)` is lower for the estimates' σ < 1 m/s, and the surface keeps
-//! `1 < γ2 < γ1`. What it costs: the terminal stiffness at millimetre errors is lower, so slow circles with
-//! a perfect state, turbulence and the agility sweep's flights are 10–45 % higher (the 1.55 g circle 11.7 →
-//! 13.1 mm, INDI 31.0; min-snap at 3 m/s 12.7 → 15.0 mm, INDI 28.5; `docs/FLIGHT_STUDY.md` and
-//! `docs/FLIGHT_AGILITY.md`), and the rigid-body Monte Carlo under `ekf-mocap` at 100 Hz converges 999 of
-//! 1000 draws, not 1000 (`docs/RELIABILITY.md`); the rigid body's torque total variation fell 2–9× (`docs/FLIGHT_RIGID.md`). The attitude loop's tail is short at its bandwidth and keeps `5/4` (`1.1` there too lowered the
-//! slow circles but raised every fast one by 2–20 %).
+//! gain that grows only as `|ė|^(−1/4)`. In the position loop that growth was still the slowest mode of the law
+//! (issue 18): every term of `ṡ` carries `|ė|^(γ2−1)`, so once a large error has been flown out and the vehicle
+//! approaches slowly (`s ≈ e`, `ė` of millimetres per second) the reaching rate falls to `ω |ė|^(1/4)` — 0.18 ω
+//! at 1 mm/s — while the equivalent control's damping `(βγ2)⁻¹ |ė|^(−1/4)` grows by as much, an overdamped crawl
+//! whose slow pole `≈ K1 βγ2 |ė|^(1/4)` keeps slowing as it closes. Logged on RotorPy's Hummingbird after a raw 1
+//! m step (100 Hz, the default design flown with a perfect state): the error along x 1.64, 0.47, 0.20, 0.11 mm at
+//! 2, 3, 4, 5 s (RMS of ‖e‖ after 2 s 0.60 mm against INDI's 0.08 mm; every step cell of the full grid's
+//! Hummingbird was lost to INDI). With `γ2 = 1.1` the rate's factor is `|ė|^(1/10)` (0.50 at 1 mm/s, 0.40 at 0.1
+//! mm/s): the error along x is 0.40 mm at 2 s and below 0.005 mm at 3 s (RMS after 2 s 0.081 mm), the position
+//! loop's own noise `σ^(2−γ2)/γ2` is lower for every σ below 0.4 m/s, and the surface keeps `1 < γ2 < γ1`. What it
+//! costs: the terminal stiffness at millimetre errors is lower, so slow circles with a perfect state, turbulence
+//! and the agility sweep's flights are 10–45 % higher (the 1.55 g circle 11.7 → 13.1 mm, INDI 31.0; min-snap at 3
+//! m/s 12.7 → 15.0 mm, INDI 28.5; `docs/FLIGHT_STUDY.md` and `docs/FLIGHT_AGILITY.md`), and the rigid-body Monte
+//! Carlo under `ekf-mocap` at 100 Hz converges in 999 of 1000 draws, not 1000 (`docs/RELIABILITY.md`); the rigid
+//! body's torque total variation fell 2–9× (`docs/FLIGHT_RIGID.md`). The attitude loop's tail is short at its
+//! bandwidth and keeps `5/4`: `1.1` there too lowered the slow circles with a perfect state by up to 30 % but
+//! raised the Hummingbird's 1.5 g circle by 13–19 % and its step after 2 s to 0.097 mm, above INDI's.
 
 use crate::cascade::CascadeGains;
 use crate::error::{self, Error, Result};
