@@ -202,6 +202,9 @@ def test_a_user_file_loads_with_every_form(tmp_path) -> None:
         ("duration = 1.0\nmass_error = -1.5", "mass_error"),
         ("duration = 1.0\nsetpoint = 1", "setpoint"),
         ("duration = 1.0\n[disturbance]\nkind = 'wind'", "disturbance.kind"),
+        # a table or number where the kind's name belongs (found by the fuzz test: an AttributeError before)
+        ("duration = 1.0\n[disturbance]\nkind = { sin = { amplitude = 1.0 } }", "disturbance.kind"),
+        ("duration = 1.0\n[disturbance]\nkind = 3", "disturbance.kind"),
         ("duration = 1.0\n[disturbance]\nangular = { psi = 1.0 }", "disturbance.angular.psi"),
         ("duration = 1.0\n[reference]\nx = " + "[" + ", ".join(f"{{ start = {i}, value = 0 }}" for i in range(17)) + "]", "reference.x"),
         ("duration = [", "toml"),

@@ -557,6 +557,8 @@ class _Reader:
         if shape == "signals":
             return self.signals(raw, key, _AXES[path])
         if shape == "kind":
+            if not isinstance(raw, str):
+                raise self.fail(key, f"expected a string naming the kind, got {raw!r}")
             return raw  # the core knows the kinds' names: validating the scenario names a wrong one
         read = {"number": self.number, "flag": self.flag, "signal": self.signal, "rotor": self.rotor}
         return read[shape](raw, key)
