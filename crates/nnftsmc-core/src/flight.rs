@@ -422,8 +422,8 @@ impl FlightDesign {
         // K1 on the position noise) is commanded-tilt noise σ_u / g, which the differentiator's ż2 passes
         // with the gain 2 R² and the attitude loop with its K1: the differentiator's R and the attitude
         // loop's noise-driven angular-acceleration demand (module docs, *Sensing*).
-        let position_k1 = position_bandwidth * position_bandwidth / POSITION_GAMMA2;
-        let attitude_k1 = attitude_bandwidth * attitude_bandwidth / ATTITUDE_GAMMA2;
+        let position_k1 = reaching_gain(position_bandwidth, POSITION_GAMMA2);
+        let attitude_k1 = reaching_gain(attitude_bandwidth, ATTITUDE_GAMMA2);
         // Never slower than the attitude loop it feeds (bandwidth √2 R ≥ ω_a): its lag adds to the loop's.
         let fastest = (0.3 * rate).min(30.0);
         let through = |bw: Real| {
@@ -520,7 +520,7 @@ impl FlightDesign {
     /// Surface, `K1` and boundary layer of the loop `l`.
     pub(crate) fn surface(&self, l: &LoopDesign) -> (SurfaceGains, Real, Real) {
         let beta = 1.0 / l.bandwidth;
-        let k1 = l.bandwidth * l.bandwidth / l.gamma2;
+        let k1 = reaching_gain(l.bandwidth, l.gamma2);
         let value_noise = l.noise[0].max(self.sensing[l.channel]);
         let rate_noise = l.noise[1].max(self.sensing[l.channel + 1]);
         let surface_noise = value_noise + beta * math::powf(rate_noise, l.gamma2);
@@ -561,6 +561,13 @@ impl FlightDesign {
             },
         ]
     }
+}
+
+/// `K1 = ω²/γ2` of a loop of bandwidth `bandwidth` [rad/s] and exponent `gamma2`: around unit rates its
+/// reaching rate `βγ2 K1 |ė|^(γ2−1)` is `ω` (module docs, *surface and reaching law*); the noise budget and
+/// [`FlightDesign::surface`] both read it.
+fn reaching_gain(bandwidth: Real, gamma2: Real) -> Real {
+    bandwidth * bandwidth / gamma2
 }
 
 /// The default expected sensing of the rule ([`DEFAULT_PRESET`]).
